@@ -1,0 +1,327 @@
+//! The subcommands.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+use physdiff::assets::Assets;
+use sim::dataset::{DatasetOptions, build_dataset};
+use sim::files::{PROJECT_FPS, read_motion};
+use sim::fk::{forward_kinematics, lowest_point_of_pose};
+use sim::motion::{MotionMeta, heading_of, wrap_angle};
+use sim::{Humanoid, Motion};
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// List the bundled motion clips: name, class, frames, seconds.
+    Clips(ClipsArgs),
+    /// Summarise a motion file (.json or DeepMimic .txt).
+    Info(InfoArgs),
+    /// Convert a motion file (DeepMimic .txt or .json) to the project's JSON format at 30 fps.
+    Convert(ConvertArgs),
+    /// Write the training data set (numpy arrays + meta.json) that training/ reads.
+    Dataset(DatasetArgs),
+    /// Make the humanoid asset (.glb) from a URDF (DeepMimic's humanoid.urdf from pybullet).
+    MakeHumanoid(MakeHumanoidArgs),
+    /// Re-convert every clip of the catalogue (assets/clips/clips.json) from its DeepMimic source.
+    ImportClips,
+}
+
+#[derive(Debug, Args)]
+pub struct ClipsArgs {
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// The motion file.
+    file: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ConvertArgs {
+    /// Input motion (.txt or .json).
+    #[arg(long = "in")]
+    input: PathBuf,
+    /// Output file (.json).
+    #[arg(long)]
+    out: PathBuf,
+    /// Class label to store in the file.
+    #[arg(long)]
+    class: Option<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct DatasetArgs {
+    /// Output directory (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// Cyclic clips are looped to this length (s).
+    #[arg(long, default_value_t = 10.0)]
+    loop_seconds: f32,
+    /// Do not add left/right mirrored copies.
+    #[arg(long)]
+    no_mirror: bool,
+    /// Time-warp factors, comma-separated (each adds a copy of every sequence).
+    #[arg(long, value_delimiter = ',', default_value = "1.0")]
+    speeds: Vec<f32>,
+}
+
+#[derive(Debug, Args)]
+pub struct MakeHumanoidArgs {
+    /// The URDF file.
+    #[arg(long)]
+    urdf: PathBuf,
+    /// Output .glb.
+    #[arg(long)]
+    out: PathBuf,
+    /// Length scale (pybullet's globalScaling; DeepMimic loads its humanoid at 0.25).
+    #[arg(long, default_value_t = 0.25)]
+    scale: f32,
+}
+
+pub fn run(cmd: Command) -> Result<()> {
+    match cmd {
+        Command::Clips(a) => clips(a),
+        Command::Info(a) => info(a),
+        Command::Convert(a) => convert(a),
+        Command::Dataset(a) => dataset(a),
+        Command::MakeHumanoid(a) => make_humanoid(a),
+        Command::ImportClips => import_clips(),
+    }
+}
+
+fn clips(a: ClipsArgs) -> Result<()> {
+    let assets = Assets::load()?;
+    let cat = assets.catalogue()?;
+    let mut rows = Vec::new();
+    for c in &cat.clips {
+        let m = cat.load_motion(c, &assets.humanoid)?;
+        rows.push((c, m.frames.len(), m.duration(), m.looping));
+    }
+    if a.json {
+        let v: Vec<_> = rows
+            .iter()
+            .map(|(c, n, s, l)| serde_json::json!({"name": c.name, "class": c.class, "frames": n, "seconds": s, "fps": cat.fps, "loop": l}))
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    println!(
+        "{:<22} {:<11} {:>6} {:>7}  loop",
+        "clip", "class", "frames", "seconds"
+    );
+    for (c, n, s, l) in &rows {
+        println!(
+            "{:<22} {:<11} {:>6} {:>7.3}  {}",
+            c.name,
+            c.class,
+            n,
+            s,
+            if *l { "wrap" } else { "none" }
+        );
+    }
+    let frames: usize = rows.iter().map(|r| r.1).sum();
+    let secs: f32 = rows.iter().map(|r| r.2).sum();
+    println!(
+        "{} clips, {} frames, {:.1} s at {} fps (assets: {})",
+        rows.len(),
+        frames,
+        secs,
+        cat.fps,
+        assets.dir.display()
+    );
+    Ok(())
+}
+
+/// Facts about a motion that `info` prints.
+fn summary(h: &Humanoid, m: &Motion) -> serde_json::Value {
+    let first = &m.frames[0];
+    let last = &m.frames[m.frames.len() - 1];
+    let mut path = 0.0;
+    let mut turn = 0.0;
+    let (mut hmin, mut hmax) = (f32::INFINITY, f32::NEG_INFINITY);
+    let (mut low_min, mut low_sum) = (f32::INFINITY, 0.0);
+    for (i, f) in m.frames.iter().enumerate() {
+        hmin = hmin.min(f.root_pos.y);
+        hmax = hmax.max(f.root_pos.y);
+        if let Some((p, _)) = lowest_point_of_pose(h, &forward_kinematics(h, f)) {
+            low_min = low_min.min(p.y);
+            low_sum += p.y;
+        }
+        if i > 0 {
+            let prev = &m.frames[i - 1];
+            let d = f.root_pos - prev.root_pos;
+            path += (d.x * d.x + d.z * d.z).sqrt();
+            turn += wrap_angle(heading_of(f.root_rot) - heading_of(prev.root_rot));
+        }
+    }
+    let d = last.root_pos - first.root_pos;
+    serde_json::json!({
+        "name": m.meta.name, "class": m.meta.class, "source": m.meta.source,
+        "fps": m.fps, "frames": m.frames.len(), "seconds": m.duration(), "loop": m.looping,
+        "joints": h.motion_joints().len(),
+        "root_path_m": path, "root_displacement_m": (d.x * d.x + d.z * d.z).sqrt(),
+        "heading_change_deg": turn.to_degrees(),
+        "root_height_m": [hmin, hmax],
+        "lowest_point_mm": { "min": low_min * 1000.0, "mean": low_sum / m.frames.len() as f32 * 1000.0 },
+    })
+}
+
+fn info(a: InfoArgs) -> Result<()> {
+    let assets = Assets::load()?;
+    let loaded = read_motion(&a.file, &assets.humanoid)?;
+    let mut s = summary(&assets.humanoid, &loaded.motion);
+    if let Some(clip) = &loaded.deepmimic {
+        let dts: Vec<f32> = clip.times.windows(2).map(|w| w[1] - w[0]).collect();
+        let (lo, hi) = dts.iter().fold((f32::INFINITY, 0.0f32), |(lo, hi), &d| {
+            (lo.min(d), hi.max(d))
+        });
+        s["deepmimic"] = serde_json::json!({
+            "keyframes": clip.poses.len(), "seconds": clip.duration(),
+            "frame_dt_s": [lo, hi], "quaternions_renormalised": clip.renormalised,
+            "resampled_to_fps": PROJECT_FPS,
+        });
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&s)?);
+        return Ok(());
+    }
+    println!("file          {}", a.file.display());
+    let obj = s.as_object().context("summary")?;
+    for (k, v) in obj {
+        if !v.is_null() {
+            println!("{k:<22} {v}");
+        }
+    }
+    Ok(())
+}
+
+fn check_json_out(out: &Path) -> Result<()> {
+    match out.extension().and_then(|e| e.to_str()) {
+        Some("json") => Ok(()),
+        _ => bail!("{}: unknown output format (expected .json)", out.display()),
+    }
+}
+
+fn convert(a: ConvertArgs) -> Result<()> {
+    check_json_out(&a.out)?;
+    let assets = Assets::load()?;
+    let mut m = read_motion(&a.input, &assets.humanoid)?.motion;
+    if m.fps != PROJECT_FPS {
+        m = m.resampled(PROJECT_FPS);
+    }
+    if a.class.is_some() {
+        m.meta.class = a.class;
+    }
+    m.save_json(&assets.humanoid, &a.out)?;
+    println!(
+        "wrote {} ({} frames at {} fps)",
+        a.out.display(),
+        m.frames.len(),
+        m.fps
+    );
+    Ok(())
+}
+
+fn import_clips() -> Result<()> {
+    let assets = Assets::load()?;
+    let cat = assets.catalogue()?;
+    for c in &cat.clips {
+        let src = sim::deepmimic::read_deepmimic(&cat.source_path(c), &assets.humanoid)?;
+        let meta = MotionMeta {
+            name: Some(c.name.clone()),
+            class: Some(c.class.clone()),
+            source: Some(format!("DeepMimic {}", c.source)),
+        };
+        let m = src.to_motion(cat.fps, meta);
+        let out = cat.motion_path(c);
+        m.save_json(&assets.humanoid, &out)?;
+        println!(
+            "{:<22} {:>4} keyframes -> {:>4} frames  {}",
+            c.name,
+            src.poses.len(),
+            m.frames.len(),
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+fn dataset(a: DatasetArgs) -> Result<()> {
+    let assets = Assets::load()?;
+    let cat = assets.catalogue()?;
+    if !(a.loop_seconds.is_finite() && a.loop_seconds > 0.0) {
+        bail!("--loop-seconds must be positive");
+    }
+    let opt = DatasetOptions {
+        loop_seconds: a.loop_seconds,
+        mirror: !a.no_mirror,
+        speeds: a.speeds,
+        ..Default::default()
+    };
+    let ds = build_dataset(&cat, &assets.humanoid, &opt)?;
+    let hash = ds.write(&a.out, &assets.humanoid, &opt)?;
+    println!(
+        "wrote {}: {} sequences, {} frames ({:.1} s) of {} features, {} classes + null, hash {}",
+        a.out.display(),
+        ds.sequences.len(),
+        ds.frames(),
+        ds.frames() as f32 / ds.fps,
+        ds.dim,
+        ds.classes.len(),
+        &hash[..16]
+    );
+    Ok(())
+}
+
+fn make_humanoid(a: MakeHumanoidArgs) -> Result<()> {
+    if a.out.extension().and_then(|e| e.to_str()) != Some("glb") {
+        bail!(
+            "{}: the humanoid asset must be a .glb file",
+            a.out.display()
+        );
+    }
+    let h = sim::urdf::load_urdf(&a.urdf, a.scale)?;
+    sim::asset::save_humanoid(&h, &a.out)?;
+    // Read it back, as every user of the file will.
+    let back = sim::asset::load_humanoid(&a.out)?;
+    if back != h {
+        bail!(
+            "{}: the written asset does not read back identically",
+            a.out.display()
+        );
+    }
+    println!(
+        "{:<16} {:<10} {:>7} {:>26}  shapes",
+        "joint", "type", "mass kg", "offset m"
+    );
+    for j in h.joints() {
+        let shapes: Vec<String> = j
+            .body
+            .shapes
+            .iter()
+            .map(|s| s.geometry.name().to_string())
+            .collect();
+        println!(
+            "{:<16} {:<10} {:>7.3} {:>26}  {}",
+            j.name,
+            j.kind.name(),
+            j.body.mass,
+            format!("({:.4}, {:.4}, {:.4})", j.offset.x, j.offset.y, j.offset.z),
+            shapes.join(", ")
+        );
+    }
+    println!(
+        "wrote {}: {} joints, {:.1} kg",
+        a.out.display(),
+        h.joints().len(),
+        h.total_mass()
+    );
+    Ok(())
+}

@@ -1,0 +1,59 @@
+//! `physdiff`: the command line (and, later, the viewer).
+
+mod commands;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+/// physdiff: human motion from a diffusion model, made physically plausible by a simulated
+/// humanoid inside the diffusion loop (PhysDiff, ICCV 2023), on an ordinary CPU.
+#[derive(Debug, Parser)]
+#[command(name = "physdiff", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<commands::Command>,
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    let result = match cli.command {
+        Some(cmd) => commands::run(cmd),
+        None => {
+            // The viewer is the main job once it exists; until then, show what there is.
+            use clap::CommandFactory;
+            let _ = Cli::command().print_help();
+            println!("\nThe viewer is not built yet: use a subcommand above.");
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("physdiff: error: {}", one_line(&e));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The error and its causes on one line (`outer: inner: root cause`), without repeats.
+fn one_line(e: &anyhow::Error) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for cause in e.chain() {
+        let s = cause.to_string().replace('\n', " ");
+        if !parts.iter().any(|p| p.contains(&s)) {
+            parts.push(s);
+        }
+    }
+    parts.join(": ")
+}

@@ -1,0 +1,505 @@
+//! Motions: a frame rate and, per frame, the root's position and rotation and every animated
+//! joint's local rotation. Also the project's own JSON motion file (format `physdiff-motion`).
+
+use std::path::Path;
+
+use glam::{Quat, Vec3};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, SimError, write_atomic};
+use crate::humanoid::{Humanoid, JointKind};
+
+/// The local rotation of one animated joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum JointValue {
+    /// A spherical joint's rotation (unit quaternion), child frame relative to parent frame.
+    Rot(Quat),
+    /// A revolute joint's angle (rad) about its axis.
+    Angle(f32),
+}
+
+/// One frame of a motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pose {
+    /// Root (pelvis joint) position in the world (m, +Y up).
+    pub root_pos: Vec3,
+    /// Root rotation in the world (unit quaternion).
+    pub root_rot: Quat,
+    /// One value per [`Humanoid::motion_joints`], in that order.
+    pub joints: Vec<JointValue>,
+}
+
+/// Where a motion came from and what it shows; optional in files.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct MotionMeta {
+    /// A short name (`walk`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// The action class (`turn_left`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub class: Option<String>,
+    /// Provenance: the file or the program that made it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
+}
+
+/// A motion of the humanoid: frames sampled uniformly at `fps`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Motion {
+    /// Frames per second.
+    pub fps: f32,
+    /// The motion is one cycle of a periodic motion (DeepMimic's `"Loop": "wrap"`).
+    pub looping: bool,
+    /// The frames, at least one.
+    pub frames: Vec<Pose>,
+    /// Name, class, provenance.
+    pub meta: MotionMeta,
+}
+
+/// Heading of a rotation: the angle of its twist about world +Y in the swing-twist decomposition,
+/// `h = 2 atan2(q_y, q_w)`, wrapped to `(-pi, pi]`. Singular only for half turns about a horizontal
+/// axis (upside down), where it may jump.
+pub fn heading_of(q: Quat) -> f32 {
+    wrap_angle(2.0 * q.y.atan2(q.w))
+}
+
+/// `a` wrapped to `(-pi, pi]`.
+pub fn wrap_angle(a: f32) -> f32 {
+    use std::f32::consts::{PI, TAU};
+    let r = (a + PI).rem_euclid(TAU) - PI;
+    if r <= -PI { r + TAU } else { r }
+}
+
+/// `q` negated if that brings it closer to `prev` (`q` and `-q` are the same rotation).
+pub fn continuous(q: Quat, prev: Quat) -> Quat {
+    if q.dot(prev) < 0.0 { -q } else { q }
+}
+
+impl JointValue {
+    fn is_finite(&self) -> bool {
+        match self {
+            JointValue::Rot(q) => q.is_finite(),
+            JointValue::Angle(a) => a.is_finite(),
+        }
+    }
+}
+
+impl Pose {
+    /// The interpolation of two poses: positions and angles linearly, quaternions by shortest-path
+    /// slerp, `t` in `[0, 1]`.
+    pub fn lerp(&self, other: &Pose, t: f32) -> Pose {
+        Pose {
+            root_pos: self.root_pos.lerp(other.root_pos, t),
+            root_rot: self.root_rot.slerp(other.root_rot, t).normalize(),
+            joints: self
+                .joints
+                .iter()
+                .zip(&other.joints)
+                .map(|(a, b)| match (a, b) {
+                    (JointValue::Rot(a), JointValue::Rot(b)) => {
+                        JointValue::Rot(a.slerp(*b, t).normalize())
+                    }
+                    (JointValue::Angle(a), JointValue::Angle(b)) => {
+                        JointValue::Angle(a + (b - a) * t)
+                    }
+                    (a, _) => *a,
+                })
+                .collect(),
+        }
+    }
+
+    /// The pose mirrored through the humanoid's mid-plane `z = 0` (its right axis is +Z), left and
+    /// right joints swapped. With `M = diag(1, 1, -1)`: positions `p -> M p`; rotations
+    /// `R -> M R M`, which for a quaternion is `(w, x, y, z) -> (w, -x, -y, z)`; a revolute angle
+    /// keeps its sign when the mirror joint's axis is `-M a` and flips it when the axis is `M a`.
+    pub fn mirrored(&self, h: &Humanoid) -> Result<Pose> {
+        let mq = |q: Quat| Quat::from_xyzw(-q.x, -q.y, q.z, q.w);
+        let slots = h.motion_joints();
+        let mut joints = self.joints.clone();
+        for (k, &ji) in slots.iter().enumerate() {
+            let mi = h.mirror_of(ji);
+            let Some(mk) = slots.iter().position(|&s| s == mi) else {
+                return Err(SimError::Invalid(format!(
+                    "joint {} has no animated mirror",
+                    h.joints()[ji].name
+                )));
+            };
+            joints[mk] = match (self.joints[k], h.joints()[ji].kind, h.joints()[mi].kind) {
+                (JointValue::Rot(q), _, _) => JointValue::Rot(mq(q)),
+                (
+                    JointValue::Angle(a),
+                    JointKind::Revolute { axis, .. },
+                    JointKind::Revolute { axis: maxis, .. },
+                ) => {
+                    let image = Vec3::new(-axis.x, -axis.y, axis.z);
+                    if (image - maxis).length() < 1e-4 {
+                        JointValue::Angle(a)
+                    } else if (image + maxis).length() < 1e-4 {
+                        JointValue::Angle(-a)
+                    } else {
+                        return Err(SimError::Invalid(format!(
+                            "joints {} and {} are not mirror images",
+                            h.joints()[ji].name,
+                            h.joints()[mi].name
+                        )));
+                    }
+                }
+                (v, _, _) => v,
+            };
+        }
+        Ok(Pose {
+            root_pos: Vec3::new(self.root_pos.x, self.root_pos.y, -self.root_pos.z),
+            root_rot: mq(self.root_rot),
+            joints,
+        })
+    }
+}
+
+impl Motion {
+    /// Duration (s) from the first frame to the last.
+    pub fn duration(&self) -> f32 {
+        (self.frames.len().saturating_sub(1)) as f32 / self.fps
+    }
+
+    /// Checks that the motion fits `h` and holds only finite numbers and unit quaternions; one line
+    /// naming the first offending frame otherwise.
+    pub fn validate(&self, h: &Humanoid) -> Result<()> {
+        if !(self.fps.is_finite() && self.fps > 0.0) {
+            return Err(SimError::Invalid(format!(
+                "fps must be positive, got {}",
+                self.fps
+            )));
+        }
+        if self.frames.is_empty() {
+            return Err(SimError::Invalid("motion has no frames".into()));
+        }
+        let slots = h.motion_joints();
+        for (i, f) in self.frames.iter().enumerate() {
+            if f.joints.len() != slots.len() {
+                return Err(SimError::Invalid(format!(
+                    "frame {i}: {} joint values, the humanoid animates {}",
+                    f.joints.len(),
+                    slots.len()
+                )));
+            }
+            if !f.root_pos.is_finite()
+                || !f.root_rot.is_finite()
+                || !f.joints.iter().all(JointValue::is_finite)
+            {
+                return Err(SimError::Invalid(format!(
+                    "frame {i}: NaN or infinite value"
+                )));
+            }
+            for (v, &ji) in f.joints.iter().zip(slots) {
+                let ok = matches!(
+                    (v, h.joints()[ji].kind),
+                    (JointValue::Rot(_), JointKind::Spherical)
+                        | (JointValue::Angle(_), JointKind::Revolute { .. })
+                );
+                if !ok {
+                    return Err(SimError::Invalid(format!(
+                        "frame {i}: joint {} has the wrong kind of value",
+                        h.joints()[ji].name
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Negates quaternions where needed so that every channel is sign-continuous from frame to
+    /// frame (`q` and `-q` are the same rotation; interpolation and the codec need continuity).
+    pub fn make_sign_continuous(&mut self) {
+        make_sign_continuous(&mut self.frames);
+    }
+
+    /// The motion mirrored left/right (see [`Pose::mirrored`]); the class is mirrored by swapping
+    /// `left` and `right` in its name.
+    pub fn mirrored(&self, h: &Humanoid) -> Result<Motion> {
+        let frames = self
+            .frames
+            .iter()
+            .map(|p| p.mirrored(h))
+            .collect::<Result<_>>()?;
+        let meta = MotionMeta {
+            name: self.meta.name.as_ref().map(|n| format!("{n}_mirrored")),
+            class: self.meta.class.as_deref().map(mirror_class),
+            source: self.meta.source.clone(),
+        };
+        Ok(Motion {
+            fps: self.fps,
+            looping: self.looping,
+            frames,
+            meta,
+        })
+    }
+
+    /// The motion resampled at `fps` by interpolating between frames ([`Pose::lerp`]), from time 0
+    /// to the last frame's time.
+    pub fn resampled(&self, fps: f32) -> Motion {
+        let n = (self.duration() * fps + 0.05).floor() as usize + 1;
+        let frames = (0..n)
+            .map(|k| {
+                let x = k as f32 / fps * self.fps;
+                let i = (x.floor() as usize).min(self.frames.len() - 1);
+                let j = (i + 1).min(self.frames.len() - 1);
+                self.frames[i].lerp(&self.frames[j], x - i as f32)
+            })
+            .collect();
+        Motion {
+            fps,
+            looping: self.looping,
+            frames,
+            meta: self.meta.clone(),
+        }
+    }
+}
+
+/// Sign continuity over a frame sequence (see [`Motion::make_sign_continuous`]).
+pub fn make_sign_continuous(frames: &mut [Pose]) {
+    for i in 1..frames.len() {
+        let (before, after) = frames.split_at_mut(i);
+        let (prev, cur) = (&before[i - 1], &mut after[0]);
+        cur.root_rot = continuous(cur.root_rot, prev.root_rot);
+        for (v, p) in cur.joints.iter_mut().zip(&prev.joints) {
+            if let (JointValue::Rot(q), JointValue::Rot(pq)) = (v, p) {
+                *q = continuous(*q, *pq);
+            }
+        }
+    }
+}
+
+/// `left` and `right` swapped in a class name (`turn_left` -> `turn_right`).
+pub fn mirror_class(class: &str) -> String {
+    class
+        .replace("left", "\u{0}")
+        .replace("right", "left")
+        .replace('\u{0}', "right")
+}
+
+// ---------------------------------------------------------------------------------------------
+// The JSON motion file.
+
+/// The `format` string of motion files.
+pub const MOTION_FORMAT: &str = "physdiff-motion";
+/// The version written and read.
+pub const MOTION_VERSION: u32 = 1;
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JointDecl {
+    name: String,
+    #[serde(rename = "type")]
+    kind: String,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum JsonValue {
+    Quat([f32; 4]),
+    Angle(f32),
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JsonFrame {
+    root_pos: [f32; 3],
+    root_rot: [f32; 4],
+    joints: Vec<JsonValue>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct JsonMotion {
+    format: String,
+    version: u32,
+    fps: f32,
+    #[serde(rename = "loop", default)]
+    looping: bool,
+    #[serde(default)]
+    units: Option<String>,
+    #[serde(default)]
+    quaternion_order: Option<String>,
+    #[serde(flatten)]
+    meta: MotionMeta,
+    joints: Vec<JointDecl>,
+    frames: Vec<JsonFrame>,
+}
+
+const UNITS: &str = "metres and radians; +Y up; the character faces +X, +Z is its right";
+
+fn quat_wxyz(q: [f32; 4]) -> Quat {
+    Quat::from_xyzw(q[1], q[2], q[3], q[0])
+}
+
+/// A unit quaternion from `w, x, y, z`, or an error if it is not finite or (nearly) zero.
+pub fn unit_quat_wxyz(q: [f32; 4]) -> std::result::Result<Quat, String> {
+    let q = quat_wxyz(q);
+    let n = q.length();
+    if !n.is_finite() {
+        return Err("quaternion with NaN or infinite values".into());
+    }
+    if n < 1e-6 {
+        return Err("zero quaternion".into());
+    }
+    Ok(q / n)
+}
+
+impl Motion {
+    /// The motion as the project's JSON motion file.
+    pub fn to_json(&self, h: &Humanoid) -> Result<String> {
+        self.validate(h)?;
+        let joints = h
+            .motion_joints()
+            .iter()
+            .map(|&i| JointDecl {
+                name: h.joints()[i].name.clone(),
+                kind: h.joints()[i].kind.name().into(),
+            })
+            .collect();
+        let frames = self
+            .frames
+            .iter()
+            .map(|f| JsonFrame {
+                root_pos: f.root_pos.to_array(),
+                root_rot: [f.root_rot.w, f.root_rot.x, f.root_rot.y, f.root_rot.z],
+                joints: f
+                    .joints
+                    .iter()
+                    .map(|v| match v {
+                        JointValue::Rot(q) => JsonValue::Quat([q.w, q.x, q.y, q.z]),
+                        JointValue::Angle(a) => JsonValue::Angle(*a),
+                    })
+                    .collect(),
+            })
+            .collect();
+        let file = JsonMotion {
+            format: MOTION_FORMAT.into(),
+            version: MOTION_VERSION,
+            fps: self.fps,
+            looping: self.looping,
+            units: Some(UNITS.into()),
+            quaternion_order: Some("wxyz".into()),
+            meta: self.meta.clone(),
+            joints,
+            frames,
+        };
+        serde_json::to_string(&file).map_err(|e| SimError::Invalid(format!("JSON: {e}")))
+    }
+
+    /// Parses a JSON motion file for humanoid `h`: joints may come in any order but each animated
+    /// joint of `h` must appear exactly once with its type; quaternions are normalised and made
+    /// sign-continuous.
+    pub fn from_json(text: &str, h: &Humanoid) -> std::result::Result<Motion, String> {
+        let file: JsonMotion =
+            serde_json::from_str(text).map_err(|e| format!("not a physdiff motion file: {e}"))?;
+        if file.format != MOTION_FORMAT {
+            return Err(format!(
+                "format is {:?}, expected {MOTION_FORMAT:?}",
+                file.format
+            ));
+        }
+        if file.version != MOTION_VERSION {
+            return Err(format!(
+                "version {} is not supported (expected {MOTION_VERSION})",
+                file.version
+            ));
+        }
+        if let Some(order) = &file.quaternion_order
+            && order != "wxyz"
+        {
+            return Err(format!(
+                "quaternion_order {order:?} is not supported (expected \"wxyz\")"
+            ));
+        }
+        let slots = h.motion_joints();
+        // For each declared joint, the slot it fills.
+        let mut slot_of = Vec::with_capacity(file.joints.len());
+        for d in &file.joints {
+            let Some(ji) = h.joint_index(&d.name) else {
+                let names: Vec<&str> = slots.iter().map(|&i| h.joints()[i].name.as_str()).collect();
+                return Err(format!(
+                    "unknown joint {:?} (the humanoid animates: {})",
+                    d.name,
+                    names.join(", ")
+                ));
+            };
+            let Some(k) = slots.iter().position(|&s| s == ji) else {
+                return Err(format!(
+                    "joint {:?} is not animated (it is {})",
+                    d.name,
+                    h.joints()[ji].kind.name()
+                ));
+            };
+            if d.kind != h.joints()[ji].kind.name() {
+                return Err(format!(
+                    "joint {:?} is declared {} but is {}",
+                    d.name,
+                    d.kind,
+                    h.joints()[ji].kind.name()
+                ));
+            }
+            if slot_of.contains(&k) {
+                return Err(format!("joint {:?} is listed twice", d.name));
+            }
+            slot_of.push(k);
+        }
+        if slot_of.len() != slots.len() {
+            let missing: Vec<&str> = (0..slots.len())
+                .filter(|k| !slot_of.contains(k))
+                .map(|k| h.joints()[slots[k]].name.as_str())
+                .collect();
+            return Err(format!("joints missing: {}", missing.join(", ")));
+        }
+        let mut frames = Vec::with_capacity(file.frames.len());
+        for (i, f) in file.frames.iter().enumerate() {
+            if f.joints.len() != slots.len() {
+                return Err(format!(
+                    "frame {i}: {} joint values for {} joints",
+                    f.joints.len(),
+                    slots.len()
+                ));
+            }
+            let root_pos = Vec3::from(f.root_pos);
+            if !root_pos.is_finite() {
+                return Err(format!("frame {i}: root_pos is not finite"));
+            }
+            let root_rot =
+                unit_quat_wxyz(f.root_rot).map_err(|e| format!("frame {i}: root_rot: {e}"))?;
+            let mut joints = vec![JointValue::Angle(0.0); slots.len()];
+            for (v, &k) in f.joints.iter().zip(&slot_of) {
+                let name = &h.joints()[slots[k]].name;
+                joints[k] = match (v, h.joints()[slots[k]].kind) {
+                    (JsonValue::Quat(q), JointKind::Spherical) => JointValue::Rot(
+                        unit_quat_wxyz(*q).map_err(|e| format!("frame {i}: joint {name}: {e}"))?,
+                    ),
+                    (JsonValue::Angle(a), JointKind::Revolute { .. }) if a.is_finite() => {
+                        JointValue::Angle(*a)
+                    }
+                    (JsonValue::Angle(_), JointKind::Revolute { .. }) => {
+                        return Err(format!("frame {i}: joint {name}: angle is not finite"));
+                    }
+                    _ => return Err(format!("frame {i}: joint {name}: wrong kind of value")),
+                };
+            }
+            frames.push(Pose {
+                root_pos,
+                root_rot,
+                joints,
+            });
+        }
+        let mut m = Motion {
+            fps: file.fps,
+            looping: file.looping,
+            frames,
+            meta: file.meta,
+        };
+        m.validate(h).map_err(|e| e.to_string())?;
+        m.make_sign_continuous();
+        Ok(m)
+    }
+
+    /// Writes the motion as JSON to `path` (atomically).
+    pub fn save_json(&self, h: &Humanoid, path: &Path) -> Result<()> {
+        write_atomic(path, self.to_json(h)?.as_bytes())
+    }
+}

@@ -1,0 +1,46 @@
+//! Shared helpers of the end-to-end tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use sim::Humanoid;
+use sim::dataset::Catalogue;
+
+/// The repository's root.
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The bundled humanoid.
+pub fn humanoid() -> Humanoid {
+    sim::asset::load_humanoid(&repo().join("assets/humanoid.glb"))
+        .expect("assets/humanoid.glb loads")
+}
+
+/// The bundled clip catalogue.
+pub fn catalogue() -> Catalogue {
+    Catalogue::load(&repo().join("assets/clips/clips.json")).expect("clip catalogue loads")
+}
+
+/// A DeepMimic source clip by file stem.
+pub fn deepmimic(name: &str) -> PathBuf {
+    repo()
+        .join("assets/clips/deepmimic")
+        .join(format!("{name}.txt"))
+}
+
+/// A fresh temporary directory for one test.
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("physdiff-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// The `physdiff` binary built for these tests.
+pub fn physdiff_bin() -> PathBuf {
+    // target/<profile>/deps/<test> -> target/<profile>/physdiff
+    let exe = std::env::current_exe().expect("test exe");
+    let dir = exe.parent().and_then(Path::parent).expect("target dir");
+    dir.join(format!("physdiff{}", std::env::consts::EXE_SUFFIX))
+}
