@@ -6,9 +6,13 @@ use std::path::{Path, PathBuf};
 use sim::Humanoid;
 use sim::dataset::Catalogue;
 
-/// The repository's root.
+/// The repository's root (these tests are compiled from the root package and from app/).
 pub fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    here.ancestors()
+        .find(|d| d.join("assets").is_dir())
+        .map(Path::to_path_buf)
+        .unwrap_or(here)
 }
 
 /// The bundled humanoid.
@@ -35,12 +39,4 @@ pub fn temp_dir(tag: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("temp dir");
     d
-}
-
-/// The `physdiff` binary built for these tests.
-pub fn physdiff_bin() -> PathBuf {
-    // target/<profile>/deps/<test> -> target/<profile>/physdiff
-    let exe = std::env::current_exe().expect("test exe");
-    let dir = exe.parent().and_then(Path::parent).expect("target dir");
-    dir.join(format!("physdiff{}", std::env::consts::EXE_SUFFIX))
 }

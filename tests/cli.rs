@@ -1,0 +1,219 @@
+//! The `physdiff` binary: help everywhere, and bad input gives one clear line and a non-zero exit.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn physdiff(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_physdiff"))
+        .args(args)
+        .env("PHYSDIFF_ASSETS", common::repo().join("assets"))
+        .output()
+        .expect("physdiff runs")
+}
+
+/// Runs `args`, expects failure with exactly one line on stderr containing `needle`.
+fn fails_with(args: &[&str], needle: &str) {
+    let out = physdiff(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded");
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("backtrace"),
+        "{args:?} panicked: {stderr}"
+    );
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "{args:?}: expected one line, got:\n{stderr}"
+    );
+    assert!(
+        stderr.contains(needle),
+        "{args:?}: {stderr:?} does not mention {needle:?}"
+    );
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("write");
+    p.display().to_string()
+}
+
+#[test]
+fn help_works_for_every_subcommand() {
+    for sub in [
+        None,
+        Some("clips"),
+        Some("info"),
+        Some("convert"),
+        Some("dataset"),
+        Some("make-humanoid"),
+        Some("import-clips"),
+    ] {
+        let args: Vec<&str> = sub.into_iter().chain(["--help"]).collect();
+        let out = physdiff(&args);
+        assert!(out.status.success(), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stdout).contains("Usage"),
+            "{args:?}"
+        );
+    }
+}
+
+#[test]
+fn clips_lists_all_twenty() {
+    let out = physdiff(&["clips", "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let clips = v.as_array().expect("array");
+    assert_eq!(clips.len(), 20);
+    let secs: f64 = clips
+        .iter()
+        .map(|c| c["seconds"].as_f64().unwrap_or(0.0))
+        .sum();
+    assert!((39.0..40.0).contains(&secs), "{secs} s of motion");
+}
+
+#[test]
+fn info_reads_both_formats() {
+    for f in ["assets/clips/deepmimic/roll.txt", "assets/clips/roll.json"] {
+        let out = physdiff(&[
+            "info",
+            &common::repo().join(f).display().to_string(),
+            "--json",
+        ]);
+        assert!(out.status.success(), "{f}");
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        assert_eq!(v["fps"].as_f64(), Some(30.0));
+        assert!(
+            (v["seconds"].as_f64().unwrap_or(0.0) - 2.0).abs() < 0.02,
+            "{f}: {v}"
+        );
+    }
+}
+
+#[test]
+fn bad_motion_files_give_one_line() {
+    let dir = common::temp_dir("cli-bad");
+    let walk = std::fs::read_to_string(common::deepmimic("walk")).expect("walk");
+    let truncated = write(&dir, "truncated.txt", &walk[..walk.len() / 2]);
+    let not_json = write(&dir, "not_json.txt", "this is not a motion\n");
+    // One number fewer in frame 3.
+    let mut v: serde_json::Value = serde_json::from_str(&walk).expect("json");
+    v["Frames"][3].as_array_mut().expect("row").pop();
+    let columns = write(&dir, "columns.txt", &v.to_string());
+    let nan = write(&dir, "nan.txt", &walk.replacen("0.8475320000", "NaN", 1));
+    let inf = write(&dir, "inf.txt", &walk.replacen("0.8475320000", "1e999", 1));
+    let zero_q = write(&dir, "zero_q.txt", &{
+        let mut v: serde_json::Value = serde_json::from_str(&walk).expect("json");
+        for k in 4..8 {
+            v["Frames"][2][k] = serde_json::json!(0.0);
+        }
+        v.to_string()
+    });
+    fails_with(&["info", "/nonexistent/walk.txt"], "/nonexistent/walk.txt");
+    fails_with(&["info", &truncated], "invalid JSON");
+    fails_with(&["info", &not_json], "invalid JSON");
+    fails_with(&["info", &columns], "frame 3 has 43 columns, expected 44");
+    fails_with(&["info", &nan], "nan.txt");
+    fails_with(&["info", &inf], "inf.txt");
+    fails_with(&["info", &zero_q], "zero quaternion");
+    fails_with(
+        &["info", &write(&dir, "motion.bvh", "HIERARCHY")],
+        "unknown motion file type",
+    );
+
+    // The project's JSON format.
+    let json =
+        std::fs::read_to_string(common::repo().join("assets/clips/walk.json")).expect("walk.json");
+    fails_with(
+        &[
+            "info",
+            &write(
+                &dir,
+                "unknown_joint.json",
+                &json.replacen("\"right_knee\"", "\"right_knees\"", 1),
+            ),
+        ],
+        "unknown joint \"right_knees\"",
+    );
+    fails_with(
+        &[
+            "info",
+            &write(
+                &dir,
+                "big.json",
+                &json.replacen("\"fps\":30.0", "\"fps\":1e999", 1),
+            ),
+        ],
+        "big.json",
+    );
+    fails_with(
+        &[
+            "info",
+            &write(
+                &dir,
+                "version.json",
+                &json.replacen("\"version\":1", "\"version\":7", 1),
+            ),
+        ],
+        "version 7",
+    );
+    fails_with(&["info", &write(&dir, "empty.json", "")], "empty.json");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_outputs_leave_no_partial_file() {
+    let dir = common::temp_dir("cli-out");
+    let walk = common::deepmimic("walk").display().to_string();
+    fails_with(
+        &[
+            "convert",
+            "--in",
+            &walk,
+            "--out",
+            "/nonexistent/dir/walk.json",
+        ],
+        "/nonexistent/dir/walk.json",
+    );
+    let bad_ext = dir.join("walk.xyz").display().to_string();
+    fails_with(
+        &["convert", "--in", &walk, "--out", &bad_ext],
+        "unknown output format",
+    );
+    let as_file = write(&dir, "a_file", "x");
+    fails_with(&["dataset", "--out", &as_file], "a_file");
+    fails_with(
+        &[
+            "make-humanoid",
+            "--urdf",
+            &write(&dir, "bad.urdf", "<robot><link"),
+            "--out",
+            &dir.join("h.glb").display().to_string(),
+        ],
+        "not valid XML",
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert_eq!(left.len(), 2, "only the two inputs remain: {left:?}");
+    // And a good conversion writes a file that reads back.
+    let out_path = dir.join("walk.json");
+    let out = physdiff(&[
+        "convert",
+        "--in",
+        &walk,
+        "--out",
+        &out_path.display().to_string(),
+        "--class",
+        "walk",
+    ]);
+    assert!(out.status.success());
+    let back = physdiff(&["info", &out_path.display().to_string(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&back.stdout).expect("JSON");
+    assert_eq!(v["class"], "walk");
+    assert_eq!(v["frames"], 39);
+    let _ = std::fs::remove_dir_all(&dir);
+}
