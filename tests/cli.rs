@@ -1,5 +1,7 @@
 //! The `physdiff` binary: help everywhere, and bad input gives one clear line and a non-zero exit.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use std::path::Path;

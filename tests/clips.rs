@@ -1,5 +1,7 @@
 //! The bundled clips through the importer, the codec, mirroring and the JSON format.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use glam::Vec3;

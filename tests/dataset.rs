@@ -1,5 +1,7 @@
 //! The training data set: what it holds, that it is deterministic, and that numpy reads it.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use sim::dataset::{DatasetOptions, build_dataset};

@@ -4,6 +4,8 @@
 //! with pybullet 3.2.7: every third keyframe of each DeepMimic clip, each link's frame origin and
 //! centre of mass in millimetres.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use serde_json::Value;

@@ -12,6 +12,7 @@
 //!   "half_height": m, "half_extents": [x,y,z]}}` (capsules run along the node's Y axis);
 //! - the scene's `extras.physdiff`: `{"format": "physdiff-humanoid", "version": 1, "up": "+y",
 //!   "forward": "+x", "right": "+z", "units": "m kg rad"}`.
+//!
 //! Inertia is not stored: [`crate::humanoid::Body::inertia_about_com`] computes it from the shapes.
 //! Nodes without `physdiff` extras are ignored on load, so a file edited in Blender still loads.
 

@@ -279,7 +279,11 @@ impl Humanoid {
                 return bad(format!("joint {}: mass must be positive", j.name));
             }
             if let JointKind::Revolute { axis, lower, upper } = j.kind
-                && (!axis.is_finite() || (axis.length() - 1.0).abs() > 1e-3 || !(lower <= upper))
+                && (!axis.is_finite()
+                    || (axis.length() - 1.0).abs() > 1e-3
+                    || lower.is_nan()
+                    || upper.is_nan()
+                    || lower > upper)
             {
                 return bad(format!("joint {}: bad revolute axis or limits", j.name));
             }

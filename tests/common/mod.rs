@@ -1,5 +1,6 @@
 //! Shared helpers of the end-to-end tests.
 #![allow(dead_code)]
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
 
