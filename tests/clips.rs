@@ -27,6 +27,7 @@ fn codec_round_trip_is_within_a_millimetre_on_every_clip() {
     let h = common::humanoid();
     let cat = common::catalogue();
     assert_eq!(cat.clips.len(), 20);
+    let mut worst = 0.0f32;
     for clip in &cat.clips {
         let m = cat.load_motion(clip, &h).expect("clip loads");
         let (features, start) = encode(&h, &m).expect("encodes");
@@ -38,7 +39,9 @@ fn codec_round_trip_is_within_a_millimetre_on_every_clip() {
             "{}: codec round trip error {err:.4} mm",
             clip.name
         );
+        worst = worst.max(err);
     }
+    println!("codec round trip: worst joint position error {worst:.5} mm over all 20 clips");
 }
 
 #[test]

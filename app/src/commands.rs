@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
 use physdiff::assets::Assets;
 use sim::dataset::{DatasetOptions, build_dataset};
@@ -192,13 +192,46 @@ fn info(a: InfoArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&s)?);
         return Ok(());
     }
-    println!("file          {}", a.file.display());
-    let obj = s.as_object().context("summary")?;
-    for (k, v) in obj {
-        if !v.is_null() {
-            println!("{k:<22} {v}");
-        }
+    let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let text = |v: &serde_json::Value| v.as_str().unwrap_or("-").to_string();
+    println!("file        {}", a.file.display());
+    println!(
+        "name        {}   class {}",
+        text(&s["name"]),
+        text(&s["class"])
+    );
+    if let Some(d) = s.get("deepmimic") {
+        println!(
+            "source      DeepMimic clip: {} keyframes over {:.3} s (frame dt {:.4}-{:.4} s), {} quaternions renormalised; resampled to {} fps",
+            d["keyframes"],
+            num(&d["seconds"]),
+            num(&d["frame_dt_s"][0]),
+            num(&d["frame_dt_s"][1]),
+            d["quaternions_renormalised"],
+            d["resampled_to_fps"]
+        );
     }
+    println!(
+        "frames      {} at {} fps = {:.3} s, loop: {}",
+        s["frames"],
+        s["fps"],
+        num(&s["seconds"]),
+        if s["loop"] == true { "wrap" } else { "none" }
+    );
+    println!("joints      {} animated", s["joints"]);
+    println!(
+        "root        height {:.3}-{:.3} m, path {:.2} m, displacement {:.2} m, heading change {:.1} deg",
+        num(&s["root_height_m"][0]),
+        num(&s["root_height_m"][1]),
+        num(&s["root_path_m"]),
+        num(&s["root_displacement_m"]),
+        num(&s["heading_change_deg"])
+    );
+    println!(
+        "lowest pt   min {:.1} mm, mean {:.1} mm (of all collision shapes; below 0 is under the ground)",
+        num(&s["lowest_point_mm"]["min"]),
+        num(&s["lowest_point_mm"]["mean"])
+    );
     Ok(())
 }
 

@@ -37,13 +37,15 @@ impl TriMesh {
     fn capsule(radius: f32, half_height: f32) -> Self {
         use std::f32::consts::{FRAC_PI_2, TAU};
         let mut m = TriMesh::default();
-        // Latitudes from the top pole to the bottom pole; the equator appears twice (once per cap)
-        // so that the cylinder in between is a band of its own.
+        // Latitudes from the top pole to the bottom pole; for a capsule the equator appears twice
+        // (once per cap) so that the cylinder in between is a band of its own.
         let mut lats: Vec<(f32, f32)> = Vec::new(); // (latitude, y shift)
         for r in 0..=RINGS {
             lats.push((FRAC_PI_2 * (1.0 - r as f32 / RINGS as f32), half_height));
         }
-        for r in 0..=RINGS {
+        // A sphere needs the equator once.
+        let first = if half_height > 0.0 { 0 } else { 1 };
+        for r in first..=RINGS {
             lats.push((-FRAC_PI_2 * (r as f32 / RINGS as f32), -half_height));
         }
         for &(lat, shift) in &lats {
