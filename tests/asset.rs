@@ -27,6 +27,7 @@ fn asset_is_what_the_urdf_importer_makes() {
 }
 
 #[test]
+#[allow(clippy::approx_constant)] // the URDF says -3.14, not -pi
 fn humanoid_has_deepmimics_joints_masses_and_size() {
     let h = common::humanoid();
     assert_eq!(h.joints().len(), 15);
