@@ -25,6 +25,73 @@ pub enum Command {
     MakeHumanoid(MakeHumanoidArgs),
     /// Re-convert every clip of the catalogue (assets/clips/clips.json) from its DeepMimic source.
     ImportClips,
+    /// Project a motion onto physics: a simulated humanoid imitates it; writes what it really did.
+    Project(ProjectArgs),
+    /// Print PhysDiff's physics metrics of a motion (penetrate, float, skate, phys-err, in mm).
+    Metrics(MetricsArgs),
+    /// Project every bundled clip and print a table: metrics before and after, tracking, resets.
+    ProjectClips(ProjectClipsArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ProjectClipsArgs {
+    /// Cyclic clips are looped to this length (s); 0 projects one pass.
+    #[arg(long, default_value_t = 4.0)]
+    loop_seconds: f32,
+    /// Residual force budget (fraction of the body weight).
+    #[arg(long, default_value_t = 1.0)]
+    residual_budget: f32,
+    /// Physics steps per frame.
+    #[arg(long, default_value_t = 6)]
+    substeps: usize,
+    /// Solver iterations per physics step.
+    #[arg(long, default_value_t = 1)]
+    solver_iterations: usize,
+    /// Scale of the joint PD gains.
+    #[arg(long, default_value_t = 1.0)]
+    gain_scale: f32,
+    /// Torque budget lever arm (m): torque budget = budget m g arm.
+    #[arg(long, default_value_t = 2.0)]
+    torque_arm: f32,
+    /// Friction coefficient of the ground and the bodies.
+    #[arg(long, default_value_t = 0.9)]
+    friction: f32,
+    /// Only clips whose name contains this.
+    #[arg(long)]
+    only: Option<String>,
+    /// Print JSON rows instead of a markdown table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ProjectArgs {
+    /// Input motion (.json or DeepMimic .txt).
+    #[arg(long = "in")]
+    input: PathBuf,
+    /// Output motion (.json).
+    #[arg(long)]
+    out: PathBuf,
+    /// Residual force budget on the root, as a fraction of the body weight (vertical push is
+    /// always kept below 0.9 of the weight).
+    #[arg(long, default_value_t = 1.0)]
+    residual_budget: f32,
+    /// Physics steps per frame.
+    #[arg(long, default_value_t = 6)]
+    substeps: usize,
+    /// Print the report and metrics as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct MetricsArgs {
+    /// The motion (.json or DeepMimic .txt).
+    #[arg(long = "in")]
+    input: PathBuf,
+    /// Print JSON (keys penetrate_mm, float_mm, skate_mm, phys_err_mm).
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -93,6 +160,9 @@ pub fn run(cmd: Command) -> Result<()> {
         Command::Dataset(a) => dataset(a),
         Command::MakeHumanoid(a) => make_humanoid(a),
         Command::ImportClips => import_clips(),
+        Command::Project(a) => project(a),
+        Command::Metrics(a) => metrics(a),
+        Command::ProjectClips(a) => project_clips(a),
     }
 }
 
@@ -356,5 +426,187 @@ fn make_humanoid(a: MakeHumanoidArgs) -> Result<()> {
         h.joints().len(),
         h.total_mass()
     );
+    Ok(())
+}
+
+fn metrics_line(m: &sim::metrics::PhysicsMetrics) -> String {
+    format!(
+        "penetrate {:7.2}  float {:7.2}  skate {:6.2}  phys-err {:7.2} mm",
+        m.penetrate_mm, m.float_mm, m.skate_mm, m.phys_err_mm
+    )
+}
+
+fn metrics(a: MetricsArgs) -> Result<()> {
+    let assets = Assets::load()?;
+    let m = read_motion(&a.input, &assets.humanoid)?.motion;
+    let metrics = sim::metrics::physics_metrics(&assets.humanoid, &m);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&metrics)?);
+    } else {
+        println!("{}", metrics_line(&metrics));
+    }
+    Ok(())
+}
+
+fn project(a: ProjectArgs) -> Result<()> {
+    check_json_out(&a.out)?;
+    let assets = Assets::load()?;
+    let h = &assets.humanoid;
+    let m = read_motion(&a.input, h)?.motion;
+    let cfg = sim::projection::ProjectionConfig {
+        residual_budget: a.residual_budget,
+        sim: sim::physics::SimSettings {
+            substeps: a.substeps,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let start = std::time::Instant::now();
+    let (projected, report) =
+        sim::projection::project(h, &m, &mut sim::projection::TrackingPolicy, &cfg)?;
+    let secs = start.elapsed().as_secs_f64();
+    projected.save_json(h, &a.out)?;
+    let before = sim::metrics::physics_metrics(h, &m);
+    let after = sim::metrics::physics_metrics(h, &projected);
+    if a.json {
+        let v = serde_json::json!({
+            "before": before, "after": after,
+            "mean_tracking_error_mm": report.mean_tracking_error_mm,
+            "resets": report.resets, "reset_frames": report.reset_frames,
+            "residual_force_mean_mg": report.residual_force_mean,
+            "residual_force_max_mg": report.residual_force_max,
+            "residual_up_max_mg": report.residual_up_max,
+            "residual_torque_mean_nm": report.residual_torque_mean,
+            "physics_steps": report.physics_steps, "seconds": secs,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    let contact_frames = report.contacts.iter().filter(|c| **c > 0).count();
+    println!(
+        "projected {} frames ({:.2} s of motion) in {:.3} s: {:.0}x real time, {} physics steps",
+        m.frames.len(),
+        m.duration(),
+        secs,
+        m.duration() as f64 / secs.max(1e-9),
+        report.physics_steps
+    );
+    println!(
+        "tracking error   mean {:.1} mm, max {:.1} mm",
+        report.mean_tracking_error_mm,
+        report
+            .tracking_error_mm
+            .iter()
+            .copied()
+            .fold(0.0f32, f32::max)
+    );
+    println!(
+        "resets           {} {:?}",
+        report.resets, report.reset_frames
+    );
+    println!(
+        "residual force   mean {:.3} mg, max {:.3} mg, max upward {:.3} mg (budget {} mg)",
+        report.residual_force_mean,
+        report.residual_force_max,
+        report.residual_up_max,
+        a.residual_budget
+    );
+    println!(
+        "residual torque  mean {:.1} N m",
+        report.residual_torque_mean
+    );
+    println!(
+        "ground contact   in {} of {} frames",
+        contact_frames,
+        report.contacts.len()
+    );
+    println!("before           {}", metrics_line(&before));
+    println!("after            {}", metrics_line(&after));
+    println!("wrote {}", a.out.display());
+    Ok(())
+}
+
+fn project_clips(a: ProjectClipsArgs) -> Result<()> {
+    let assets = Assets::load()?;
+    let h = &assets.humanoid;
+    let cat = assets.catalogue()?;
+    let cfg = sim::projection::ProjectionConfig {
+        residual_budget: a.residual_budget,
+        torque_arm: a.torque_arm,
+        sim: sim::physics::SimSettings {
+            substeps: a.substeps,
+            solver_iterations: a.solver_iterations,
+            gain_scale: a.gain_scale,
+            friction: a.friction,
+        },
+        ..Default::default()
+    };
+    let policy = sim::projection::TrackingPolicy;
+    if !a.json {
+        println!(
+            "| clip | s | penetrate | float | skate | phys-err | -> penetrate | float | skate | phys-err | tracking mm | resets | residual mg | x real time |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    }
+    let (mut err_sum, mut count, mut total_resets) = (0.0, 0, 0);
+    for c in cat
+        .clips
+        .iter()
+        .filter(|c| a.only.as_ref().is_none_or(|o| c.name.contains(o.as_str())))
+    {
+        let src = sim::deepmimic::read_deepmimic(&cat.source_path(c), h)?;
+        let meta = MotionMeta {
+            name: Some(c.name.clone()),
+            class: Some(c.class.clone()),
+            source: None,
+        };
+        let m = if src.looping && a.loop_seconds > 0.0 {
+            src.looped(cat.fps, a.loop_seconds, c.carry_yaw, 0.3, meta)
+        } else {
+            src.to_motion(cat.fps, meta)
+        };
+        let start = std::time::Instant::now();
+        let (p, r) = sim::projection::project(h, &m, &mut { policy }, &cfg)?;
+        let secs = start.elapsed().as_secs_f64();
+        let (b, f) = (
+            sim::metrics::physics_metrics(h, &m),
+            sim::metrics::physics_metrics(h, &p),
+        );
+        err_sum += r.mean_tracking_error_mm;
+        count += 1;
+        total_resets += r.resets;
+        if a.json {
+            println!(
+                "{}",
+                serde_json::json!({"clip": c.name, "seconds": m.duration(), "before": b, "after": f, "tracking_mm": r.mean_tracking_error_mm, "resets": r.resets, "residual_mean_mg": r.residual_force_mean, "realtime": m.duration() as f64 / secs})
+            );
+        } else {
+            println!(
+                "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {} | {:.2} | {:.0} |",
+                c.name,
+                m.duration(),
+                b.penetrate_mm,
+                b.float_mm,
+                b.skate_mm,
+                b.phys_err_mm,
+                f.penetrate_mm,
+                f.float_mm,
+                f.skate_mm,
+                f.phys_err_mm,
+                r.mean_tracking_error_mm,
+                r.resets,
+                r.residual_force_mean,
+                m.duration() as f64 / secs
+            );
+        }
+    }
+    if !a.json {
+        println!(
+            "\nmean tracking error {:.1} mm over {} clips, {} resets",
+            err_sum / count.max(1) as f32,
+            count,
+            total_resets
+        );
+    }
     Ok(())
 }

@@ -14,7 +14,10 @@ pub mod fk;
 pub mod glb;
 pub mod humanoid;
 pub mod mesh;
+pub mod metrics;
 pub mod motion;
+pub mod physics;
+pub mod projection;
 pub mod urdf;
 
 pub use error::{Result, SimError};

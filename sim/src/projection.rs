@@ -1,0 +1,352 @@
+//! The physics-based motion projection `P(x)` of PhysDiff (Sec. 3.2): a simulated humanoid tries to
+//! imitate a motion, and what it actually does is the projected motion.
+//!
+//! An imitation [`Policy`] maps the state (simulated pose and root velocity, the next reference pose
+//! and its velocity) to an [`Action`]: PD targets for every joint and a target for the root, which
+//! a residual actuator on the root turns into a wrench (as in the paper and RFC-implicit), in
+//! [`SimCharacter::drive_root`]. The projection owns the budget `b` (a fraction of the body weight
+//! `m g`), whatever a policy asks for: horizontal residual force at most `b m g`, residual torque at
+//! most `b m g * torque_arm` (2 m by default), and the vertical force clipped hard to
+//! `[-b m g, min(b, 0.9) m g]` (the default budget is 1.0), so that the vertical push never reaches the body's weight and a
+//! floating reference is pulled down by gravity, not held up.
+//!
+//! The projection starts from the reference's first frame, lowered or lifted so that its lowest
+//! point touches the ground, with finite-difference velocities; it steps the simulation
+//! `substeps` times per frame and records the simulated pose every frame, read back from rapier.
+//! When the character falls (root more than 0.5 m away horizontally, root orientation more than
+//! 1.2 rad off, or the head 0.35 m below the reference's) or the simulation blows up, it is reset to
+//! the reference pose of that frame on the ground, and the reset is counted.
+
+use glam::Vec3;
+use serde::Serialize;
+
+use crate::error::{Result, SimError};
+use crate::fk::{forward_kinematics, lowest_point_of_pose};
+use crate::humanoid::Humanoid;
+use crate::motion::{JointValue, Motion, MotionMeta, Pose};
+use crate::physics::{
+    PoseVelocity, RootGains, RootLimits, RootTarget, SimCharacter, SimSettings,
+    finite_difference_velocity, rotation_error,
+};
+
+/// Gravity (m/s^2).
+pub const GRAVITY: f32 = 9.81;
+/// The vertical residual force never exceeds this fraction of the body's weight.
+pub const MAX_VERTICAL_FRACTION: f32 = 0.9;
+
+/// What a policy sees at each physics step.
+#[derive(Debug, Clone, Copy)]
+pub struct Observation<'a> {
+    /// The reference frame being tracked (the next one).
+    pub frame: usize,
+    /// Physics step within the frame.
+    pub substep: usize,
+    /// The simulated pose now.
+    pub pose: &'a Pose,
+    /// The pelvis centre of mass (world) and its linear and angular velocity.
+    pub root_com: Vec3,
+    /// Linear velocity of the pelvis centre of mass (m/s).
+    pub root_linear: Vec3,
+    /// Angular velocity of the pelvis (rad/s).
+    pub root_angular: Vec3,
+    /// The reference pose to reach.
+    pub reference: &'a Pose,
+    /// Its velocity.
+    pub reference_velocity: &'a PoseVelocity,
+    /// The reference pelvis centre of mass (world).
+    pub reference_com: Vec3,
+    /// Total mass (kg).
+    pub mass: f32,
+}
+
+/// What a policy asks for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Action {
+    /// PD target per animated joint.
+    pub targets: Vec<JointValue>,
+    /// Feed-forward rate per animated joint (as in [`PoseVelocity::joints`]).
+    pub target_rates: Vec<Vec3>,
+    /// Where the residual actuator should pull the root.
+    pub root: RootTarget,
+}
+
+/// An imitation policy: a tracking controller now, a learned MLP later.
+pub trait Policy {
+    /// The action for this physics step.
+    fn act(&mut self, obs: &Observation) -> Action;
+}
+
+/// The tracking controller: PD targets are the reference's next pose with its velocities as
+/// feed-forward, and the root target is the reference's pelvis (centre of mass, rotation and their
+/// velocities), so that the residual wrench comes from the root's position and orientation error.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TrackingPolicy;
+
+impl Policy for TrackingPolicy {
+    fn act(&mut self, obs: &Observation) -> Action {
+        let v = obs.reference_velocity;
+        let lin_vel = v.root_linear
+            + v.root_angular
+                .cross(obs.reference_com - obs.reference.root_pos);
+        Action {
+            targets: obs.reference.joints.clone(),
+            target_rates: v.joints.clone(),
+            root: RootTarget {
+                com: obs.reference_com,
+                rot: obs.reference.root_rot,
+                lin_vel,
+                ang_vel: v.root_angular,
+            },
+        }
+    }
+}
+
+/// The root actuator's gains for a body of `mass` kg: horizontal `k_p = m w^2`, `k_d = 2 m w` at
+/// `w = 20 rad/s` (implicit, so stiff is stable); vertical `k_p = m w_y^2`, `k_d = m w_y` at
+/// `w_y = 30 rad/s` (explicit, half-critically damped); rotation 6000 N m/rad and 600 N m s/rad.
+/// Chosen by measurement on the walk family (`physdiff project-clips`): vertical `w_y` 20 -> 30
+/// took the mean tracking error from 27 to 23 mm, rotation 3000 -> 6000 from 23 to 19 mm.
+pub fn root_gains(mass: f32) -> RootGains {
+    let (w, wy) = (20.0, 30.0);
+    RootGains {
+        kp_linear: mass * w * w,
+        kd_linear: 2.0 * mass * w,
+        kp_vertical: mass * wy * wy,
+        kd_vertical: mass * wy,
+        kp_angular: 6000.0,
+        kd_angular: 600.0,
+    }
+}
+
+/// Settings of a projection.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProjectionConfig {
+    /// The residual budget as a fraction of the body's weight `m g` (see the module docs).
+    pub residual_budget: f32,
+    /// Lever arm (m) that turns the force budget into the torque budget.
+    pub torque_arm: f32,
+    /// The simulated character.
+    pub sim: SimSettings,
+    /// Reset when the root is this far from the reference horizontally (m).
+    pub reset_distance: f32,
+    /// Reset when the root orientation is this far off (rad).
+    pub reset_angle: f32,
+    /// Reset when the head is this much lower than the reference's (m).
+    pub reset_head_drop: f32,
+}
+
+impl Default for ProjectionConfig {
+    fn default() -> Self {
+        Self {
+            residual_budget: 1.0,
+            torque_arm: 2.0,
+            sim: SimSettings::default(),
+            reset_distance: 0.5,
+            reset_angle: 1.2,
+            reset_head_drop: 0.35,
+        }
+    }
+}
+
+/// What a projection did.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct ProjectionReport {
+    /// Per frame: mean distance between simulated and reference joint positions (mm).
+    pub tracking_error_mm: Vec<f32>,
+    /// Mean of `tracking_error_mm`.
+    pub mean_tracking_error_mm: f32,
+    /// Mean residual force applied, as a fraction of `m g` (measured after each physics step).
+    pub residual_force_mean: f32,
+    /// Largest residual force (fraction of `m g`).
+    pub residual_force_max: f32,
+    /// Largest upward residual force (fraction of `m g`); always below 0.9.
+    pub residual_up_max: f32,
+    /// Mean residual torque (N m).
+    pub residual_torque_mean: f32,
+    /// Per frame: number of the character's colliders touching the ground.
+    pub contacts: Vec<u16>,
+    /// Frames at which the character was reset.
+    pub reset_frames: Vec<usize>,
+    /// Number of resets.
+    pub resets: usize,
+    /// Physics steps taken.
+    pub physics_steps: usize,
+}
+
+/// The reference pose moved vertically so that its lowest point touches the ground.
+pub fn grounded(h: &Humanoid, pose: &Pose) -> Pose {
+    let mut p = pose.clone();
+    if let Some((low, _)) = lowest_point_of_pose(h, &forward_kinematics(h, pose)) {
+        p.root_pos.y -= low.y;
+    }
+    p
+}
+
+fn head_height(h: &Humanoid, pose: &Pose) -> f32 {
+    let wfb = forward_kinematics(h, pose);
+    let head = h.joint_index("neck").unwrap_or(wfb.len() - 1);
+    wfb[head].translation.y
+}
+
+/// Mean distance (m) between the joint positions of two poses.
+pub fn pose_distance(h: &Humanoid, a: &Pose, b: &Pose) -> f32 {
+    let pa = forward_kinematics(h, a);
+    let pb = forward_kinematics(h, b);
+    pa.iter()
+        .zip(&pb)
+        .map(|(x, y)| (x.translation - y.translation).length())
+        .sum::<f32>()
+        / pa.len().max(1) as f32
+}
+
+/// The residual actuator's limits for budget `b` (see the module docs).
+pub fn root_limits(mass: f32, budget: f32, torque_arm: f32) -> RootLimits {
+    let mg = mass * GRAVITY;
+    let b = budget.max(0.0);
+    RootLimits {
+        horizontal: b * mg,
+        up: b.min(MAX_VERTICAL_FRACTION) * mg,
+        down: b * mg,
+        torque: b * mg * torque_arm.max(0.0),
+    }
+}
+
+/// Projects `reference` onto what the simulated humanoid can do while `policy` imitates it.
+///
+/// Fails (one line) on a motion that does not fit the humanoid or holds NaN/Inf, or when the
+/// simulated pose stops being finite even after a reset.
+pub fn project(
+    h: &Humanoid,
+    reference: &Motion,
+    policy: &mut dyn Policy,
+    cfg: &ProjectionConfig,
+) -> Result<(Motion, ProjectionReport)> {
+    reference.validate(h)?;
+    if !(cfg.residual_budget.is_finite() && cfg.residual_budget >= 0.0) {
+        return Err(SimError::Invalid(format!(
+            "residual budget must be a non-negative number, got {}",
+            cfg.residual_budget
+        )));
+    }
+    let frames = &reference.frames;
+    let n = frames.len();
+    let fps = reference.fps;
+    let mut sim = SimCharacter::new(h, cfg.sim.clone())?;
+    let mass = sim.mass();
+    let root_com_local = h.joints()[0].body.com;
+    let gains = root_gains(mass);
+    let limits = root_limits(mass, cfg.residual_budget, cfg.torque_arm);
+    let velocities: Vec<PoseVelocity> = (0..n)
+        .map(|t| finite_difference_velocity(frames, t, fps))
+        .collect();
+    sim.set_state(&grounded(h, &frames[0]), &velocities[0])?;
+    let mut out = Vec::with_capacity(n);
+    let mut report = ProjectionReport::default();
+    let first = sim.pose();
+    report
+        .tracking_error_mm
+        .push(pose_distance(h, &first, &frames[0]) * 1000.0);
+    report.contacts.push(0);
+    out.push(first);
+    let dt = 1.0 / (fps * cfg.sim.substeps as f32);
+    let (mut force_sum, mut torque_sum, mut wrench_count) = (0.0f64, 0.0f64, 0usize);
+    for t in 1..n {
+        let target = &frames[t];
+        let reference_com = target.root_pos + target.root_rot * root_com_local;
+        for s in 0..cfg.sim.substeps {
+            let pose = sim.pose();
+            let (root_linear, root_angular) = sim.root_velocity();
+            let obs = Observation {
+                frame: t,
+                substep: s,
+                pose: &pose,
+                root_com: sim.root_com(),
+                root_linear,
+                root_angular,
+                reference: target,
+                reference_velocity: &velocities[t],
+                reference_com,
+                mass,
+            };
+            let action = policy.act(&obs);
+            if action.targets.len() != pose.joints.len()
+                || action.target_rates.len() != pose.joints.len()
+            {
+                return Err(SimError::Invalid(
+                    "policy returned the wrong number of joint targets".into(),
+                ));
+            }
+            sim.drive_joints(&action.targets, &action.target_rates);
+            sim.drive_root(&action.root, &gains, &limits);
+            sim.step(dt);
+            let (force, torque) = sim.applied_root_residual();
+            let mg = mass * GRAVITY;
+            force_sum += (force.length() / mg) as f64;
+            torque_sum += torque.length() as f64;
+            wrench_count += 1;
+            report.residual_force_max = report.residual_force_max.max(force.length() / mg);
+            report.residual_up_max = report.residual_up_max.max(force.y / mg);
+            report.physics_steps += 1;
+        }
+        let mut pose = sim.pose();
+        let fallen = sim.blown_up()
+            || !pose.root_pos.is_finite()
+            || glam::Vec2::new(
+                pose.root_pos.x - target.root_pos.x,
+                pose.root_pos.z - target.root_pos.z,
+            )
+            .length()
+                > cfg.reset_distance
+            || rotation_error(target.root_rot, pose.root_rot).length() > cfg.reset_angle
+            || head_height(h, &pose) < head_height(h, target) - cfg.reset_head_drop;
+        if fallen {
+            sim = SimCharacter::new(h, cfg.sim.clone())?;
+            sim.set_state(&grounded(h, target), &velocities[t])?;
+            pose = sim.pose();
+            report.reset_frames.push(t);
+        }
+        let finite = pose.root_pos.is_finite()
+            && pose.root_rot.is_finite()
+            && pose.joints.iter().all(|j| match j {
+                JointValue::Rot(q) => q.is_finite(),
+                JointValue::Angle(a) => a.is_finite(),
+            });
+        if !finite {
+            return Err(SimError::Invalid(format!(
+                "projection: the simulation produced NaN at frame {t}"
+            )));
+        }
+        report
+            .tracking_error_mm
+            .push(pose_distance(h, &pose, target) * 1000.0);
+        report
+            .contacts
+            .push(sim.ground_contacts().min(u16::MAX as usize) as u16);
+        out.push(pose);
+    }
+    report.resets = report.reset_frames.len();
+    report.mean_tracking_error_mm = report.tracking_error_mm.iter().sum::<f32>() / n as f32;
+    if wrench_count > 0 {
+        report.residual_force_mean = (force_sum / wrench_count as f64) as f32;
+        report.residual_torque_mean = (torque_sum / wrench_count as f64) as f32;
+    }
+    let mut motion = Motion {
+        fps,
+        looping: false,
+        frames: out,
+        meta: MotionMeta {
+            name: reference
+                .meta
+                .name
+                .as_ref()
+                .map(|n| format!("{n}_projected")),
+            class: reference.meta.class.clone(),
+            source: Some(format!(
+                "physdiff projection (budget {} mg)",
+                cfg.residual_budget
+            )),
+        },
+    };
+    motion.make_sign_continuous();
+    Ok((motion, report))
+}
