@@ -174,8 +174,10 @@ pub struct SimCharacter {
     world: PhysicsWorld,
     humanoid: Humanoid,
     settings: SimSettings,
-    /// Rigid body of each joint.
+    /// Rigid body of each joint (a fixed joint shares its parent's).
     bodies: Vec<RigidBodyHandle>,
+    /// Per joint, its frame in its rigid body's frame (`rigidbody_from_joint`).
+    frames: Vec<Iso3>,
     /// Multibody link id of each joint.
     links: Vec<usize>,
     /// Per animated joint (slot), its joint index.
@@ -287,42 +289,45 @@ impl SimCharacter {
             &mut world.bodies,
         );
         let root_com = h.joints()[0].body.com;
-        let mut bodies = Vec::with_capacity(h.joints().len());
+        // Fixed joints (DeepMimic's wrists) are merged into their parent's rigid body: they add
+        // links without degrees of freedom, and the mass matrix costs per link.
+        let n = h.joints().len();
+        let mut owner = vec![0usize; n];
+        let mut frames = vec![Iso3::IDENTITY; n];
         for (i, j) in h.joints().iter().enumerate() {
-            // Body frame = joint frame, except the pelvis whose origin is its centre of mass.
-            let origin = if i == 0 { root_com } else { Vec3::ZERO };
-            let rb = RigidBodyBuilder::dynamic()
-                .additional_mass_properties(mass_properties(
-                    j.body.com - origin,
-                    j.body.mass,
-                    j.body.inertia_about_com(),
-                ))
-                .can_sleep(false)
-                .linear_damping(0.0)
-                .angular_damping(0.0);
-            let handle = world.bodies.insert(rb);
+            match (i, j.kind, j.parent) {
+                (0, _, _) => frames[0] = Iso3::new(Quat::IDENTITY, -root_com),
+                (_, JointKind::Fixed, Some(p)) => {
+                    owner[i] = owner[p];
+                    frames[i] = frames[p] * Iso3::new(Quat::IDENTITY, j.offset);
+                }
+                _ => owner[i] = i,
+            }
+        }
+        let mut handles: Vec<Option<RigidBodyHandle>> = vec![None; n];
+        for i in 0..n {
+            if owner[i] != i {
+                continue;
+            }
+            let mut mprops = MassProperties::default();
+            for (k, jk) in h.joints().iter().enumerate().filter(|(k, _)| owner[*k] == i) {
+                mprops += mass_properties(jk.body.com, jk.body.mass, jk.body.inertia_about_com()).transform_by(&pose_of(frames[k]));
+            }
+            let rb = RigidBodyBuilder::dynamic().additional_mass_properties(mprops).can_sleep(false).linear_damping(0.0).angular_damping(0.0);
+            handles[i] = Some(world.bodies.insert(rb));
+        }
+        let mut bodies = Vec::with_capacity(n);
+        for (i, j) in h.joints().iter().enumerate() {
+            let handle = handles[owner[i]].ok_or_else(|| SimError::Invalid("body ownership".into()))?;
             for s in &j.body.shapes {
                 let shape = match s.geometry {
                     Geometry::Sphere { radius } => ColliderBuilder::ball(radius),
-                    Geometry::Capsule {
-                        radius,
-                        half_height,
-                    } => ColliderBuilder::capsule_y(half_height, radius),
-                    Geometry::Cuboid { half_extents } => {
-                        ColliderBuilder::cuboid(half_extents.x, half_extents.y, half_extents.z)
-                    }
+                    Geometry::Capsule { radius, half_height } => ColliderBuilder::capsule_y(half_height, radius),
+                    Geometry::Cuboid { half_extents } => ColliderBuilder::cuboid(half_extents.x, half_extents.y, half_extents.z),
                 };
-                let local = Iso3::new(
-                    s.body_from_shape.rotation,
-                    s.body_from_shape.translation - origin,
-                );
+                let local = frames[i] * s.body_from_shape;
                 world.colliders.insert_with_parent(
-                    shape
-                        .position(pose_of(local))
-                        .density(0.0)
-                        .friction(settings.friction)
-                        .restitution(0.0)
-                        .collision_groups(body_group),
+                    shape.position(pose_of(local)).density(0.0).friction(settings.friction).restitution(0.0).collision_groups(body_group),
                     handle,
                     &mut world.bodies,
                 );
@@ -330,41 +335,21 @@ impl SimCharacter {
             bodies.push(handle);
         }
         for (i, j) in h.joints().iter().enumerate().skip(1) {
-            let p = j
-                .parent
-                .ok_or_else(|| SimError::Invalid(format!("joint {} has no parent", j.name)))?;
-            let anchor = if p == 0 {
-                j.offset - root_com
-            } else {
-                j.offset
-            };
+            if owner[i] != i {
+                continue;
+            }
+            let p = j.parent.ok_or_else(|| SimError::Invalid(format!("joint {} has no parent", j.name)))?;
+            let anchor = frames[p].transform_point(j.offset);
             let joint: GenericJoint = match j.kind {
-                JointKind::Spherical => SphericalJointBuilder::new()
-                    .local_anchor1(anchor)
-                    .local_anchor2(Vec3::ZERO)
-                    .contacts_enabled(false)
-                    .into(),
+                JointKind::Spherical => SphericalJointBuilder::new().local_anchor1(anchor).local_anchor2(Vec3::ZERO).contacts_enabled(false).into(),
                 JointKind::Revolute { axis, lower, upper } => {
-                    let mut b = RevoluteJointBuilder::new(axis)
-                        .local_anchor1(anchor)
-                        .local_anchor2(Vec3::ZERO)
-                        .contacts_enabled(false);
+                    let mut b = RevoluteJointBuilder::new(axis).local_anchor1(anchor).local_anchor2(Vec3::ZERO).contacts_enabled(false);
                     if lower.is_finite() && upper.is_finite() {
                         b = b.limits([lower, upper]);
                     }
                     b.into()
                 }
-                JointKind::Fixed => FixedJointBuilder::new()
-                    .local_anchor1(anchor)
-                    .local_anchor2(Vec3::ZERO)
-                    .contacts_enabled(false)
-                    .into(),
-                JointKind::Free => {
-                    return Err(SimError::Invalid(format!(
-                        "joint {} is a second free joint",
-                        j.name
-                    )));
-                }
+                JointKind::Fixed | JointKind::Free => return Err(SimError::Invalid(format!("joint {}: unexpected kind", j.name))),
             };
             world
                 .multibody_joints
@@ -395,6 +380,7 @@ impl SimCharacter {
             humanoid: h.clone(),
             settings,
             bodies,
+            frames,
             links,
             slots,
             gains,
@@ -563,15 +549,14 @@ impl SimCharacter {
     pub fn world_from_body(&self) -> Vec<Iso3> {
         self.bodies
             .iter()
-            .enumerate()
-            .map(|(i, b)| {
+            .zip(&self.frames)
+            .map(|(b, frame)| {
                 let p = self
                     .world
                     .bodies
                     .get(*b)
                     .map_or(rapier3d::math::Pose::IDENTITY, |rb| *rb.position());
-                let origin = if i == 0 { self.root_com } else { Vec3::ZERO };
-                Iso3::new(p.rotation, p.translation - p.rotation * origin)
+                Iso3::new(p.rotation, p.translation) * *frame
             })
             .collect()
     }
@@ -594,38 +579,31 @@ impl SimCharacter {
 
     /// Sets every animated joint's PD target (pose and feed-forward velocity) for the next step.
     pub fn drive_joints(&mut self, targets: &[JointValue], target_rates: &[Vec3]) {
-        let links = self.links.clone();
-        let slots = self.slots.clone();
-        let gains = self.gains.clone();
-        let Some(mb) = self.multibody_mut() else {
-            return;
-        };
-        for (k, &ji) in slots.iter().enumerate() {
-            let g = gains[k];
+        let Some(link) = self.world.multibody_joints.rigid_body_link(self.bodies[0]) else { return };
+        let index = link.multibody;
+        let Some(mb) = self.world.multibody_joints.get_multibody_mut(index) else { return };
+        for (k, &ji) in self.slots.iter().enumerate() {
+            let g = self.gains[k];
             let lead = g.kd / g.kp.max(1e-6);
-            let Some(l) = mb.link(links[ji]) else {
-                continue;
-            };
+            let Some(l) = mb.link_mut(self.links[ji]) else { continue };
             let at = l.assembly_id();
             let coords = l.joint.coords();
-            let current = l.joint.joint_rot();
-            let rests: Vec<(usize, f32)> = match targets[k] {
+            let n = match targets[k] {
                 JointValue::Rot(q) => {
-                    let e = rotation_error(q, current);
-                    (0..3)
-                        .map(|a| (3 + a, coords[3 + a] + e[a] + lead * target_rates[k][a]))
-                        .collect()
+                    let e = rotation_error(q, l.joint.joint_rot());
+                    for a in 0..3 {
+                        l.joint.set_spring(3 + a, g.kp, coords[3 + a] + e[a] + lead * target_rates[k][a]);
+                    }
+                    3
                 }
-                JointValue::Angle(x) => vec![(3, x + lead * target_rates[k].x)],
+                JointValue::Angle(x) => {
+                    l.joint.set_spring(3, g.kp, x + lead * target_rates[k].x);
+                    1
+                }
             };
-            let n = rests.len();
-            if let Some(lm) = mb.link_mut(links[ji]) {
-                for (axis, rest) in rests {
-                    lm.joint.set_spring(axis, g.kp, rest);
-                }
-            }
+            let damping = mb.damping_mut();
             for d in 0..n {
-                mb.damping_mut()[at + d] = g.kd;
+                damping[at + d] = g.kd;
             }
         }
     }
