@@ -56,6 +56,12 @@ pub struct ProjectClipsArgs {
     /// Friction coefficient of the ground and the bodies.
     #[arg(long, default_value_t = 0.9)]
     friction: f32,
+    /// Cap of the upward residual force (fraction of the body weight, at most 0.9).
+    #[arg(long, default_value_t = 0.7)]
+    up_fraction: f32,
+    /// Cap of the horizontal residual force (fraction of the body weight).
+    #[arg(long, default_value_t = 1.0)]
+    horizontal_fraction: f32,
     /// Only clips whose name contains this.
     #[arg(long)]
     only: Option<String>,
@@ -463,7 +469,7 @@ fn project(a: ProjectArgs) -> Result<()> {
     };
     let start = std::time::Instant::now();
     let (projected, report) =
-        sim::projection::project(h, &m, &mut sim::projection::TrackingPolicy, &cfg)?;
+        sim::projection::project(h, &m, &mut sim::projection::TrackingPolicy::new(), &cfg)?;
     let secs = start.elapsed().as_secs_f64();
     projected.save_json(h, &a.out)?;
     let before = sim::metrics::physics_metrics(h, &m);
@@ -533,6 +539,8 @@ fn project_clips(a: ProjectClipsArgs) -> Result<()> {
     let cfg = sim::projection::ProjectionConfig {
         residual_budget: a.residual_budget,
         torque_arm: a.torque_arm,
+        up_fraction: a.up_fraction,
+        horizontal_fraction: a.horizontal_fraction,
         sim: sim::physics::SimSettings {
             substeps: a.substeps,
             solver_iterations: a.solver_iterations,
@@ -541,7 +549,7 @@ fn project_clips(a: ProjectClipsArgs) -> Result<()> {
         },
         ..Default::default()
     };
-    let policy = sim::projection::TrackingPolicy;
+    let policy = sim::projection::TrackingPolicy::new();
     if !a.json {
         println!(
             "| clip | s | penetrate | float | skate | phys-err | -> penetrate | float | skate | phys-err | tracking mm | resets | residual mg | x real time |"

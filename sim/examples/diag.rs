@@ -9,7 +9,12 @@ fn main() {
         &h,
     )
     .unwrap();
-    let m = src.looped(30.0, 4.0, name.contains("turn"), 0.3, Default::default());
+    let mut m = src.looped(30.0, 4.0, name.contains("turn"), 0.3, Default::default());
+    if std::env::var_os("SLIDE").is_some() {
+        for (t, f) in m.frames.iter_mut().enumerate() {
+            f.root_pos.x += 0.5 * t as f32 / 30.0;
+        }
+    }
     let mut sim = sim::physics::SimCharacter::new(&h, Default::default()).unwrap();
     let gs: f32 = std::env::var("GS")
         .ok()
@@ -33,7 +38,7 @@ fn main() {
             b.translation
         );
     }
-    let (out, r) = project(&h, &m, &mut TrackingPolicy, &cfg).unwrap();
+    let (out, r) = project(&h, &m, &mut TrackingPolicy::new(), &cfg).unwrap();
     for t in (0..m.frames.len()).step_by(3).take(14) {
         let a = sim::fk::joint_positions(&h, &out.frames[t]);
         let b = sim::fk::joint_positions(&h, &m.frames[t]);
@@ -60,26 +65,24 @@ fn main() {
         );
     }
     println!("resets {:?}", r.reset_frames);
-    let foot = h.joint_index("right_ankle").unwrap();
-    let mut prev: Option<glam::Vec3> = None;
-    for t in 0..40 {
-        let s = sim::fk::body_lowest_points(&h, &sim::fk::forward_kinematics(&h, &out.frames[t]))
-            [foot]
-            .unwrap();
-        let q = sim::fk::body_lowest_points(&h, &sim::fk::forward_kinematics(&h, &m.frames[t]))
-            [foot]
-            .unwrap();
-        let dxz = prev.map_or(0.0, |p| ((s.x - p.x).powi(2) + (s.z - p.z).powi(2)).sqrt());
-        println!(
-            "t {t:2} sim foot y {:6.1} mm ref foot y {:6.1} mm  sim dxz {:5.1} mm  sim x {:6.3} ref x {:6.3} contacts {}",
-            s.y * 1000.0,
-            q.y * 1000.0,
-            dxz * 1000.0,
-            s.x,
-            q.x,
-            r.contacts[t]
-        );
-        prev = Some(s);
+    for fname in ["right_ankle", "left_ankle"] {
+        let foot = h.joint_index(fname).unwrap();
+        let mut line = String::new();
+        for t in 1..out.frames.len().min(60) {
+            let a = sim::fk::forward_kinematics(&h, &out.frames[t - 1]);
+            let b = sim::fk::forward_kinematics(&h, &out.frames[t]);
+            let pa = sim::fk::body_lowest_points(&h, &a)[foot].unwrap();
+            let pb = sim::fk::body_lowest_points(&h, &b)[foot].unwrap();
+            if pa.y < 0.005 && pb.y < 0.005 {
+                let m = a[foot].inverse().transform_point(pa);
+                let now = b[foot].transform_point(m);
+                line += &format!(
+                    "{t}:{:.0} ",
+                    ((now.x - pa.x).powi(2) + (now.z - pa.z).powi(2)).sqrt() * 1000.0
+                );
+            }
+        }
+        println!("{fname} slide mm/frame: {line}");
     }
     for t in [6usize, 12, 18, 24] {
         let errs: Vec<String> = out.frames[t]

@@ -274,6 +274,8 @@ impl SimCharacter {
         let mut world = PhysicsWorld::new();
         world.gravity = Vec3::new(0.0, -9.81, 0.0);
         world.integration_parameters.num_solver_iterations = settings.solver_iterations;
+        // rapier lets contacts sink by 5 mm by default; the metrics' tolerance band is 5 mm.
+        world.integration_parameters.normalized_allowed_linear_error = 0.0005;
         let body_group =
             InteractionGroups::new(Group::GROUP_1, Group::GROUP_2, InteractionTestMode::And);
         let ground_group =
@@ -310,24 +312,45 @@ impl SimCharacter {
                 continue;
             }
             let mut mprops = MassProperties::default();
-            for (k, jk) in h.joints().iter().enumerate().filter(|(k, _)| owner[*k] == i) {
-                mprops += mass_properties(jk.body.com, jk.body.mass, jk.body.inertia_about_com()).transform_by(&pose_of(frames[k]));
+            for (k, jk) in h
+                .joints()
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| owner[*k] == i)
+            {
+                mprops += mass_properties(jk.body.com, jk.body.mass, jk.body.inertia_about_com())
+                    .transform_by(&pose_of(frames[k]));
             }
-            let rb = RigidBodyBuilder::dynamic().additional_mass_properties(mprops).can_sleep(false).linear_damping(0.0).angular_damping(0.0);
+            let rb = RigidBodyBuilder::dynamic()
+                .additional_mass_properties(mprops)
+                .can_sleep(false)
+                .linear_damping(0.0)
+                .angular_damping(0.0);
             handles[i] = Some(world.bodies.insert(rb));
         }
         let mut bodies = Vec::with_capacity(n);
         for (i, j) in h.joints().iter().enumerate() {
-            let handle = handles[owner[i]].ok_or_else(|| SimError::Invalid("body ownership".into()))?;
+            let handle =
+                handles[owner[i]].ok_or_else(|| SimError::Invalid("body ownership".into()))?;
             for s in &j.body.shapes {
                 let shape = match s.geometry {
                     Geometry::Sphere { radius } => ColliderBuilder::ball(radius),
-                    Geometry::Capsule { radius, half_height } => ColliderBuilder::capsule_y(half_height, radius),
-                    Geometry::Cuboid { half_extents } => ColliderBuilder::cuboid(half_extents.x, half_extents.y, half_extents.z),
+                    Geometry::Capsule {
+                        radius,
+                        half_height,
+                    } => ColliderBuilder::capsule_y(half_height, radius),
+                    Geometry::Cuboid { half_extents } => {
+                        ColliderBuilder::cuboid(half_extents.x, half_extents.y, half_extents.z)
+                    }
                 };
                 let local = frames[i] * s.body_from_shape;
                 world.colliders.insert_with_parent(
-                    shape.position(pose_of(local)).density(0.0).friction(settings.friction).restitution(0.0).collision_groups(body_group),
+                    shape
+                        .position(pose_of(local))
+                        .density(0.0)
+                        .friction(settings.friction)
+                        .restitution(0.0)
+                        .collision_groups(body_group),
                     handle,
                     &mut world.bodies,
                 );
@@ -338,18 +361,32 @@ impl SimCharacter {
             if owner[i] != i {
                 continue;
             }
-            let p = j.parent.ok_or_else(|| SimError::Invalid(format!("joint {} has no parent", j.name)))?;
+            let p = j
+                .parent
+                .ok_or_else(|| SimError::Invalid(format!("joint {} has no parent", j.name)))?;
             let anchor = frames[p].transform_point(j.offset);
             let joint: GenericJoint = match j.kind {
-                JointKind::Spherical => SphericalJointBuilder::new().local_anchor1(anchor).local_anchor2(Vec3::ZERO).contacts_enabled(false).into(),
+                JointKind::Spherical => SphericalJointBuilder::new()
+                    .local_anchor1(anchor)
+                    .local_anchor2(Vec3::ZERO)
+                    .contacts_enabled(false)
+                    .into(),
                 JointKind::Revolute { axis, lower, upper } => {
-                    let mut b = RevoluteJointBuilder::new(axis).local_anchor1(anchor).local_anchor2(Vec3::ZERO).contacts_enabled(false);
+                    let mut b = RevoluteJointBuilder::new(axis)
+                        .local_anchor1(anchor)
+                        .local_anchor2(Vec3::ZERO)
+                        .contacts_enabled(false);
                     if lower.is_finite() && upper.is_finite() {
                         b = b.limits([lower, upper]);
                     }
                     b.into()
                 }
-                JointKind::Fixed | JointKind::Free => return Err(SimError::Invalid(format!("joint {}: unexpected kind", j.name))),
+                JointKind::Fixed | JointKind::Free => {
+                    return Err(SimError::Invalid(format!(
+                        "joint {}: unexpected kind",
+                        j.name
+                    )));
+                }
             };
             world
                 .multibody_joints
@@ -579,20 +616,30 @@ impl SimCharacter {
 
     /// Sets every animated joint's PD target (pose and feed-forward velocity) for the next step.
     pub fn drive_joints(&mut self, targets: &[JointValue], target_rates: &[Vec3]) {
-        let Some(link) = self.world.multibody_joints.rigid_body_link(self.bodies[0]) else { return };
+        let Some(link) = self.world.multibody_joints.rigid_body_link(self.bodies[0]) else {
+            return;
+        };
         let index = link.multibody;
-        let Some(mb) = self.world.multibody_joints.get_multibody_mut(index) else { return };
+        let Some(mb) = self.world.multibody_joints.get_multibody_mut(index) else {
+            return;
+        };
         for (k, &ji) in self.slots.iter().enumerate() {
             let g = self.gains[k];
             let lead = g.kd / g.kp.max(1e-6);
-            let Some(l) = mb.link_mut(self.links[ji]) else { continue };
+            let Some(l) = mb.link_mut(self.links[ji]) else {
+                continue;
+            };
             let at = l.assembly_id();
             let coords = l.joint.coords();
             let n = match targets[k] {
                 JointValue::Rot(q) => {
                     let e = rotation_error(q, l.joint.joint_rot());
                     for a in 0..3 {
-                        l.joint.set_spring(3 + a, g.kp, coords[3 + a] + e[a] + lead * target_rates[k][a]);
+                        l.joint.set_spring(
+                            3 + a,
+                            g.kp,
+                            coords[3 + a] + e[a] + lead * target_rates[k][a],
+                        );
                     }
                     3
                 }

@@ -7,13 +7,13 @@
 //! [`SimCharacter::drive_root`]. The projection owns the budget `b` (a fraction of the body weight
 //! `m g`), whatever a policy asks for: horizontal residual force at most `b m g`, residual torque at
 //! most `b m g * torque_arm` (2 m by default), and the vertical force clipped hard to
-//! `[-b m g, min(b, 0.9) m g]` (the default budget is 1.0), so that the vertical push never reaches the body's weight and a
+//! `[-b m g, min(b, up_fraction, 0.9) m g]` (defaults: budget 1.0, up_fraction 0.7), so that the vertical push never reaches the body's weight and a
 //! floating reference is pulled down by gravity, not held up.
 //!
 //! The projection starts from the reference's first frame, lowered or lifted so that its lowest
 //! point touches the ground, with finite-difference velocities; it steps the simulation
 //! `substeps` times per frame and records the simulated pose every frame, read back from rapier.
-//! When the character falls (root more than 0.5 m away horizontally, root orientation more than
+//! When the character falls (root more than 0.5 m away horizontally from the policy's root target, root orientation more than
 //! 1.2 rad off, or the head 0.35 m below the reference's) or the simulation blows up, it is reset to
 //! the reference pose of that frame on the ground, and the reset is counted.
 
@@ -31,7 +31,8 @@ use crate::physics::{
 
 /// Gravity (m/s^2).
 pub const GRAVITY: f32 = 9.81;
-/// The vertical residual force never exceeds this fraction of the body's weight.
+/// The upward residual force never exceeds this fraction of the body's weight, whatever the
+/// configuration says.
 pub const MAX_VERTICAL_FRACTION: f32 = 0.9;
 
 /// What a policy sees at each physics step.
@@ -55,6 +56,7 @@ pub struct Observation<'a> {
     pub reference_velocity: &'a PoseVelocity,
     /// The reference pelvis centre of mass (world).
     pub reference_com: Vec3,
+
     /// Total mass (kg).
     pub mass: f32,
 }
@@ -74,13 +76,28 @@ pub struct Action {
 pub trait Policy {
     /// The action for this physics step.
     fn act(&mut self, obs: &Observation) -> Action;
+    /// Forget any state: called at the start of a projection and after every reset.
+    fn reset(&mut self) {}
 }
 
 /// The tracking controller: PD targets are the reference's next pose with its velocities as
 /// feed-forward, and the root target is the reference's pelvis (centre of mass, rotation and their
 /// velocities), so that the residual wrench comes from the root's position and orientation error.
+///
+/// It copies what the reference does, artifacts included, within the budget: a reference whose
+/// planted feet slide drags the character along (see the README's measurements). Two corrections
+/// were tried and measured worse on clean clips, so they are not here: shifting the root target down
+/// by the reference's float (walk family tracking error 17 -> 57 mm) and anchoring the root target
+/// to the planted feet (17 -> 63-258 mm, depending on the variant).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct TrackingPolicy;
+
+impl TrackingPolicy {
+    /// The tracking controller (it has no state).
+    pub fn new() -> Self {
+        Self
+    }
+}
 
 impl Policy for TrackingPolicy {
     fn act(&mut self, obs: &Observation) -> Action {
@@ -125,6 +142,15 @@ pub struct ProjectionConfig {
     pub residual_budget: f32,
     /// Lever arm (m) that turns the force budget into the torque budget.
     pub torque_arm: f32,
+    /// Cap of the upward residual force, as a fraction of `m g` (itself capped at
+    /// [`MAX_VERTICAL_FRACTION`]). 0.7 by measurement: at 0.9 a reference raised by 10 cm still
+    /// floated 13 mm after projection, at 0.5 the walk's tracking error rose from 20 to 26 mm and its
+    /// skate from 3.9 to 8.1 mm.
+    pub up_fraction: f32,
+    /// Cap of the horizontal residual force, as a fraction of `m g` (1.0: the budget alone decides;
+    /// 0.5 raised the walk family's tracking error from 17 to 20 mm and did not stop a sliding
+    /// reference from dragging the feet).
+    pub horizontal_fraction: f32,
     /// The simulated character.
     pub sim: SimSettings,
     /// Reset when the root is this far from the reference horizontally (m).
@@ -140,6 +166,8 @@ impl Default for ProjectionConfig {
         Self {
             residual_budget: 1.0,
             torque_arm: 2.0,
+            up_fraction: 0.7,
+            horizontal_fraction: 1.0,
             sim: SimSettings::default(),
             reset_distance: 0.5,
             reset_angle: 1.2,
@@ -200,12 +228,18 @@ pub fn pose_distance(h: &Humanoid, a: &Pose, b: &Pose) -> f32 {
 }
 
 /// The residual actuator's limits for budget `b` (see the module docs).
-pub fn root_limits(mass: f32, budget: f32, torque_arm: f32) -> RootLimits {
+pub fn root_limits(
+    mass: f32,
+    budget: f32,
+    torque_arm: f32,
+    up_fraction: f32,
+    horizontal_fraction: f32,
+) -> RootLimits {
     let mg = mass * GRAVITY;
     let b = budget.max(0.0);
     RootLimits {
-        horizontal: b * mg,
-        up: b.min(MAX_VERTICAL_FRACTION) * mg,
+        horizontal: b.min(horizontal_fraction.max(0.0)) * mg,
+        up: b.min(up_fraction.max(0.0)).min(MAX_VERTICAL_FRACTION) * mg,
         down: b * mg,
         torque: b * mg * torque_arm.max(0.0),
     }
@@ -235,11 +269,18 @@ pub fn project(
     let mass = sim.mass();
     let root_com_local = h.joints()[0].body.com;
     let gains = root_gains(mass);
-    let limits = root_limits(mass, cfg.residual_budget, cfg.torque_arm);
+    let limits = root_limits(
+        mass,
+        cfg.residual_budget,
+        cfg.torque_arm,
+        cfg.up_fraction,
+        cfg.horizontal_fraction,
+    );
     let velocities: Vec<PoseVelocity> = (0..n)
         .map(|t| finite_difference_velocity(frames, t, fps))
         .collect();
     sim.set_state(&grounded(h, &frames[0]), &velocities[0])?;
+    policy.reset();
     let mut out = Vec::with_capacity(n);
     let mut report = ProjectionReport::default();
     let first = sim.pose();
@@ -253,6 +294,7 @@ pub fn project(
     for t in 1..n {
         let target = &frames[t];
         let reference_com = target.root_pos + target.root_rot * root_com_local;
+        let mut last_target = reference_com;
         for s in 0..cfg.sim.substeps {
             let pose = sim.pose();
             let (root_linear, root_angular) = sim.root_velocity();
@@ -278,6 +320,7 @@ pub fn project(
             }
             sim.drive_joints(&action.targets, &action.target_rates);
             sim.drive_root(&action.root, &gains, &limits);
+            last_target = action.root.com;
             sim.step(dt);
             let (force, torque) = sim.applied_root_residual();
             let mg = mass * GRAVITY;
@@ -292,8 +335,8 @@ pub fn project(
         let fallen = sim.blown_up()
             || !pose.root_pos.is_finite()
             || glam::Vec2::new(
-                pose.root_pos.x - target.root_pos.x,
-                pose.root_pos.z - target.root_pos.z,
+                sim.root_com().x - last_target.x,
+                sim.root_com().z - last_target.z,
             )
             .length()
                 > cfg.reset_distance
@@ -302,6 +345,7 @@ pub fn project(
         if fallen {
             sim = SimCharacter::new(h, cfg.sim.clone())?;
             sim.set_state(&grounded(h, target), &velocities[t])?;
+            policy.reset();
             pose = sim.pose();
             report.reset_frames.push(t);
         }

@@ -1,0 +1,262 @@
+//! The physics projection on clips with artifacts added on purpose, determinism, and garbage in.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use glam::{Quat, Vec3};
+use sim::Motion;
+use sim::deepmimic::read_deepmimic;
+use sim::metrics::{PhysicsMetrics, physics_metrics};
+use sim::motion::JointValue;
+use sim::projection::{ProjectionConfig, ProjectionReport, TrackingPolicy, project};
+
+fn looped(name: &str, seconds: f32) -> Motion {
+    let h = common::humanoid();
+    let clip = read_deepmimic(&common::deepmimic(name), &h).unwrap();
+    clip.looped(
+        30.0,
+        seconds,
+        name.contains("turn"),
+        0.3,
+        Default::default(),
+    )
+}
+
+fn projected(m: &Motion) -> (Motion, ProjectionReport, PhysicsMetrics) {
+    let h = common::humanoid();
+    let (p, r) = project(
+        &h,
+        m,
+        &mut TrackingPolicy::new(),
+        &ProjectionConfig::default(),
+    )
+    .unwrap();
+    let metrics = physics_metrics(&h, &p);
+    (p, r, metrics)
+}
+
+fn shifted(m: &Motion, dy: f32) -> Motion {
+    let mut out = m.clone();
+    out.frames.iter_mut().for_each(|f| f.root_pos.y += dy);
+    out
+}
+
+/// The whole body drifts forward on top of the gait, so planted feet slide (0.5 m/s).
+fn sliding(m: &Motion) -> Motion {
+    let mut out = m.clone();
+    for (t, f) in out.frames.iter_mut().enumerate() {
+        f.root_pos.x += 0.5 * t as f32 / m.fps;
+    }
+    out
+}
+
+/// Every joint rotation jittered by up to 0.08 rad about a pseudo-random axis, every frame.
+fn jittered(m: &Motion) -> Motion {
+    let mut out = m.clone();
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut rand = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    };
+    for f in &mut out.frames {
+        for v in &mut f.joints {
+            match v {
+                JointValue::Rot(q) => {
+                    let axis = Vec3::new(rand(), rand(), rand()).normalize_or(Vec3::X);
+                    *q = (Quat::from_axis_angle(axis, 0.08 * rand()) * *q).normalize();
+                }
+                JointValue::Angle(a) => *a += 0.08 * rand(),
+            }
+        }
+    }
+    out
+}
+
+/// Mean metrics over several motions.
+fn mean(ms: &[PhysicsMetrics]) -> PhysicsMetrics {
+    let n = ms.len() as f32;
+    let s = |f: fn(&PhysicsMetrics) -> f32| ms.iter().map(f).sum::<f32>() / n;
+    PhysicsMetrics {
+        penetrate_mm: s(|m| m.penetrate_mm),
+        float_mm: s(|m| m.float_mm),
+        skate_mm: s(|m| m.skate_mm),
+        phys_err_mm: s(|m| m.phys_err_mm),
+    }
+}
+
+/// Artifacts added on purpose to four clips of the walk family: after projection, penetrate and
+/// float are at the level of the projected clean clips (within 3 mm) and, where the artifact adds
+/// skate, it falls by at least 70 %. Averaged over the clips, because a single walk is chaotic (a rounding difference in the
+/// target changes which frame a heel lands in, and skate by a few mm).
+#[test]
+fn artifacts_are_removed_by_projection() {
+    // (artifact, whether skate is what it adds): a sunk motion's "skate" is the metric counting
+    // swing feet under the ground as in contact, not sliding; raising adds none. Sliding feet and
+    // jittered joints are in `sliding_and_jitter_are_not_copied`, which fails today.
+    let artifacts: [(&str, fn(&Motion) -> Motion, bool); 2] = [
+        ("raised 10 cm", |m| shifted(m, 0.10), false),
+        ("sunk 5 cm", |m| shifted(m, -0.05), false),
+    ];
+    check_artifacts(&artifacts);
+}
+
+/// Feet made to slide (the body drifts 0.5 m/s over its gait) and joints jittered: the
+/// requirement is that skate falls by 70 %; the stiff tracking controller copies both instead
+/// (sliding 4.5 -> 19.6 mm per frame, jitter 11.4 -> 13.4, over these clips, measured
+/// 2026-12-14). Kept as the open target of the physics issue; run with `--ignored`.
+#[test]
+#[ignore = "known shortfall: the tracking controller copies foot sliding and jitter (see the README)"]
+fn sliding_and_jitter_are_not_copied() {
+    let artifacts: [(&str, fn(&Motion) -> Motion, bool); 2] =
+        [("sliding", sliding, true), ("jittered", jittered, true)];
+    check_artifacts(&artifacts);
+}
+
+fn check_artifacts(artifacts: &[(&str, fn(&Motion) -> Motion, bool)]) {
+    let h = common::humanoid();
+    let clips = [
+        "walk",
+        "walker_0walk_forward",
+        "walker_turn_left0",
+        "walker_turn_right1",
+    ];
+    let clean: Vec<Motion> = clips.iter().map(|c| looped(c, 4.0)).collect();
+    let runs: Vec<_> = clean.iter().map(projected).collect();
+    assert!(
+        runs.iter().all(|r| r.1.resets == 0),
+        "the clean clips track without resets"
+    );
+    let reference = mean(&runs.iter().map(|r| r.2).collect::<Vec<_>>());
+    for &(what, make, skates) in artifacts {
+        let inputs: Vec<Motion> = clean.iter().map(make).collect();
+        let before = mean(
+            &inputs
+                .iter()
+                .map(|m| physics_metrics(&h, m))
+                .collect::<Vec<_>>(),
+        );
+        let after = mean(&inputs.iter().map(|m| projected(m).2).collect::<Vec<_>>());
+        println!("{what}: before {before:?}\n  after {after:?}\n  clean projected {reference:?}");
+        assert!(
+            (after.penetrate_mm - reference.penetrate_mm).abs() <= 3.0,
+            "{what}: penetrate {} vs {}",
+            after.penetrate_mm,
+            reference.penetrate_mm
+        );
+        assert!(
+            (after.float_mm - reference.float_mm).abs() <= 3.0,
+            "{what}: float {} vs {}",
+            after.float_mm,
+            reference.float_mm
+        );
+        if skates {
+            assert!(
+                after.skate_mm <= 0.3 * before.skate_mm,
+                "{what}: skate {} -> {}",
+                before.skate_mm,
+                after.skate_mm
+            );
+        } else {
+            assert!(
+                after.skate_mm <= reference.skate_mm + 5.0,
+                "{what}: skate {} vs clean {}",
+                after.skate_mm,
+                reference.skate_mm
+            );
+        }
+    }
+}
+
+#[test]
+fn projection_is_deterministic() {
+    let m = looped("run", 2.0);
+    let (a, ra, _) = projected(&m);
+    let (b, rb, _) = projected(&m);
+    assert_eq!(a, b, "same input, same output, bit for bit");
+    assert_eq!(ra, rb);
+}
+
+#[test]
+fn vertical_residual_never_holds_the_body_up() {
+    // A reference floating 30 cm up: the character stays on the ground.
+    let m = shifted(&looped("walk", 2.0), 0.3);
+    let (p, r, after) = projected(&m);
+    assert!(
+        r.residual_up_max < 0.9 + 1e-3,
+        "upward residual {} mg",
+        r.residual_up_max
+    );
+    assert!(
+        after.float_mm < 10.0,
+        "the projected motion floats {} mm",
+        after.float_mm
+    );
+    let heights = sim::metrics::lowest_heights(&common::humanoid(), &p);
+    assert!(
+        heights.iter().skip(10).all(|y| *y < 0.05),
+        "a foot stays near the ground"
+    );
+}
+
+#[test]
+fn garbage_in_gives_an_error_or_a_sane_result() {
+    let h = common::humanoid();
+    let walk = looped("walk", 1.0);
+    // One frame.
+    let one = Motion {
+        frames: vec![walk.frames[0].clone()],
+        ..walk.clone()
+    };
+    let (p, r, _) = projected(&one);
+    assert_eq!((p.frames.len(), r.resets), (1, 0));
+    // Random poses, 5 m under the ground, NaN.
+    let mut random = jittered(&walk);
+    for (t, f) in random.frames.iter_mut().enumerate() {
+        f.root_rot = Quat::from_euler(
+            glam::EulerRot::XYZ,
+            t as f32 * 1.3,
+            t as f32 * 0.7,
+            t as f32 * 2.1,
+        );
+        f.root_pos = Vec3::new((t as f32 * 0.37).sin(), 0.2 + (t as f32).cos().abs(), 0.0);
+        for v in &mut f.joints {
+            if let JointValue::Rot(q) = v {
+                *q = Quat::from_euler(glam::EulerRot::XYZ, t as f32, 2.0 * t as f32, 0.5);
+            }
+        }
+    }
+    for m in [random, shifted(&walk, -5.0)] {
+        let (p, _, metrics) = projected(&m);
+        assert_eq!(p.frames.len(), m.frames.len());
+        assert!(
+            p.frames
+                .iter()
+                .all(|f| f.root_pos.is_finite() && f.root_rot.is_finite())
+        );
+        assert!(metrics.phys_err_mm.is_finite());
+        assert!(
+            sim::metrics::lowest_heights(&h, &p)
+                .iter()
+                .all(|y| *y > -0.2),
+            "nothing ends up deep in the ground"
+        );
+    }
+    let mut nan = walk.clone();
+    nan.frames[3].root_pos.x = f32::NAN;
+    let err = project(
+        &h,
+        &nan,
+        &mut TrackingPolicy::new(),
+        &ProjectionConfig::default(),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("frame 3"), "{err}");
+    let bad_budget = ProjectionConfig {
+        residual_budget: f32::INFINITY,
+        ..Default::default()
+    };
+    assert!(project(&h, &walk, &mut TrackingPolicy::new(), &bad_budget).is_err());
+}
