@@ -219,3 +219,63 @@ fn bad_outputs_leave_no_partial_file() {
     assert_eq!(v["frames"], 39);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn metrics_and_project_work_and_refuse_bad_input() {
+    let walk = common::repo()
+        .join("assets/clips/walk.json")
+        .display()
+        .to_string();
+    let out = physdiff(&["metrics", "--in", &walk, "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    for key in ["penetrate_mm", "float_mm", "skate_mm", "phys_err_mm"] {
+        assert!(v[key].as_f64().is_some_and(f64::is_finite), "{key} in {v}");
+    }
+    let dir = common::temp_dir("cli-project");
+    let projected = dir.join("walk_projected.json").display().to_string();
+    let out = physdiff(&["project", "--in", &walk, "--out", &projected, "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert!(v["after"]["phys_err_mm"].as_f64().is_some() && v["resets"].as_u64().is_some());
+    assert!(
+        physdiff(&["info", &projected]).status.success(),
+        "the projected motion reads back"
+    );
+    fails_with(
+        &[
+            "project",
+            "--in",
+            &walk,
+            "--out",
+            &projected,
+            "--residual-budget=-1",
+        ],
+        "residual budget",
+    );
+    fails_with(
+        &[
+            "project",
+            "--in",
+            &walk,
+            "--out",
+            &projected,
+            "--substeps",
+            "0",
+        ],
+        "substeps",
+    );
+    fails_with(
+        &["project", "--in", "/nonexistent.json", "--out", &projected],
+        "/nonexistent.json",
+    );
+    fails_with(
+        &["metrics", "--in", &write(&dir, "bad.json", "{}")],
+        "bad.json",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

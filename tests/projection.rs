@@ -75,6 +75,9 @@ fn jittered(m: &Motion) -> Motion {
     out
 }
 
+/// An artifact: its name, how to add it, and whether it adds foot sliding.
+type Artifact = (&'static str, fn(&Motion) -> Motion, bool);
+
 /// Mean metrics over several motions.
 fn mean(ms: &[PhysicsMetrics]) -> PhysicsMetrics {
     let n = ms.len() as f32;
@@ -96,7 +99,7 @@ fn artifacts_are_removed_by_projection() {
     // (artifact, whether skate is what it adds): a sunk motion's "skate" is the metric counting
     // swing feet under the ground as in contact, not sliding; raising adds none. Sliding feet and
     // jittered joints are in `sliding_and_jitter_are_not_copied`, which fails today.
-    let artifacts: [(&str, fn(&Motion) -> Motion, bool); 2] = [
+    let artifacts: [Artifact; 2] = [
         ("raised 10 cm", |m| shifted(m, 0.10), false),
         ("sunk 5 cm", |m| shifted(m, -0.05), false),
     ];
@@ -110,12 +113,11 @@ fn artifacts_are_removed_by_projection() {
 #[test]
 #[ignore = "known shortfall: the tracking controller copies foot sliding and jitter (see the README)"]
 fn sliding_and_jitter_are_not_copied() {
-    let artifacts: [(&str, fn(&Motion) -> Motion, bool); 2] =
-        [("sliding", sliding, true), ("jittered", jittered, true)];
+    let artifacts: [Artifact; 2] = [("sliding", sliding, true), ("jittered", jittered, true)];
     check_artifacts(&artifacts);
 }
 
-fn check_artifacts(artifacts: &[(&str, fn(&Motion) -> Motion, bool)]) {
+fn check_artifacts(artifacts: &[Artifact]) {
     let h = common::humanoid();
     let clips = [
         "walk",
@@ -259,4 +261,23 @@ fn garbage_in_gives_an_error_or_a_sane_result() {
         ..Default::default()
     };
     assert!(project(&h, &walk, &mut TrackingPolicy::new(), &bad_budget).is_err());
+}
+
+#[test]
+fn simulated_character_takes_and_reports_any_pose_exactly() {
+    let h = common::humanoid();
+    let m = looped("cartwheel", 1.0);
+    let mut sim = sim::physics::SimCharacter::new(&h, Default::default()).unwrap();
+    for t in [0, 10, 20] {
+        let v = sim::physics::finite_difference_velocity(&m.frames, t, m.fps);
+        sim.set_state(&m.frames[t], &v).unwrap();
+        // Rapier's bodies are where our forward kinematics puts them ...
+        let ours = sim::fk::forward_kinematics(&h, &m.frames[t]);
+        for (a, b) in sim.world_from_body().iter().zip(&ours) {
+            assert!((a.translation - b.translation).length() < 1e-4);
+            assert!(a.rotation.angle_between(b.rotation) < 1e-3);
+        }
+        // ... and the pose read back is the one that was set.
+        assert!(sim::projection::pose_distance(&h, &sim.pose(), &m.frames[t]) < 1e-4);
+    }
 }

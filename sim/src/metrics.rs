@@ -119,3 +119,86 @@ pub fn physics_metrics(h: &Humanoid, m: &Motion) -> PhysicsMetrics {
         phys_err_mm: penetrate_mm + float_mm + skate_mm,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use glam::{Quat, Vec3};
+
+    use super::*;
+    use crate::humanoid::{Body, Geometry, Iso3, Joint, JointKind, Shape};
+    use crate::motion::{MotionMeta, Pose};
+
+    /// A ball (the root, radius 0.1) with a box foot welded under it.
+    fn ball_with_foot() -> Humanoid {
+        let shape = |geometry| {
+            vec![Shape {
+                geometry,
+                body_from_shape: Iso3::IDENTITY,
+            }]
+        };
+        Humanoid::new(vec![
+            Joint {
+                name: "root".into(),
+                parent: None,
+                offset: Vec3::ZERO,
+                kind: JointKind::Free,
+                body: Body {
+                    mass: 1.0,
+                    com: Vec3::ZERO,
+                    shapes: shape(Geometry::Sphere { radius: 0.1 }),
+                },
+            },
+            Joint {
+                name: "left_ankle".into(),
+                parent: Some(0),
+                offset: Vec3::new(0.0, -0.2, 0.0),
+                kind: JointKind::Fixed,
+                body: Body {
+                    mass: 1.0,
+                    com: Vec3::ZERO,
+                    shapes: shape(Geometry::Cuboid {
+                        half_extents: Vec3::new(0.1, 0.02, 0.05),
+                    }),
+                },
+            },
+        ])
+        .expect("valid humanoid")
+    }
+
+    fn motion(root: impl Fn(usize) -> Vec3, n: usize) -> Motion {
+        let frames = (0..n)
+            .map(|t| Pose {
+                root_pos: root(t),
+                root_rot: Quat::IDENTITY,
+                joints: vec![],
+            })
+            .collect();
+        Motion {
+            fps: 30.0,
+            looping: false,
+            frames,
+            meta: MotionMeta::default(),
+        }
+    }
+
+    #[test]
+    fn float_penetrate_and_skate_follow_their_definitions() {
+        let h = ball_with_foot();
+        // The sole is 0.22 m below the root.
+        let standing = physics_metrics(&h, &motion(|_| Vec3::new(0.0, 0.22, 0.0), 10));
+        assert!(standing.phys_err_mm.abs() < 1e-3, "{standing:?}");
+        let floating = physics_metrics(&h, &motion(|_| Vec3::new(0.0, 0.32, 0.0), 10));
+        assert!((floating.float_mm - 100.0).abs() < 1e-2 && floating.penetrate_mm == 0.0);
+        let sunk = physics_metrics(&h, &motion(|_| Vec3::new(0.0, 0.19, 0.0), 10));
+        assert!((sunk.penetrate_mm - 30.0).abs() < 1e-2 && sunk.float_mm == 0.0);
+        // Within the 5 mm band: neither.
+        let band = physics_metrics(&h, &motion(|_| Vec3::new(0.0, 0.224, 0.0), 10));
+        assert_eq!((band.penetrate_mm, band.float_mm), (0.0, 0.0));
+        // Sliding 1 cm a frame on the ground: skate 10 mm; the same slide 2 cm up: no contact.
+        let sliding = physics_metrics(&h, &motion(|t| Vec3::new(0.01 * t as f32, 0.22, 0.0), 10));
+        assert!((sliding.skate_mm - 10.0).abs() < 1e-2, "{sliding:?}");
+        let flying = physics_metrics(&h, &motion(|t| Vec3::new(0.01 * t as f32, 0.24, 0.0), 10));
+        assert_eq!(flying.skate_mm, 0.0);
+        assert!((flying.phys_err_mm - flying.float_mm).abs() < 1e-6);
+    }
+}
