@@ -59,10 +59,7 @@ fn codec_round_trip_holds_over_long_looped_sequences() {
 #[test]
 fn codec_is_heading_invariant() {
     let h = common::humanoid();
-    let cat = common::catalogue();
-    let m = cat
-        .load_motion(cat.get("walker_turn_left0").expect("clip"), &h)
-        .expect("loads");
+    let m = common::clip("walker_turn_left0");
     let turn = glam::Quat::from_rotation_y(1.1);
     let mut turned = m.clone();
     for f in &mut turned.frames {
@@ -206,10 +203,7 @@ fn loop_flag_is_read() {
 #[test]
 fn mirroring_reflects_every_joint_and_swaps_sides() {
     let h = common::humanoid();
-    let cat = common::catalogue();
-    let m = cat
-        .load_motion(cat.get("walker_turn_left0").expect("clip"), &h)
-        .expect("loads");
+    let m = common::clip("walker_turn_left0");
     let mm = m.mirrored(&h).expect("mirrors");
     assert_eq!(mm.meta.class.as_deref(), Some("turn_right"));
     for (f, g) in m.frames.iter().zip(&mm.frames) {
@@ -239,10 +233,7 @@ fn mirroring_reflects_every_joint_and_swaps_sides() {
 #[test]
 fn json_motion_round_trip_is_exact() {
     let h = common::humanoid();
-    let cat = common::catalogue();
-    let m = cat
-        .load_motion(cat.get("spinkick").expect("clip"), &h)
-        .expect("loads");
+    let m = common::clip("spinkick");
     let back = Motion::from_json(&m.to_json(&h).expect("writes"), &h).expect("reads back");
     assert_eq!(back.frames.len(), m.frames.len());
     assert_eq!(back.meta, m.meta);

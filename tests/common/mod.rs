@@ -27,6 +27,13 @@ pub fn catalogue() -> Catalogue {
     Catalogue::load(&repo().join("assets/clips/clips.json")).expect("clip catalogue loads")
 }
 
+/// A bundled clip's converted motion, by name.
+pub fn clip(name: &str) -> sim::Motion {
+    let cat = catalogue();
+    cat.load_motion(cat.get(name).expect("clip in the catalogue"), &humanoid())
+        .expect("clip loads")
+}
+
 /// A DeepMimic source clip by file stem.
 pub fn deepmimic(name: &str) -> PathBuf {
     repo()

@@ -1,0 +1,57 @@
+"""The denoiser D(x_t, t, c): an MDM-style transformer encoder that predicts the clean motion x0.
+
+Input x_t is a batch of normalised feature sequences (B, L, F) noised in the variance-preserving
+form x_t = sqrt(abar_t) x0 + sqrt(1 - abar_t) eps (the Rust sampler converts from the paper's
+variance-exploding form, x_vp = x_ve / sqrt(1 + sigma^2)); t is the training timestep in [0, T);
+c the action class, with the null class (index num_classes) for classifier-free guidance; mask
+(B, L) is 1 on real frames and 0 on padding.
+"""
+
+import math
+
+import torch
+from torch import nn
+
+
+def cosine_alpha_bar(steps: int, s: float = 0.008) -> torch.Tensor:
+    """abar_t for t = 1..T (Nichol & Dhariwal, Eq. 17), betas clipped to 0.999; index t-1.
+    The same schedule as sampler/src/schedule.rs."""
+    t = torch.arange(steps + 1, dtype=torch.float64)
+    f = torch.cos(((t / steps) + s) / (1 + s) * math.pi / 2) ** 2
+    betas = (1 - f[1:] / f[:-1]).clamp(max=0.999)
+    return torch.cumprod(1 - betas, dim=0)
+
+
+def sinusoid(x: torch.Tensor, dim: int) -> torch.Tensor:
+    """Sinusoidal embedding of x (any shape) into dim features."""
+    half = dim // 2
+    freqs = torch.exp(-math.log(10000.0) * torch.arange(half, dtype=torch.float32, device=x.device) / half)
+    args = x.float()[..., None] * freqs
+    return torch.cat([torch.sin(args), torch.cos(args)], dim=-1)
+
+
+class Denoiser(nn.Module):
+    def __init__(self, features: int, classes: int, d_model: int = 192, layers: int = 4, heads: int = 4,
+                 ff: int = 768, dropout: float = 0.1):
+        super().__init__()
+        self.d_model = d_model
+        self.inp = nn.Linear(features, d_model)
+        self.time = nn.Sequential(nn.Linear(d_model, d_model), nn.SiLU(), nn.Linear(d_model, d_model))
+        self.cls = nn.Embedding(classes + 1, d_model)
+        layer = nn.TransformerEncoderLayer(d_model, heads, ff, dropout, batch_first=True, norm_first=True)
+        self.encoder = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
+        self.out = nn.Sequential(nn.LayerNorm(d_model), nn.Linear(d_model, features))
+
+    def forward(self, x: torch.Tensor, t: torch.Tensor, c: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        b, length, _ = x.shape
+        pos = sinusoid(torch.arange(length, device=x.device), self.d_model)
+        h = self.inp(x) + pos[None]
+        cond = self.time(sinusoid(t, self.d_model)) + self.cls(c)
+        h = torch.cat([cond[:, None, :], h], dim=1)
+        keep = torch.cat([torch.ones(b, 1, dtype=mask.dtype, device=mask.device), mask], dim=1)
+        # Additive attention bias: 0 for real frames, -1e9 for padding (exports cleanly to ONNX).
+        bias = (1.0 - keep.float())[:, None, :] * -1e9
+        bias = bias.expand(b, length + 1, length + 1)
+        bias = bias.repeat_interleave(self.encoder.layers[0].self_attn.num_heads, dim=0)
+        h = self.encoder(h, mask=bias)
+        return self.out(h[:, 1:])
