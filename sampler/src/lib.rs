@@ -1,8 +1,16 @@
-//! The diffusion side of physdiff: noise schedules now; the sampler of the paper's Algorithms 1
-//! and 2, the projection schedule and the ONNX denoiser come with the sampler issue.
+//! The diffusion side of physdiff: the noise schedule, the paper's Algorithms 1 and 2 (in their
+//! variance-exploding form), the projection schedule, the per-step history with `resume_from`, and
+//! the `Denoiser` and `Projection` traits. The ONNX denoiser comes with the sampler issue.
 //!
 //! It knows nothing about skeletons: motions are plain arrays of feature vectors.
 
+pub mod projection_schedule;
+pub mod rng;
+pub mod sampler;
 pub mod schedule;
 
+pub use projection_schedule::ProjectionSchedule;
+pub use sampler::{
+    Denoiser, History, Progress, Projection, Sample, SampleError, Sampler, StepRecord,
+};
 pub use schedule::{NoiseSchedule, ScheduleError};

@@ -1,0 +1,106 @@
+//! Where diffusion meets physics: the sampler's [`Projection`] trait implemented by the simulator.
+//!
+//! The sampler works on normalised feature vectors; [`SimProjection`] turns them back into a motion
+//! (`x = x_n * std + mean`, then [`sim::codec::decode`] from the origin), lets the simulated
+//! humanoid imitate it ([`sim::projection::project`]), and encodes and normalises what it did.
+
+use sampler::{Projection, Sample, SampleError};
+use sim::Humanoid;
+use sim::codec::{Features, Placement, decode, encode};
+use sim::projection::{ProjectionConfig, ProjectionReport, TrackingPolicy, project};
+
+/// The normalisation of the denoiser's feature space.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeatureSpace {
+    /// Per-feature mean.
+    pub mean: Vec<f32>,
+    /// Per-feature standard deviation.
+    pub std: Vec<f32>,
+    /// Frame rate of the features.
+    pub fps: f32,
+}
+
+impl FeatureSpace {
+    /// Normalised sample -> features: `x = x_n std + mean`.
+    pub fn features(&self, s: &Sample) -> Features {
+        let data = s
+            .data
+            .chunks(s.dim)
+            .flat_map(|row| {
+                row.iter()
+                    .zip(self.mean.iter().zip(&self.std))
+                    .map(|(x, (m, d))| x * d + m)
+            })
+            .collect();
+        Features {
+            dim: s.dim,
+            fps: self.fps,
+            data,
+        }
+    }
+
+    /// Features -> normalised sample: `x_n = (x - mean) / std`.
+    pub fn sample(&self, f: &Features) -> Sample {
+        let data = f
+            .data
+            .chunks(f.dim)
+            .flat_map(|row| {
+                row.iter()
+                    .zip(self.mean.iter().zip(&self.std))
+                    .map(|(x, (m, d))| (x - m) / d)
+            })
+            .collect();
+        Sample {
+            frames: f.frames(),
+            dim: f.dim,
+            data,
+        }
+    }
+}
+
+/// The physics projection on normalised features.
+#[derive(Debug, Clone)]
+pub struct SimProjection {
+    /// The character.
+    pub humanoid: Humanoid,
+    /// Projection settings.
+    pub config: ProjectionConfig,
+    /// The feature space.
+    pub space: FeatureSpace,
+    /// The report of every projection so far.
+    pub reports: Vec<ProjectionReport>,
+}
+
+impl SimProjection {
+    /// A projection for `humanoid` in `space`.
+    pub fn new(humanoid: Humanoid, space: FeatureSpace, config: ProjectionConfig) -> Self {
+        Self {
+            humanoid,
+            config,
+            space,
+            reports: Vec::new(),
+        }
+    }
+}
+
+impl Projection for SimProjection {
+    fn project(&mut self, x: &Sample) -> Result<Sample, SampleError> {
+        let motion = decode(
+            &self.humanoid,
+            &self.space.features(x),
+            Placement::default(),
+        )
+        .map_err(|e| SampleError::Projection(e.to_string()))?;
+        let (projected, report) = project(
+            &self.humanoid,
+            &motion,
+            &mut TrackingPolicy::new(),
+            &self.config,
+        )
+        .map_err(|e| SampleError::Projection(e.to_string()))?;
+        self.reports.push(report);
+        let (features, _) = encode(&self.humanoid, &projected)
+            .map_err(|e| SampleError::Projection(e.to_string()))?;
+        Ok(self.space.sample(&features))
+    }
+}

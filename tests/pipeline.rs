@@ -1,0 +1,47 @@
+//! The sampler's projection hook wired to the simulator: features in, physics out.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use physdiff::pipeline::{FeatureSpace, SimProjection};
+use sampler::Projection;
+use sim::codec::{Placement, decode, encode};
+use sim::metrics::physics_metrics;
+
+#[test]
+fn projecting_features_removes_what_physics_forbids() {
+    let h = common::humanoid();
+    // A walk sunk 4 cm, encoded as the denoiser would see it.
+    let mut m = common::clip("walker_0walk_forward");
+    m.frames.iter_mut().for_each(|f| f.root_pos.y -= 0.04);
+    let (features, _) = encode(&h, &m).unwrap();
+    let dim = features.dim;
+    let space = FeatureSpace {
+        mean: vec![0.1; dim],
+        std: vec![0.5; dim],
+        fps: 30.0,
+    };
+    let x = space.sample(&features);
+    let back = space.features(&x);
+    assert!(
+        back.data
+            .iter()
+            .zip(&features.data)
+            .all(|(a, b)| (a - b).abs() < 1e-5),
+        "normalisation round trip"
+    );
+    let mut p = SimProjection::new(h.clone(), space.clone(), Default::default());
+    let projected = p.project(&x).unwrap();
+    assert_eq!((projected.frames, projected.dim), (x.frames, x.dim));
+    assert_eq!(p.reports.len(), 1);
+    let before = physics_metrics(&h, &decode(&h, &features, Placement::default()).unwrap());
+    let after = physics_metrics(
+        &h,
+        &decode(&h, &space.features(&projected), Placement::default()).unwrap(),
+    );
+    assert!(
+        before.penetrate_mm > 20.0 && after.penetrate_mm < 1.0,
+        "{before:?} -> {after:?}"
+    );
+}
