@@ -5,6 +5,7 @@
 //! nothing of diffusion). The command line, the viewer and the end-to-end tests share it.
 
 pub mod assets;
+pub mod model;
 pub mod pipeline;
 
 pub use sampler;

@@ -31,6 +31,39 @@ pub enum Command {
     Metrics(MetricsArgs),
     /// Project every bundled clip and print a table: metrics before and after, tracking, resets.
     ProjectClips(ProjectClipsArgs),
+    /// Generate a motion with the diffusion model, physics projection inside the loop (PhysDiff).
+    Sample(SampleArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct SampleArgs {
+    /// Action class (physdiff sample --action list shows them).
+    #[arg(long, default_value = "walk")]
+    action: String,
+    /// Frames at 30 fps.
+    #[arg(long, default_value_t = 120)]
+    frames: usize,
+    /// Random seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Sampling steps.
+    #[arg(long, default_value_t = 50)]
+    steps: usize,
+    /// Classifier-free guidance scale.
+    #[arg(long, default_value_t = 2.5)]
+    guidance: f32,
+    /// The paper's eta: 0 = DDPM-like, 1 = deterministic DDIM.
+    #[arg(long, default_value_t = 0.0)]
+    eta: f32,
+    /// Projection schedule: none, all, uniformN, startMendN, endNspaceK, postN or steps (0 = last).
+    #[arg(long, default_value = "end4space1")]
+    schedule: String,
+    /// Residual force budget of the projection (fraction of the body weight).
+    #[arg(long, default_value_t = 1.0)]
+    residual_budget: f32,
+    /// Output motion (.json).
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -169,6 +202,7 @@ pub fn run(cmd: Command) -> Result<()> {
         Command::Project(a) => project(a),
         Command::Metrics(a) => metrics(a),
         Command::ProjectClips(a) => project_clips(a),
+        Command::Sample(a) => sample(a),
     }
 }
 
@@ -616,5 +650,103 @@ fn project_clips(a: ProjectClipsArgs) -> Result<()> {
             total_resets
         );
     }
+    Ok(())
+}
+
+fn sample(a: SampleArgs) -> Result<()> {
+    use physdiff::pipeline::{FeatureSpace, SimProjection};
+    use sampler::{NoiseSchedule, ProjectionSchedule, Sampler};
+    check_json_out(&a.out)?;
+    let assets = Assets::load()?;
+    let h = &assets.humanoid;
+    let model = physdiff::model::ModelInfo::load(&assets.dir.join("models/denoiser.json"))?;
+    if model.codec_version != sim::codec::CODEC_VERSION
+        || model.feature_dim != sim::codec::feature_dim(h)
+    {
+        bail!(
+            "the denoiser was trained for codec {} with {} features; this build has codec {} with {}",
+            model.codec_version,
+            model.feature_dim,
+            sim::codec::CODEC_VERSION,
+            sim::codec::feature_dim(h)
+        );
+    }
+    let Some(class) = model.classes.iter().position(|c| *c == a.action) else {
+        bail!(
+            "unknown action {:?}; valid: {}",
+            a.action,
+            model.classes.join(", ")
+        );
+    };
+    let (lo, hi) = (model.length_range[0], model.length_range[1]);
+    if !(lo..=hi).contains(&a.frames) {
+        bail!(
+            "--frames {} is outside the model's range {lo}-{hi}",
+            a.frames
+        );
+    }
+    let schedule: ProjectionSchedule = a.schedule.parse()?;
+    let library = sampler::onnx::find_onnxruntime(&physdiff::model::library_dirs(&assets.dir))?;
+    let mut denoiser = sampler::onnx::OnnxDenoiser::load(
+        &library,
+        &assets.dir.join("models/denoiser.onnx"),
+        model.null_class_id,
+        2,
+    )?;
+    let space = FeatureSpace {
+        mean: model.feature_mean.clone(),
+        std: model.feature_std.clone(),
+        fps: model.fps,
+    };
+    let config = sim::projection::ProjectionConfig {
+        residual_budget: a.residual_budget,
+        ..Default::default()
+    };
+    let mut projection = SimProjection::new(h.clone(), space.clone(), config);
+    let s = Sampler::new(
+        NoiseSchedule::cosine(1000)?,
+        a.steps,
+        a.eta,
+        a.guidance,
+        a.seed,
+    )?;
+    let start = std::time::Instant::now();
+    let history = s.run(
+        &mut denoiser,
+        &mut projection,
+        Some(class),
+        a.frames,
+        model.feature_dim,
+        &schedule,
+        &mut |_| true,
+    )?;
+    let secs = start.elapsed().as_secs_f64();
+    let mut motion = sim::codec::decode(
+        h,
+        &space.features(&history.result),
+        sim::codec::Placement::default(),
+    )?;
+    motion.meta = MotionMeta {
+        name: Some(format!("{}_seed{}", a.action, a.seed)),
+        class: Some(a.action.clone()),
+        source: Some(format!(
+            "physdiff sample, schedule {schedule}, {} steps, guidance {}, eta {}",
+            a.steps, a.guidance, a.eta
+        )),
+    };
+    motion.save_json(h, &a.out)?;
+    let metrics = sim::metrics::physics_metrics(h, &motion);
+    let resets: usize = projection.reports.iter().map(|r| r.resets).sum();
+    println!(
+        "sampled {} frames of {:?} in {:.2} s ({} steps, {} projections, {} resets, schedule {schedule})",
+        a.frames,
+        a.action,
+        secs,
+        a.steps,
+        projection.reports.len(),
+        resets
+    );
+    println!("metrics  {}", metrics_line(&metrics));
+    println!("wrote {}", a.out.display());
     Ok(())
 }

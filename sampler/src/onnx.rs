@@ -1,0 +1,178 @@
+//! The trained denoiser, run by ONNX Runtime (loaded dynamically: no build-time download).
+//!
+//! The network was trained in the variance-preserving form (`training/model.py`): its input is
+//! `x_vp = x_ve / sqrt(1 + sigma^2)` and timestep index `t - 1`; its output is the clean motion. The
+//! conditional and the unconditional (null class) passes of classifier-free guidance run in one
+//! batch: `x~ = x~_u + w (x~_c - x~_u)`.
+
+use std::path::{Path, PathBuf};
+
+use ort::session::Session;
+use ort::value::Tensor;
+
+use crate::sampler::{Denoiser, Sample, SampleError};
+
+/// The environment variable naming the ONNX Runtime library file.
+pub const ORT_ENV: &str = "ORT_DYLIB_PATH";
+
+/// Finds the ONNX Runtime shared library: `$ORT_DYLIB_PATH`, else the first
+/// `libonnxruntime.so*` / `libonnxruntime*.dylib` / `onnxruntime.dll` in `dirs`.
+pub fn find_onnxruntime(dirs: &[PathBuf]) -> Result<PathBuf, SampleError> {
+    if let Some(p) = std::env::var_os(ORT_ENV) {
+        let p = PathBuf::from(p);
+        return if p.is_file() {
+            Ok(p)
+        } else {
+            Err(SampleError::Settings(format!(
+                "{ORT_ENV}={} is not a file",
+                p.display()
+            )))
+        };
+    }
+    for d in dirs {
+        let Ok(entries) = std::fs::read_dir(d) else {
+            continue;
+        };
+        let mut found: Vec<PathBuf> = entries
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| {
+                let n = p
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                (n.starts_with("libonnxruntime.so")
+                    || (n.starts_with("libonnxruntime") && n.ends_with(".dylib"))
+                    || n == "onnxruntime.dll")
+                    && !n.contains("providers")
+            })
+            .collect();
+        found.sort();
+        if let Some(p) = found.pop() {
+            return Ok(p);
+        }
+    }
+    Err(SampleError::Settings(format!(
+        "ONNX Runtime library not found: set {ORT_ENV} to libonnxruntime.so.1.31.1 (bash tools/fetch-onnxruntime.sh puts one in .ort/)"
+    )))
+}
+
+/// The ONNX denoiser.
+pub struct OnnxDenoiser {
+    session: Session,
+    null_class: usize,
+}
+
+impl std::fmt::Debug for OnnxDenoiser {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("OnnxDenoiser")
+            .field("null_class", &self.null_class)
+            .finish()
+    }
+}
+
+fn ort_err(what: &str, e: impl std::fmt::Display) -> SampleError {
+    SampleError::Denoiser(format!("{what}: {e}"))
+}
+
+impl OnnxDenoiser {
+    /// Loads ONNX Runtime from `library` and the model from `model`; `null_class` is the class
+    /// index of the unconditional pass.
+    pub fn load(
+        library: &Path,
+        model: &Path,
+        null_class: usize,
+        threads: usize,
+    ) -> Result<Self, SampleError> {
+        let env = ort::init_from(library)
+            .map_err(|e| {
+                ort_err(
+                    &format!("cannot load ONNX Runtime from {}", library.display()),
+                    e,
+                )
+            })?
+            .build()
+            .map_err(|e| ort_err("ONNX Runtime environment", e))?;
+        let session = Session::builder(&env)
+            .map_err(|e| ort_err("session", e))?
+            .with_intra_threads(threads.max(1))
+            .map_err(|e| ort_err("session", e))?
+            .commit_from_file(model)
+            .map_err(|e| {
+                ort_err(
+                    &format!("{}: not a usable denoiser model", model.display()),
+                    e,
+                )
+            })?;
+        let names: Vec<String> = session
+            .inputs()
+            .iter()
+            .map(|i| i.name().to_string())
+            .collect();
+        for want in ["x", "t", "c", "mask"] {
+            if !names.iter().any(|n| n == want) {
+                return Err(SampleError::Denoiser(format!(
+                    "{}: the model has no input {want:?} (inputs: {names:?})",
+                    model.display()
+                )));
+            }
+        }
+        Ok(Self {
+            session,
+            null_class,
+        })
+    }
+}
+
+impl Denoiser for OnnxDenoiser {
+    fn denoise(
+        &mut self,
+        x_t: &Sample,
+        t: usize,
+        sigma: f64,
+        class: Option<usize>,
+        guidance: f32,
+    ) -> Result<Sample, SampleError> {
+        let scale = (1.0 / (1.0 + sigma * sigma).sqrt()) as f32;
+        let classes: Vec<i64> = match class {
+            Some(c) if guidance != 1.0 => vec![c as i64, self.null_class as i64],
+            Some(c) => vec![c as i64],
+            None => vec![self.null_class as i64],
+        };
+        let b = classes.len();
+        let (l, f) = (x_t.frames, x_t.dim);
+        let mut x = Vec::with_capacity(b * l * f);
+        for _ in 0..b {
+            x.extend(x_t.data.iter().map(|v| v * scale));
+        }
+        let shape = |dims: &[usize]| dims.iter().map(|&d| d as i64).collect::<Vec<i64>>();
+        let inputs = ort::inputs![
+            "x" => Tensor::from_array((shape(&[b, l, f]), x)).map_err(|e| ort_err("input", e))?,
+            "t" => Tensor::from_array((shape(&[b]), vec![t.saturating_sub(1) as i64; b])).map_err(|e| ort_err("input", e))?,
+            "c" => Tensor::from_array((shape(&[b]), classes)).map_err(|e| ort_err("input", e))?,
+            "mask" => Tensor::from_array((shape(&[b, l]), vec![1.0f32; b * l])).map_err(|e| ort_err("input", e))?,
+        ];
+        let outputs = self.session.run(inputs).map_err(|e| ort_err("run", e))?;
+        let (out_shape, y) = outputs[0]
+            .try_extract_tensor::<f32>()
+            .map_err(|e| ort_err("output", e))?;
+        if y.len() != b * l * f {
+            return Err(SampleError::Denoiser(format!(
+                "output shape {out_shape:?}, expected [{b}, {l}, {f}]"
+            )));
+        }
+        let n = l * f;
+        let data = if b == 2 {
+            (0..n)
+                .map(|i| y[n + i] + guidance * (y[i] - y[n + i]))
+                .collect()
+        } else {
+            y[..n].to_vec()
+        };
+        Ok(Sample {
+            frames: l,
+            dim: f,
+            data,
+        })
+    }
+}
