@@ -9,6 +9,7 @@ pub mod projection_schedule;
 pub mod rng;
 pub mod sampler;
 pub mod schedule;
+pub mod worker;
 
 pub use projection_schedule::ProjectionSchedule;
 pub use sampler::{

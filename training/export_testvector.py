@@ -1,0 +1,45 @@
+"""Writes a shared test vector for the Rust side: a fixed input to the trained denoiser and the
+output that PyTorch computes for it (tests/fixtures/denoiser_vector.json). The Rust test runs the
+ONNX export through ONNX Runtime on the same input and compares.
+
+    training/.venv/bin/python training/export_testvector.py --checkpoint training/checkpoints/denoiser.pt \\
+        --meta assets/models/denoiser.json --out tests/fixtures/denoiser_vector.json
+"""
+
+import argparse
+import json
+import pathlib
+import sys
+
+import numpy as np
+import torch
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from model import Denoiser  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--checkpoint", required=True)
+    ap.add_argument("--meta", required=True)
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args()
+    meta = json.loads(pathlib.Path(args.meta).read_text())
+    model = Denoiser(meta["feature_dim"], len(meta["classes"]), **meta["model"])
+    model.load_state_dict(torch.load(args.checkpoint, weights_only=False)["model"])
+    model.eval()
+    rng = np.random.default_rng(1234)
+    b, length, f = 2, 8, meta["feature_dim"]
+    x = rng.standard_normal((b, length, f)).astype(np.float32)
+    t = np.array([999, 10], dtype=np.int64)
+    c = np.array([meta["classes"].index("walk"), meta["null_class_id"]], dtype=np.int64)
+    mask = np.ones((b, length), dtype=np.float32)
+    with torch.no_grad():
+        y = model(torch.from_numpy(x), torch.from_numpy(t), torch.from_numpy(c), torch.from_numpy(mask)).numpy()
+    out = {"shape": [b, length, f], "x": x.ravel().tolist(), "t": t.tolist(), "c": c.tolist(), "x0": y.ravel().tolist()}
+    pathlib.Path(args.out).write_text(json.dumps(out))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
