@@ -24,13 +24,16 @@ pub struct Request {
     pub resume: Option<(History, usize)>,
 }
 
+/// What a finished run hands back: the result, the denoiser and the projection.
+pub type Outcome<D, P> = (Result<History, SampleError>, D, P);
+
 /// A run in progress.
 #[derive(Debug)]
 pub struct Job<D, P> {
     done: Arc<AtomicUsize>,
     total: Arc<AtomicUsize>,
     cancel: Arc<AtomicBool>,
-    handle: Option<JoinHandle<(Result<History, SampleError>, D, P)>>,
+    handle: Option<JoinHandle<Outcome<D, P>>>,
 }
 
 /// Starts `request` on a new thread; the denoiser and the projection come back with the result.
@@ -101,7 +104,7 @@ impl<D, P> Job<D, P> {
     }
 
     /// Waits for the result; `None` if the worker panicked or was already joined.
-    pub fn join(mut self) -> Option<(Result<History, SampleError>, D, P)> {
+    pub fn join(mut self) -> Option<Outcome<D, P>> {
         self.handle.take()?.join().ok()
     }
 }
