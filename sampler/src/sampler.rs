@@ -30,6 +30,17 @@ pub struct Sample {
     pub data: Vec<f32>,
 }
 
+impl Sample {
+    /// The same shape with every number passed through `f`.
+    pub fn map(&self, f: impl Fn(f32) -> f32) -> Sample {
+        Sample {
+            frames: self.frames,
+            dim: self.dim,
+            data: self.data.iter().map(|&v| f(v)).collect(),
+        }
+    }
+}
+
 /// Why sampling stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum SampleError {
@@ -331,7 +342,7 @@ impl Sampler {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// The ideal denoiser of a data distribution that is one point `x*`: `D(x_t) = x*`.
@@ -354,7 +365,7 @@ mod tests {
     }
 
     /// The ideal denoiser of N(0, I) data: `D(x_t) = x_t / (1 + sigma^2)`.
-    struct GaussDenoiser;
+    pub(crate) struct GaussDenoiser;
     impl Denoiser for GaussDenoiser {
         fn denoise(
             &mut self,
@@ -365,11 +376,7 @@ mod tests {
             _: f32,
         ) -> Result<Sample, SampleError> {
             let k = (1.0 / (1.0 + sigma * sigma)) as f32;
-            Ok(Sample {
-                frames: x.frames,
-                dim: x.dim,
-                data: x.data.iter().map(|v| v * k).collect(),
-            })
+            Ok(x.map(|v| v * k))
         }
     }
 

@@ -115,23 +115,19 @@ mod tests {
     use crate::sampler::Sample;
     use crate::schedule::NoiseSchedule;
 
+    /// The Gaussian denoiser of the sampler's tests, made slow enough to watch.
     struct Slow;
     impl Denoiser for Slow {
         fn denoise(
             &mut self,
             x: &Sample,
-            _: usize,
+            t: usize,
             sigma: f64,
-            _: Option<usize>,
-            _: f32,
+            c: Option<usize>,
+            w: f32,
         ) -> Result<Sample, SampleError> {
             std::thread::sleep(std::time::Duration::from_millis(2));
-            let k = (1.0 / (1.0 + sigma * sigma)) as f32;
-            Ok(Sample {
-                frames: x.frames,
-                dim: x.dim,
-                data: x.data.iter().map(|v| v * k).collect(),
-            })
+            crate::sampler::tests::GaussDenoiser.denoise(x, t, sigma, c, w)
         }
     }
     struct Same;
