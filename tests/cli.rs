@@ -279,3 +279,73 @@ fn metrics_and_project_work_and_refuse_bad_input() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn sample_is_deterministic_and_refuses_bad_input() {
+    let dir = common::temp_dir("cli-sample");
+    let a = dir.join("a.json").display().to_string();
+    let b = dir.join("b.json").display().to_string();
+    let args = |out: &str| -> Vec<String> {
+        [
+            "sample",
+            "--action",
+            "walk",
+            "--frames",
+            "60",
+            "--steps",
+            "10",
+            "--seed",
+            "3",
+            "--schedule",
+            "end2space1",
+            "--out",
+            out,
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    for out in [&a, &b] {
+        let argv: Vec<String> = args(out);
+        let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
+        let r = physdiff(&argv);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        assert!(String::from_utf8_lossy(&r.stdout).contains("phys-err"));
+    }
+    assert_eq!(
+        std::fs::read(&a).unwrap(),
+        std::fs::read(&b).unwrap(),
+        "same seed, same motion, bit for bit"
+    );
+    let v: serde_json::Value =
+        serde_json::from_slice(&physdiff(&["info", &a, "--json"]).stdout).unwrap();
+    assert_eq!(v["frames"], 60);
+    fails_with(
+        &["sample", "--action", "fly", "--out", &a],
+        "valid: backflip",
+    );
+    fails_with(
+        &["sample", "--frames", "5000", "--out", &a],
+        "outside the model's range",
+    );
+    fails_with(
+        &["sample", "--schedule", "sometimes", "--out", &a],
+        "unknown projection schedule",
+    );
+    fails_with(&["sample", "--eta", "2", "--out", &a], "eta");
+    // No ONNX Runtime library where it is said to be: one line that says how to provide it.
+    let out = Command::new(env!("CARGO_BIN_EXE_physdiff"))
+        .args(["sample", "--out", &a])
+        .env("PHYSDIFF_ASSETS", common::repo().join("assets"))
+        .env("ORT_DYLIB_PATH", "/nonexistent/libonnxruntime.so.1.31.1")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success()
+            && stderr.trim_end().lines().count() == 1
+            && stderr.contains("ORT_DYLIB_PATH"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -57,6 +57,36 @@ pub fn find_onnxruntime(dirs: &[PathBuf]) -> Result<PathBuf, SampleError> {
     )))
 }
 
+/// The process's ONNX Runtime environment (ort allows one per process): made from `library` the
+/// first time it loads, shared after that.
+fn environment(library: &Path) -> Result<ort::environment::Environment, SampleError> {
+    static ENV: std::sync::Mutex<Option<ort::environment::Environment>> =
+        std::sync::Mutex::new(None);
+    let mut guard = ENV
+        .lock()
+        .map_err(|_| SampleError::Denoiser("ONNX Runtime environment lock poisoned".into()))?;
+    if let Some(env) = guard.as_ref() {
+        return Ok(env.clone());
+    }
+    if !library.is_file() {
+        return Err(SampleError::Denoiser(format!(
+            "cannot load ONNX Runtime from {}: no such file",
+            library.display()
+        )));
+    }
+    let env = ort::init_from(library)
+        .map_err(|e| {
+            ort_err(
+                &format!("cannot load ONNX Runtime from {}", library.display()),
+                e,
+            )
+        })?
+        .build()
+        .map_err(|e| ort_err("ONNX Runtime environment", e))?;
+    *guard = Some(env.clone());
+    Ok(env)
+}
+
 /// The ONNX denoiser.
 pub struct OnnxDenoiser {
     session: Session,
