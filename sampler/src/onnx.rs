@@ -114,15 +114,7 @@ impl OnnxDenoiser {
         null_class: usize,
         threads: usize,
     ) -> Result<Self, SampleError> {
-        let env = ort::init_from(library)
-            .map_err(|e| {
-                ort_err(
-                    &format!("cannot load ONNX Runtime from {}", library.display()),
-                    e,
-                )
-            })?
-            .build()
-            .map_err(|e| ort_err("ONNX Runtime environment", e))?;
+        let env = environment(library)?;
         let session = Session::builder(&env)
             .map_err(|e| ort_err("session", e))?
             .with_intra_threads(threads.max(1))
