@@ -87,7 +87,9 @@ fn a_broken_model_is_a_clear_error() {
         .to_string();
     assert!(err.contains("not a usable denoiser model"), "{err}");
     if std::env::var_os(sampler::onnx::ORT_ENV).is_none() {
-        let err = find_onnxruntime(&[dir.clone()]).unwrap_err().to_string();
+        let err = find_onnxruntime(std::slice::from_ref(&dir))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("ORT_DYLIB_PATH"), "{err}");
     }
     let _ = std::fs::remove_dir_all(&dir);
