@@ -21,39 +21,32 @@ pub struct FeatureSpace {
 }
 
 impl FeatureSpace {
-    /// Normalised sample -> features: `x = x_n std + mean`.
-    pub fn features(&self, s: &Sample) -> Features {
-        let data = s
-            .data
-            .chunks(s.dim)
+    /// `op(x, mean_k, std_k)` for every number `x` of feature `k`, row by row.
+    fn per_feature(&self, data: &[f32], dim: usize, op: impl Fn(f32, f32, f32) -> f32) -> Vec<f32> {
+        data.chunks(dim)
             .flat_map(|row| {
                 row.iter()
                     .zip(self.mean.iter().zip(&self.std))
-                    .map(|(x, (m, d))| x * d + m)
+                    .map(|(&x, (&m, &d))| op(x, m, d))
             })
-            .collect();
+            .collect()
+    }
+
+    /// Normalised sample -> features: `x = x_n std + mean`.
+    pub fn features(&self, s: &Sample) -> Features {
         Features {
             dim: s.dim,
             fps: self.fps,
-            data,
+            data: self.per_feature(&s.data, s.dim, |x, m, d| x * d + m),
         }
     }
 
     /// Features -> normalised sample: `x_n = (x - mean) / std`.
     pub fn sample(&self, f: &Features) -> Sample {
-        let data = f
-            .data
-            .chunks(f.dim)
-            .flat_map(|row| {
-                row.iter()
-                    .zip(self.mean.iter().zip(&self.std))
-                    .map(|(x, (m, d))| (x - m) / d)
-            })
-            .collect();
         Sample {
             frames: f.frames(),
             dim: f.dim,
-            data,
+            data: self.per_feature(&f.data, f.dim, |x, m, d| (x - m) / d),
         }
     }
 }
