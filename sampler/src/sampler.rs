@@ -345,23 +345,28 @@ impl Sampler {
 pub(crate) mod tests {
     use super::*;
 
-    /// The ideal denoiser of a data distribution that is one point `x*`: `D(x_t) = x*`.
-    struct PointDenoiser(Vec<f32>);
-    impl Denoiser for PointDenoiser {
+    /// A test denoiser from a function of `x_t` and `sigma`.
+    pub(crate) struct FnDenoiser<F>(pub F);
+    impl<F: FnMut(&Sample, f64) -> Sample> Denoiser for FnDenoiser<F> {
         fn denoise(
             &mut self,
             x: &Sample,
             _: usize,
-            _: f64,
+            sigma: f64,
             _: Option<usize>,
             _: f32,
         ) -> Result<Sample, SampleError> {
-            Ok(Sample {
-                frames: x.frames,
-                dim: x.dim,
-                data: self.0.clone(),
-            })
+            Ok((self.0)(x, sigma))
         }
+    }
+
+    /// The ideal denoiser of a data distribution that is one point `x*`: `D(x_t) = x*`.
+    fn point(target: Vec<f32>) -> FnDenoiser<impl FnMut(&Sample, f64) -> Sample> {
+        FnDenoiser(move |x: &Sample, _| Sample {
+            frames: x.frames,
+            dim: x.dim,
+            data: target.clone(),
+        })
     }
 
     /// The ideal denoiser of N(0, I) data: `D(x_t) = x_t / (1 + sigma^2)`.
@@ -386,11 +391,7 @@ pub(crate) mod tests {
     impl Projection for Clamp {
         fn project(&mut self, x: &Sample) -> Result<Sample, SampleError> {
             self.0 += 1;
-            Ok(Sample {
-                frames: x.frames,
-                dim: x.dim,
-                data: x.data.iter().map(|v| v.clamp(-0.5, 0.5)).collect(),
-            })
+            Ok(x.map(|v| v.clamp(-0.5, 0.5)))
         }
     }
 
@@ -415,7 +416,7 @@ pub(crate) mod tests {
         for eta in [0.0, 1.0] {
             let h = sampler(eta, 3)
                 .run(
-                    &mut PointDenoiser(target.clone()),
+                    &mut point(target.clone()),
                     &mut Clamp::default(),
                     None,
                     4,
@@ -583,25 +584,8 @@ pub(crate) mod tests {
             &mut |p| p.done < 10,
         );
         assert!(matches!(r, Err(SampleError::Cancelled)));
-        struct Nan;
-        impl Denoiser for Nan {
-            fn denoise(
-                &mut self,
-                x: &Sample,
-                _: usize,
-                _: f64,
-                _: Option<usize>,
-                _: f32,
-            ) -> Result<Sample, SampleError> {
-                Ok(Sample {
-                    frames: x.frames,
-                    dim: x.dim,
-                    data: vec![f32::NAN; x.data.len()],
-                })
-            }
-        }
         let r = s.run(
-            &mut Nan,
+            &mut FnDenoiser(|x: &Sample, _| x.map(|_| f32::NAN)),
             &mut Clamp::default(),
             None,
             2,
