@@ -5,8 +5,10 @@
 //! nothing of diffusion). The command line, the viewer and the end-to-end tests share it.
 
 pub mod assets;
+pub mod evaluation;
 pub mod model;
 pub mod pipeline;
+pub mod stats;
 
 pub use sampler;
 pub use sim;

@@ -34,7 +34,7 @@ pub enum ModelError {
     #[error("{0}: {1} (the trained denoiser ships in assets/models/; see training/README.md)")]
     Io(PathBuf, std::io::Error),
     /// Not the expected JSON.
-    #[error("{0}: not a denoiser metadata file: {1}")]
+    #[error("{0}: not a model metadata file: {1}")]
     Format(PathBuf, String),
 }
 
@@ -75,4 +75,45 @@ pub fn library_dirs(assets: &Path) -> Vec<PathBuf> {
         dirs.push(dir);
     }
     dirs
+}
+
+/// What the evaluation needs to know about the trained evaluator (`assets/models/evaluator.json`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct EvaluatorInfo {
+    /// Feature codec version it was trained with.
+    pub codec_version: u32,
+    /// Numbers per frame.
+    pub feature_dim: usize,
+    /// Per-feature normalisation (the data set's, as the denoiser's).
+    pub feature_mean: Vec<f32>,
+    /// Per-feature normalisation.
+    pub feature_std: Vec<f32>,
+    /// Class names.
+    pub classes: Vec<String>,
+    /// Embedding size.
+    pub embed_dim: usize,
+    /// The held-out split.
+    pub split: crate::evaluation::Split,
+    /// Held-out accuracy measured by the training script.
+    pub heldout_accuracy: f64,
+    /// The data set it was trained on.
+    pub dataset_hash: String,
+}
+
+impl EvaluatorInfo {
+    /// Reads and checks the metadata file.
+    pub fn load(path: &Path) -> Result<Self, ModelError> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| ModelError::Io(path.to_path_buf(), e))?;
+        let m: EvaluatorInfo = serde_json::from_str(&text)
+            .map_err(|e| ModelError::Format(path.to_path_buf(), e.to_string()))?;
+        if m.feature_mean.len() == m.feature_dim && m.feature_std.len() == m.feature_dim {
+            Ok(m)
+        } else {
+            Err(ModelError::Format(
+                path.to_path_buf(),
+                "inconsistent fields".into(),
+            ))
+        }
+    }
 }

@@ -55,3 +55,35 @@ class Denoiser(nn.Module):
         bias = bias.repeat_interleave(self.encoder.layers[0].self_attn.num_heads, dim=0)
         h = self.encoder(h, mask=bias)
         return self.out(h[:, 1:])
+
+
+class Evaluator(nn.Module):
+    """The action classifier used for accuracy, FID and diversity (as HumanAct12 evaluations do).
+
+    A small transformer encoder over normalised feature windows (B, L, F) with a padding mask,
+    mean-pooled over real frames; `embed` (the penultimate layer, `embed_dim` numbers) is what FID
+    and diversity are computed on, `logits` (B, classes) what accuracy is computed on.
+    """
+
+    def __init__(self, features: int, classes: int, d_model: int = 128, layers: int = 3, heads: int = 4,
+                 ff: int = 256, embed_dim: int = 32, dropout: float = 0.1):
+        super().__init__()
+        self.d_model = d_model
+        self.inp = nn.Linear(features, d_model)
+        layer = nn.TransformerEncoderLayer(d_model, heads, ff, dropout, batch_first=True, norm_first=True)
+        self.encoder = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
+        self.embed = nn.Sequential(nn.LayerNorm(d_model), nn.Linear(d_model, embed_dim), nn.Tanh())
+        self.head = nn.Linear(embed_dim, classes)
+
+    def forward(self, x: torch.Tensor, mask: torch.Tensor):
+        b, length, _ = x.shape
+        pos = sinusoid(torch.arange(length, device=x.device), self.d_model)
+        h = self.inp(x) + pos[None]
+        bias = (1.0 - mask.float())[:, None, :] * -1e9
+        bias = bias.expand(b, length, length)
+        bias = bias.repeat_interleave(self.encoder.layers[0].self_attn.num_heads, dim=0)
+        h = self.encoder(h, mask=bias)
+        m = mask.float()[..., None]
+        pooled = (h * m).sum(1) / m.sum(1).clamp(min=1.0)
+        e = self.embed(pooled)
+        return self.head(e), e

@@ -1,6 +1,6 @@
 //! The subcommands.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
@@ -17,7 +17,9 @@ pub enum Command {
     Clips(ClipsArgs),
     /// Summarise a motion file (.json or DeepMimic .txt).
     Info(InfoArgs),
-    /// Convert a motion file (DeepMimic .txt or .json) to the project's JSON format at 30 fps.
+    /// Convert or export a motion (.json, .bvh or DeepMimic .txt) to .json, .glb (glTF animation)
+    /// or .bvh at 30 fps; --physics exports its physics projection too.
+    #[command(visible_alias = "export")]
     Convert(ConvertArgs),
     /// Write the training data set (numpy arrays + meta.json) that training/ reads.
     Dataset(DatasetArgs),
@@ -33,6 +35,8 @@ pub enum Command {
     ProjectClips(ProjectClipsArgs),
     /// Generate a motion with the diffusion model, physics projection inside the loop (PhysDiff).
     Sample(SampleArgs),
+    /// The paper's experiments: FID, accuracy, diversity and physics metrics for every schedule.
+    Eval(crate::eval::EvalArgs),
 }
 
 #[derive(Debug, Args)]
@@ -61,7 +65,8 @@ pub struct SampleArgs {
     /// Residual force budget of the projection (fraction of the body weight).
     #[arg(long, default_value_t = 1.0)]
     residual_budget: f32,
-    /// Output motion (.json).
+    /// Output motion: .json, .bvh or .glb (a .glb also holds the same seed sampled without
+    /// projection, 1 m to the right).
     #[arg(long)]
     out: PathBuf,
 }
@@ -108,7 +113,7 @@ pub struct ProjectArgs {
     /// Input motion (.json or DeepMimic .txt).
     #[arg(long = "in")]
     input: PathBuf,
-    /// Output motion (.json).
+    /// Output motion: .json, .bvh, or .glb (with the input motion beside it, 1 m to its right).
     #[arg(long)]
     out: PathBuf,
     /// Residual force budget on the root, as a fraction of the body weight (vertical push is
@@ -147,6 +152,10 @@ pub struct InfoArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
+    /// Print every joint's world position (m, +Y up) at every frame as JSON
+    /// (`{"fps", "joints": [names], "positions": [[[x, y, z], ...], ...]}`).
+    #[arg(long)]
+    positions: bool,
 }
 
 #[derive(Debug, Args)]
@@ -154,12 +163,16 @@ pub struct ConvertArgs {
     /// Input motion (.txt or .json).
     #[arg(long = "in")]
     input: PathBuf,
-    /// Output file (.json).
+    /// Output file: .json, .glb or .bvh.
     #[arg(long)]
     out: PathBuf,
     /// Class label to store in the file.
     #[arg(long)]
     class: Option<String>,
+    /// Project the motion onto physics and export what the simulated humanoid did; in a .glb
+    /// the input motion stands beside it (1 m to its right), both playing together.
+    #[arg(long)]
+    physics: bool,
 }
 
 #[derive(Debug, Args)]
@@ -203,6 +216,7 @@ pub fn run(cmd: Command) -> Result<()> {
         Command::Metrics(a) => metrics(a),
         Command::ProjectClips(a) => project_clips(a),
         Command::Sample(a) => sample(a),
+        Command::Eval(a) => crate::eval::eval(a),
     }
 }
 
@@ -286,6 +300,25 @@ fn summary(h: &Humanoid, m: &Motion) -> serde_json::Value {
 fn info(a: InfoArgs) -> Result<()> {
     let assets = Assets::load()?;
     let loaded = read_motion(&a.file, &assets.humanoid)?;
+    if a.positions {
+        let h = &assets.humanoid;
+        let frames: Vec<Vec<[f32; 3]>> = loaded
+            .motion
+            .frames
+            .iter()
+            .map(|p| {
+                forward_kinematics(h, p)
+                    .iter()
+                    .map(|t| t.translation.to_array())
+                    .collect()
+            })
+            .collect();
+        let names: Vec<&str> = h.joints().iter().map(|j| j.name.as_str()).collect();
+        let v =
+            serde_json::json!({ "fps": loaded.motion.fps, "joints": names, "positions": frames });
+        println!("{v}");
+        return Ok(());
+    }
     let mut s = summary(&assets.humanoid, &loaded.motion);
     if let Some(clip) = &loaded.deepmimic {
         let dts: Vec<f32> = clip.times.windows(2).map(|w| w[1] - w[0]).collect();
@@ -345,24 +378,35 @@ fn info(a: InfoArgs) -> Result<()> {
     Ok(())
 }
 
-fn check_json_out(out: &Path) -> Result<()> {
-    match out.extension().and_then(|e| e.to_str()) {
-        Some("json") => Ok(()),
-        _ => bail!("{}: unknown output format (expected .json)", out.display()),
-    }
-}
-
 fn convert(a: ConvertArgs) -> Result<()> {
-    check_json_out(&a.out)?;
+    sim::files::output_format(&a.out)?;
     let assets = Assets::load()?;
-    let mut m = read_motion(&a.input, &assets.humanoid)?.motion;
+    let h = &assets.humanoid;
+    let mut m = read_motion(&a.input, h)?.motion;
     if m.fps != PROJECT_FPS {
         m = m.resampled(PROJECT_FPS);
     }
     if a.class.is_some() {
         m.meta.class = a.class;
     }
-    m.save_json(&assets.humanoid, &a.out)?;
+    if a.physics {
+        let (projected, report) = sim::projection::project(
+            h,
+            &m,
+            &mut sim::projection::TrackingPolicy::new(),
+            &Default::default(),
+        )?;
+        sim::files::write_motion(h, &a.out, "physics", &projected, &[("kinematic", &m)])?;
+        println!(
+            "wrote {} (physics projection: {} frames, tracking error {:.1} mm, {} resets)",
+            a.out.display(),
+            projected.frames.len(),
+            report.mean_tracking_error_mm,
+            report.resets
+        );
+        return Ok(());
+    }
+    sim::files::write_motion(h, &a.out, "motion", &m, &[])?;
     println!(
         "wrote {} ({} frames at {} fps)",
         a.out.display(),
@@ -489,7 +533,7 @@ fn metrics(a: MetricsArgs) -> Result<()> {
 }
 
 fn project(a: ProjectArgs) -> Result<()> {
-    check_json_out(&a.out)?;
+    sim::files::output_format(&a.out)?;
     let assets = Assets::load()?;
     let h = &assets.humanoid;
     let m = read_motion(&a.input, h)?.motion;
@@ -505,7 +549,7 @@ fn project(a: ProjectArgs) -> Result<()> {
     let (projected, report) =
         sim::projection::project(h, &m, &mut sim::projection::TrackingPolicy::new(), &cfg)?;
     let secs = start.elapsed().as_secs_f64();
-    projected.save_json(h, &a.out)?;
+    sim::files::write_motion(h, &a.out, "physics", &projected, &[("kinematic", &m)])?;
     let before = sim::metrics::physics_metrics(h, &m);
     let after = sim::metrics::physics_metrics(h, &projected);
     if a.json {
@@ -656,7 +700,7 @@ fn project_clips(a: ProjectClipsArgs) -> Result<()> {
 fn sample(a: SampleArgs) -> Result<()> {
     use physdiff::pipeline::{FeatureSpace, SimProjection};
     use sampler::{NoiseSchedule, ProjectionSchedule, Sampler};
-    check_json_out(&a.out)?;
+    let format = sim::files::output_format(&a.out)?;
     let assets = Assets::load()?;
     let h = &assets.humanoid;
     let model = physdiff::model::ModelInfo::load(&assets.dir.join("models/denoiser.json"))?;
@@ -734,7 +778,28 @@ fn sample(a: SampleArgs) -> Result<()> {
             a.steps, a.guidance, a.eta
         )),
     };
-    motion.save_json(h, &a.out)?;
+    // A .glb also shows the kinematic model's motion (the same seed without projection) beside it.
+    let kinematic =
+        if format == sim::files::OutputFormat::Glb && schedule != ProjectionSchedule::None {
+            let k = s.resume_from(
+                &history,
+                0,
+                &mut denoiser,
+                &mut projection,
+                Some(class),
+                &ProjectionSchedule::None,
+                &mut |_| true,
+            )?;
+            Some(sim::codec::decode(
+                h,
+                &space.features(&k.result),
+                sim::codec::Placement::default(),
+            )?)
+        } else {
+            None
+        };
+    let beside: Vec<(&str, &Motion)> = kinematic.iter().map(|k| ("kinematic", k)).collect();
+    sim::files::write_motion(h, &a.out, &schedule.to_string(), &motion, &beside)?;
     let metrics = sim::metrics::physics_metrics(h, &motion);
     let resets: usize = projection.reports.iter().map(|r| r.resets).sum();
     println!(

@@ -1,6 +1,7 @@
 //! `physdiff`: the command line (and, later, the viewer).
 
 mod commands;
+mod eval;
 
 use std::process::ExitCode;
 

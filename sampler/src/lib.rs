@@ -4,6 +4,7 @@
 //!
 //! It knows nothing about skeletons: motions are plain arrays of feature vectors.
 
+pub mod evaluator;
 pub mod onnx;
 pub mod projection_schedule;
 pub mod rng;

@@ -59,7 +59,7 @@ pub fn find_onnxruntime(dirs: &[PathBuf]) -> Result<PathBuf, SampleError> {
 
 /// The process's ONNX Runtime environment (ort allows one per process): made from `library` the
 /// first time it loads, shared after that.
-fn environment(library: &Path) -> Result<ort::environment::Environment, SampleError> {
+pub(crate) fn environment(library: &Path) -> Result<ort::environment::Environment, SampleError> {
     static ENV: std::sync::Mutex<Option<ort::environment::Environment>> =
         std::sync::Mutex::new(None);
     let mut guard = ENV

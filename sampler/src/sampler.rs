@@ -47,6 +47,9 @@ pub enum SampleError {
     /// The denoiser failed or returned something unusable.
     #[error("denoiser: {0}")]
     Denoiser(String),
+    /// The evaluator failed or returned something unusable.
+    #[error("evaluator: {0}")]
+    Evaluator(String),
     /// The projection failed.
     #[error("projection: {0}")]
     Projection(String),

@@ -46,16 +46,26 @@ fn colour_of(name: &str) -> [f32; 4] {
     }
 }
 
-/// Encodes a humanoid as `.glb` bytes (see the module docs for the layout).
-pub fn humanoid_to_glb(h: &Humanoid) -> Result<Vec<u8>> {
-    let mut b = GlbBuilder::new("physdiff humanoid exporter");
-    let materials = [
+/// The three materials of a character: centre, left, right.
+pub fn push_materials(b: &mut GlbBuilder) -> [json::Index<json::Material>; 3] {
+    [
         b.push_material("centre", colour_of("")),
         b.push_material("left", colour_of("left_")),
         b.push_material("right", colour_of("right_")),
-    ];
+    ]
+}
+
+/// Pushes one character: a node per joint (named `prefix` + the joint's name, with the layout's
+/// extras) holding its shapes' mesh nodes. Returns the joint nodes, index = joint index; the first
+/// is the root of the character's tree.
+pub fn push_character(
+    b: &mut GlbBuilder,
+    h: &Humanoid,
+    materials: &[json::Index<json::Material>; 3],
+    prefix: &str,
+) -> Vec<json::Index<json::Node>> {
     let n = h.joints().len();
-    // Joint nodes first, in joint order, so that node i is joint i.
+    let mut nodes = Vec::with_capacity(n);
     for joint in h.joints() {
         let kind = match joint.kind {
             JointKind::Revolute { axis, lower, upper } => j!({
@@ -63,20 +73,20 @@ pub fn humanoid_to_glb(h: &Humanoid) -> Result<Vec<u8>> {
             }),
             k => j!({ "type": k.name() }),
         };
-        b.root.push(json::Node {
-            name: Some(joint.name.clone()),
+        nodes.push(b.root.push(json::Node {
+            name: Some(format!("{prefix}{}", joint.name)),
             translation: (joint.offset != Vec3::ZERO).then(|| joint.offset.to_array()),
             extras: extras(&j!({ "physdiff": {
                 "joint": kind,
                 "body": { "mass": joint.body.mass, "com": joint.body.com.to_array() }
             }})),
             ..Default::default()
-        });
+        }));
     }
     let mut children: Vec<Vec<json::Index<json::Node>>> = vec![Vec::new(); n];
     for (i, joint) in h.joints().iter().enumerate() {
         if let Some(p) = joint.parent {
-            children[p].push(json::Index::new(i as u32));
+            children[p].push(nodes[i]);
         }
     }
     for (i, joint) in h.joints().iter().enumerate() {
@@ -86,7 +96,7 @@ pub fn humanoid_to_glb(h: &Humanoid) -> Result<Vec<u8>> {
             _ => materials[0],
         };
         for (k, shape) in joint.body.shapes.iter().enumerate() {
-            let name = format!("{}/shape{k}", joint.name);
+            let name = format!("{prefix}{}/shape{k}", joint.name);
             let mesh = b.push_mesh(&TriMesh::of(&shape.geometry), Some(material), &name);
             let geometry = match shape.geometry {
                 Geometry::Sphere { radius } => j!({ "type": "sphere", "radius": radius }),
@@ -115,9 +125,18 @@ pub fn humanoid_to_glb(h: &Humanoid) -> Result<Vec<u8>> {
     }
     for (i, c) in children.into_iter().enumerate() {
         if !c.is_empty() {
-            b.root.nodes[i].children = Some(c);
+            b.root.nodes[nodes[i].value()].children = Some(c);
         }
     }
+    nodes
+}
+
+/// Encodes a humanoid as `.glb` bytes (see the module docs for the layout).
+pub fn humanoid_to_glb(h: &Humanoid) -> Result<Vec<u8>> {
+    let mut b = GlbBuilder::new("physdiff humanoid exporter");
+    let materials = push_materials(&mut b);
+    // Joint nodes first, in joint order, so that node i is joint i.
+    let nodes = push_character(&mut b, h, &materials, "");
     let scene = b.root.push(json::Scene {
         extensions: None,
         extras: extras(&j!({ "physdiff": {
@@ -125,7 +144,7 @@ pub fn humanoid_to_glb(h: &Humanoid) -> Result<Vec<u8>> {
             "up": "+y", "forward": "+x", "right": "+z", "units": "m kg rad"
         }})),
         name: Some("humanoid".into()),
-        nodes: vec![json::Index::new(0)],
+        nodes: vec![nodes[0]],
     });
     b.root.scene = Some(scene);
     b.finish()

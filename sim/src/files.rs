@@ -19,7 +19,8 @@ pub struct LoadedMotion {
     pub deepmimic: Option<DeepMimicClip>,
 }
 
-/// Reads `.json` (the project's format) or `.txt` (DeepMimic, resampled to 30 fps by slerp).
+/// Reads `.json` (the project's format), `.txt` (DeepMimic, resampled to 30 fps by slerp) or
+/// `.bvh` (this humanoid's skeleton, as [`crate::export::motion_to_bvh`] writes it).
 pub fn read_motion(path: &Path, h: &Humanoid) -> Result<LoadedMotion> {
     let ext = path
         .extension()
@@ -47,9 +48,69 @@ pub fn read_motion(path: &Path, h: &Humanoid) -> Result<LoadedMotion> {
                 deepmimic: Some(clip),
             })
         }
+        Some("bvh") => {
+            let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+            let mut motion =
+                crate::export::motion_from_bvh(&text, h).map_err(|m| SimError::format(path, m))?;
+            motion.meta.name = name;
+            motion.meta.source = Some(path.display().to_string());
+            Ok(LoadedMotion {
+                motion,
+                deepmimic: None,
+            })
+        }
         _ => Err(SimError::format(
             path,
-            "unknown motion file type (expected .json or DeepMimic .txt)",
+            "unknown motion file type (expected .json, .bvh or DeepMimic .txt)",
         )),
+    }
+}
+
+/// The formats a motion can be written in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputFormat {
+    /// The project's JSON.
+    Json,
+    /// glTF 2.0 binary with the motion as an animation.
+    Glb,
+    /// BVH.
+    Bvh,
+}
+
+/// The output format of `path`, by extension (.json, .glb, .bvh).
+pub fn output_format(path: &Path) -> Result<OutputFormat> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("json") => Ok(OutputFormat::Json),
+        Some("glb") => Ok(OutputFormat::Glb),
+        Some("bvh") => Ok(OutputFormat::Bvh),
+        _ => Err(SimError::format(
+            path,
+            "unknown output format (expected .json, .glb or .bvh)",
+        )),
+    }
+}
+
+/// Writes `motion` to `path` in the format its extension names, atomically. A `.glb` also holds
+/// the `beside` motions as further characters (see [`crate::export::motions_to_glb`]); the other
+/// formats hold `motion` alone.
+pub fn write_motion(
+    h: &Humanoid,
+    path: &Path,
+    name: &str,
+    motion: &Motion,
+    beside: &[(&str, &Motion)],
+) -> Result<()> {
+    match output_format(path)? {
+        OutputFormat::Json => motion.save_json(h, path),
+        OutputFormat::Bvh => crate::export::save_bvh(h, motion, path),
+        OutputFormat::Glb => {
+            let mut all = vec![(name, motion)];
+            all.extend_from_slice(beside);
+            crate::export::save_glb(h, &all, 1.0, path)
+        }
     }
 }

@@ -9,6 +9,7 @@ pub mod codec;
 pub mod dataset;
 pub mod deepmimic;
 pub mod error;
+pub mod export;
 pub mod files;
 pub mod fk;
 pub mod glb;

@@ -1,0 +1,130 @@
+//! The trained evaluator (an action classifier, `training/train_evaluator.py`), run by ONNX Runtime.
+//!
+//! Input: windows of normalised features (the same normalisation as the denoiser's); output per
+//! window: the class logits (for accuracy) and the penultimate layer's embedding (for FID and
+//! diversity, as HumanAct12 evaluations do). Windows of different lengths go in one padded batch
+//! with a mask.
+
+use std::path::Path;
+
+use ort::session::Session;
+use ort::value::Tensor;
+
+use crate::onnx::environment;
+use crate::sampler::{Sample, SampleError};
+
+fn eval_err(what: &str, e: impl std::fmt::Display) -> SampleError {
+    SampleError::Evaluator(format!("{what}: {e}"))
+}
+
+/// What the evaluator says of one window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Judgement {
+    /// One number per class.
+    pub logits: Vec<f32>,
+    /// The embedding that FID and diversity use.
+    pub embed: Vec<f32>,
+}
+
+impl Judgement {
+    /// The most likely class.
+    pub fn class(&self) -> usize {
+        let mut best = 0;
+        for (i, v) in self.logits.iter().enumerate() {
+            if *v > self.logits[best] {
+                best = i;
+            }
+        }
+        best
+    }
+}
+
+/// The ONNX evaluator.
+pub struct OnnxEvaluator {
+    session: Session,
+}
+
+impl std::fmt::Debug for OnnxEvaluator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("OnnxEvaluator").finish_non_exhaustive()
+    }
+}
+
+impl OnnxEvaluator {
+    /// Loads ONNX Runtime from `library` and the model from `model`.
+    pub fn load(library: &Path, model: &Path, threads: usize) -> Result<Self, SampleError> {
+        let env = environment(library)?;
+        let session = Session::builder(&env)
+            .map_err(|e| eval_err("session", e))?
+            .with_intra_threads(threads.max(1))
+            .map_err(|e| eval_err("session", e))?
+            .commit_from_file(model)
+            .map_err(|e| {
+                eval_err(
+                    &format!("{}: not a usable evaluator model", model.display()),
+                    e,
+                )
+            })?;
+        let names: Vec<String> = session
+            .inputs()
+            .iter()
+            .map(|i| i.name().to_string())
+            .collect();
+        if names != ["x", "mask"] {
+            return Err(SampleError::Evaluator(format!(
+                "{}: an evaluator takes inputs [\"x\", \"mask\"], this model takes {names:?}",
+                model.display()
+            )));
+        }
+        Ok(Self { session })
+    }
+
+    /// Judges every window (normalised features); windows are padded to the longest and masked.
+    pub fn judge(&mut self, windows: &[Sample]) -> Result<Vec<Judgement>, SampleError> {
+        let Some(first) = windows.first() else {
+            return Ok(Vec::new());
+        };
+        let dim = first.dim;
+        let len = windows.iter().map(|w| w.frames).max().unwrap_or(0);
+        if len < 2 || windows.iter().any(|w| w.dim != dim || w.frames == 0) {
+            return Err(SampleError::Settings(
+                "evaluator windows must share their feature count and have at least 2 frames"
+                    .into(),
+            ));
+        }
+        let b = windows.len();
+        let mut x = vec![0.0f32; b * len * dim];
+        let mut mask = vec![0.0f32; b * len];
+        for (i, w) in windows.iter().enumerate() {
+            x[i * len * dim..i * len * dim + w.data.len()].copy_from_slice(&w.data);
+            mask[i * len..i * len + w.frames].fill(1.0);
+        }
+        let shape = |dims: &[usize]| dims.iter().map(|&d| d as i64).collect::<Vec<i64>>();
+        let inputs = ort::inputs![
+            "x" => Tensor::from_array((shape(&[b, len, dim]), x)).map_err(|e| eval_err("input", e))?,
+            "mask" => Tensor::from_array((shape(&[b, len]), mask)).map_err(|e| eval_err("input", e))?,
+        ];
+        let outputs = self.session.run(inputs).map_err(|e| eval_err("run", e))?;
+        let (_, logits) = outputs["logits"]
+            .try_extract_tensor::<f32>()
+            .map_err(|e| eval_err("output logits", e))?;
+        let (_, embed) = outputs["embed"]
+            .try_extract_tensor::<f32>()
+            .map_err(|e| eval_err("output embed", e))?;
+        if logits.len() % b != 0 || embed.len() % b != 0 {
+            return Err(SampleError::Evaluator(
+                "evaluator outputs do not match the batch".into(),
+            ));
+        }
+        let (c, e) = (logits.len() / b, embed.len() / b);
+        if logits.iter().chain(embed.iter()).any(|v| !v.is_finite()) {
+            return Err(SampleError::Evaluator("its output is not finite".into()));
+        }
+        Ok((0..b)
+            .map(|i| Judgement {
+                logits: logits[i * c..(i + 1) * c].to_vec(),
+                embed: embed[i * e..(i + 1) * e].to_vec(),
+            })
+            .collect())
+    }
+}

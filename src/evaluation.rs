@@ -1,0 +1,608 @@
+//! The evaluation of PhysDiff's claims on this project's model and data (paper Sec. 4, Tables 2
+//! and 4, Figures 5 and 6): for every method (a projection schedule), samples for a fixed set of
+//! seeds per action class, judged by the evaluator (accuracy on the requested class, FID and
+//! diversity of its embeddings against real windows) and by the physics metrics.
+//!
+//! Every (class, seed) pair is one job: the kinematic run (`none`) is made once with its full
+//! history, and every other method resumes from its first projected step
+//! ([`sampler::Sampler::resume_from`], equal to a full run), so methods share their unprojected
+//! prefix and are compared on the same noise. Jobs spread over worker threads, each with its own
+//! ONNX sessions; every outcome is cached as one JSON file, so an interrupted run resumes.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use serde::{Deserialize, Serialize};
+
+use sampler::evaluator::OnnxEvaluator;
+use sampler::onnx::OnnxDenoiser;
+use sampler::{NoiseSchedule, ProjectionSchedule, Sample, SampleError, Sampler};
+use sim::Humanoid;
+use sim::codec::{Features, Placement, decode};
+use sim::dataset::Dataset;
+use sim::metrics::{PhysicsMetrics, physics_metrics};
+use sim::projection::ProjectionConfig;
+
+use crate::pipeline::{FeatureSpace, SimProjection};
+use crate::stats::{diversity, fid};
+
+/// Why an evaluation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// Sampling or the evaluator failed.
+    #[error(transparent)]
+    Sample(#[from] SampleError),
+    /// Decoding a motion failed.
+    #[error(transparent)]
+    Sim(#[from] sim::SimError),
+    /// The cache could not be written or read.
+    #[error("{0}: {1}")]
+    Io(PathBuf, String),
+    /// Bad settings.
+    #[error("{0}")]
+    Settings(String),
+}
+
+/// How the evaluator's held-out windows are cut (`training/train_evaluator.py`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Split {
+    /// Fraction of every sequence never trained on.
+    pub test_fraction: f32,
+    /// At least this many frames held out.
+    pub min_test_frames: usize,
+    /// Held-out window length (frames; shorter if the held-out range is).
+    pub window: usize,
+    /// Held-out window stride (frames).
+    pub stride: usize,
+    /// Sequences shorter than this are held out in their middle, others at their end.
+    pub short: usize,
+}
+
+impl Split {
+    /// `[start, end)` of the held-out frames of a sequence of `len` frames:
+    /// `test = min(max(min_test, round(len f)), len / 2)` frames, at the end of the sequence, or
+    /// centred in it when `len < short`.
+    pub fn heldout_range(&self, len: usize) -> (usize, usize) {
+        let test = self
+            .min_test_frames
+            .max((len as f32 * self.test_fraction).round() as usize)
+            .min(len / 2);
+        if len < self.short {
+            let start = (len - test) / 2;
+            (start, start + test)
+        } else {
+            (len - test, len)
+        }
+    }
+}
+
+/// A window of the data set: sequence, first frame, frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Window {
+    /// Sequence index.
+    pub sequence: usize,
+    /// First frame.
+    pub start: usize,
+    /// Frames.
+    pub len: usize,
+}
+
+/// The held-out windows: crops of `min(window, held-out frames)` frames of every sequence's
+/// held-out range, every `stride` frames (the same recipe as the training script).
+pub fn heldout_windows(data: &Dataset, split: &Split) -> Vec<Window> {
+    let mut out = Vec::new();
+    for (i, s) in data.sequences.iter().enumerate() {
+        let (a, b) = split.heldout_range(s.frames);
+        let len = split.window.min(b - a);
+        let mut start = a;
+        while len > 0 && start + len <= b {
+            out.push(Window {
+                sequence: i,
+                start,
+                len,
+            });
+            start += split.stride.max(1);
+        }
+    }
+    out
+}
+
+/// `per_class` windows of `min(frames, sequence)` frames per class, evenly spaced over all of the
+/// class's sequences; `phase` in [0, 1) shifts every position by that fraction of the spacing (the
+/// reference set uses 0, the real-data row 0.5, so the two are different windows).
+pub fn class_windows(data: &Dataset, frames: usize, per_class: usize, phase: f64) -> Vec<Window> {
+    let mut out = Vec::new();
+    for c in 0..data.classes.len() {
+        let seqs: Vec<usize> = (0..data.sequences.len())
+            .filter(|&i| data.sequences[i].class_id == c)
+            .collect();
+        let spans: Vec<(usize, usize)> = seqs
+            .iter()
+            .map(|&i| {
+                let len = frames.min(data.sequences[i].frames);
+                (len, data.sequences[i].frames - len + 1)
+            })
+            .collect();
+        let total: usize = spans.iter().map(|s| s.1).sum();
+        if total == 0 {
+            continue;
+        }
+        for k in 0..per_class {
+            let mut pos = (((k as f64 + phase) / per_class as f64) * total as f64) as usize;
+            for (j, &(len, starts)) in spans.iter().enumerate() {
+                if pos < starts {
+                    out.push(Window {
+                        sequence: seqs[j],
+                        start: pos,
+                        len,
+                    });
+                    break;
+                }
+                pos -= starts;
+            }
+        }
+    }
+    out
+}
+
+/// The normalised features of a window.
+pub fn window_sample(data: &Dataset, space: &FeatureSpace, w: &Window) -> Sample {
+    let offset: usize = data.sequences[..w.sequence].iter().map(|s| s.frames).sum();
+    let rows = &data.features[(offset + w.start) * data.dim..(offset + w.start + w.len) * data.dim];
+    space.sample(&Features {
+        dim: data.dim,
+        fps: data.fps,
+        data: rows.to_vec(),
+    })
+}
+
+/// One method of the evaluation: a name and a projection schedule.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Method {
+    /// What the report calls it.
+    pub name: String,
+    /// The schedule (`none` = the kinematic model alone).
+    pub schedule: ProjectionSchedule,
+}
+
+impl Method {
+    fn new(name: &str, schedule: ProjectionSchedule) -> Self {
+        Self {
+            name: name.into(),
+            schedule,
+        }
+    }
+
+    /// The schedule's text as the method name.
+    pub fn of(schedule: ProjectionSchedule) -> Self {
+        Self {
+            name: schedule.to_string(),
+            schedule,
+        }
+    }
+}
+
+/// The paper's Table 4 schedules (50 steps): uniform 4, start 3 end 1, start 2 end 2, start 1 end 3,
+/// end 4 space 3, end 4 space 2 and end 4 space 1 (the default).
+pub fn table4_methods() -> Vec<Method> {
+    use ProjectionSchedule as P;
+    vec![
+        Method::of(P::Uniform(4)),
+        Method::of(P::StartEnd(3, 1)),
+        Method::of(P::StartEnd(2, 2)),
+        Method::of(P::StartEnd(1, 3)),
+        Method::of(P::EndSpace(4, 3)),
+        Method::of(P::EndSpace(4, 2)),
+        Method::of(P::EndSpace(4, 1)),
+    ]
+}
+
+/// Every method of the full evaluation: `none`, Table 4, the Figure 5 counts (1, 2, 3, 4, 6, 8,
+/// 12, 25, 50 projections at the end, one step apart) and Figure 6's post-processing (1, 2, 3).
+pub fn all_methods() -> Vec<Method> {
+    use ProjectionSchedule as P;
+    let mut out = vec![Method::new("none", P::None)];
+    for m in table4_methods() {
+        if !out.contains(&m) {
+            out.push(m);
+        }
+    }
+    for n in [1, 2, 3, 4, 6, 8, 12, 25, 50] {
+        let m = if n == 50 {
+            Method::of(P::All)
+        } else {
+            Method::of(P::EndSpace(n, 1))
+        };
+        if !out.iter().any(|o| o.schedule == m.schedule) {
+            out.push(m);
+        }
+    }
+    for n in [1, 2, 3] {
+        out.push(Method::of(P::Post(n)));
+    }
+    out
+}
+
+/// Settings of an evaluation run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvalSettings {
+    /// Frames per sample.
+    pub frames: usize,
+    /// Sampling steps.
+    pub steps: usize,
+    /// Classifier-free guidance scale.
+    pub guidance: f32,
+    /// The paper's eta.
+    pub eta: f32,
+    /// Seeds per class.
+    pub seeds: usize,
+    /// First seed; the seed of (class c, i) is `base_seed + 1000 c + i`.
+    pub base_seed: u64,
+    /// Residual force budget of the projection.
+    pub residual_budget: f32,
+    /// Real windows per class in the FID reference set.
+    pub reference_per_class: usize,
+}
+
+/// What one sample of one method came to.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    /// Method name.
+    pub method: String,
+    /// Requested class.
+    pub class: usize,
+    /// Seed.
+    pub seed: u64,
+    /// The evaluator's class.
+    pub predicted: usize,
+    /// The evaluator's embedding.
+    pub embed: Vec<f32>,
+    /// Physics metrics of the final motion.
+    pub metrics: PhysicsMetrics,
+    /// Projections run.
+    pub projections: usize,
+    /// Resets in those projections.
+    pub resets: usize,
+    /// Mean tracking error of the projections (mm), 0 without.
+    pub tracking_mm: f32,
+}
+
+/// What the evaluation needs: the character, the model files, the feature space, the data.
+#[derive(Debug)]
+pub struct EvalContext<'a> {
+    /// The character.
+    pub humanoid: &'a Humanoid,
+    /// ONNX Runtime library.
+    pub library: PathBuf,
+    /// denoiser.onnx.
+    pub denoiser: PathBuf,
+    /// The denoiser's null class.
+    pub null_class: usize,
+    /// evaluator.onnx.
+    pub evaluator: PathBuf,
+    /// The feature space.
+    pub space: FeatureSpace,
+    /// Feature count.
+    pub dim: usize,
+}
+
+/// Physics metrics of a normalised sample decoded from the origin.
+pub fn sample_metrics(
+    h: &Humanoid,
+    space: &FeatureSpace,
+    s: &Sample,
+) -> Result<PhysicsMetrics, EvalError> {
+    let m = decode(h, &space.features(s), Placement::default())?;
+    Ok(physics_metrics(h, &m))
+}
+
+fn cache_path(dir: &Path, method: &str, class: usize, seed: u64) -> PathBuf {
+    dir.join(method).join(format!("c{class:02}-s{seed}.json"))
+}
+
+fn read_cached(path: &Path) -> Option<Outcome> {
+    let text = std::fs::read_to_string(path).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+fn write_cached(path: &Path, o: &Outcome) -> Result<(), EvalError> {
+    let io = |e: std::io::Error| EvalError::Io(path.to_path_buf(), e.to_string());
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).map_err(io)?;
+    }
+    let text = serde_json::to_string(o).map_err(|e| EvalError::Io(path.into(), e.to_string()))?;
+    sim::error::write_atomic(path, text.as_bytes())
+        .map_err(|e| EvalError::Io(path.into(), e.to_string()))
+}
+
+/// The first sampling step (in sampling order) that `schedule` projects; `steps` if none.
+fn first_projected(schedule: &ProjectionSchedule, steps: usize) -> usize {
+    schedule
+        .mask(steps)
+        .iter()
+        .position(|&p| p)
+        .unwrap_or(steps)
+}
+
+/// One worker's ONNX sessions.
+struct Sessions {
+    denoiser: OnnxDenoiser,
+    evaluator: OnnxEvaluator,
+}
+
+/// Runs every method for one (class, seed), skipping outcomes already in the cache.
+fn run_job(
+    ctx: &EvalContext,
+    settings: &EvalSettings,
+    methods: &[Method],
+    cache: &Path,
+    sessions: &mut Sessions,
+    (class, seed): (usize, u64),
+) -> Result<Vec<Outcome>, EvalError> {
+    let Sessions {
+        denoiser,
+        evaluator,
+    } = sessions;
+    let mut out: Vec<Option<Outcome>> = methods
+        .iter()
+        .map(|m| read_cached(&cache_path(cache, &m.name, class, seed)))
+        .collect();
+    if out.iter().all(Option::is_some) {
+        return Ok(out.into_iter().flatten().collect());
+    }
+    let sampler = Sampler::new(
+        NoiseSchedule::cosine(1000).map_err(|e| EvalError::Settings(e.to_string()))?,
+        settings.steps,
+        settings.eta,
+        settings.guidance,
+        seed,
+    )?;
+    let config = ProjectionConfig {
+        residual_budget: settings.residual_budget,
+        ..Default::default()
+    };
+    let mut projection = SimProjection::new(ctx.humanoid.clone(), ctx.space.clone(), config);
+    let base = sampler.run(
+        denoiser,
+        &mut projection,
+        Some(class),
+        settings.frames,
+        ctx.dim,
+        &ProjectionSchedule::None,
+        &mut |_| true,
+    )?;
+    for (i, m) in methods.iter().enumerate() {
+        if out[i].is_some() {
+            continue;
+        }
+        projection.reports.clear();
+        let history = if m.schedule == ProjectionSchedule::None {
+            base.clone()
+        } else {
+            sampler.resume_from(
+                &base,
+                first_projected(&m.schedule, settings.steps),
+                denoiser,
+                &mut projection,
+                Some(class),
+                &m.schedule,
+                &mut |_| true,
+            )?
+        };
+        let judged = evaluator.judge(std::slice::from_ref(&history.result))?;
+        let j = judged
+            .into_iter()
+            .next()
+            .ok_or_else(|| EvalError::Settings("the evaluator returned nothing".into()))?;
+        let reports = &projection.reports;
+        let tracking = if reports.is_empty() {
+            0.0
+        } else {
+            reports
+                .iter()
+                .map(|r| r.mean_tracking_error_mm)
+                .sum::<f32>()
+                / reports.len() as f32
+        };
+        let o = Outcome {
+            method: m.name.clone(),
+            class,
+            seed,
+            predicted: j.class(),
+            embed: j.embed,
+            metrics: sample_metrics(ctx.humanoid, &ctx.space, &history.result)?,
+            projections: reports.len(),
+            resets: reports.iter().map(|r| r.resets).sum(),
+            tracking_mm: tracking,
+        };
+        write_cached(&cache_path(cache, &m.name, class, seed), &o)?;
+        out[i] = Some(o);
+    }
+    Ok(out.into_iter().flatten().collect())
+}
+
+/// Runs `methods` for `settings.seeds` seeds of every class on `workers` threads; `progress` gets
+/// (jobs done, jobs) after each job. Outcomes come back sorted by (method, class, seed), the same
+/// whatever the number of workers.
+pub fn run_eval(
+    ctx: &EvalContext,
+    classes: usize,
+    settings: &EvalSettings,
+    methods: &[Method],
+    cache: &Path,
+    workers: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<Outcome>, EvalError> {
+    let jobs: Vec<(usize, u64)> = (0..classes)
+        .flat_map(|c| {
+            (0..settings.seeds as u64).map(move |i| (c, settings.base_seed + 1000 * c as u64 + i))
+        })
+        .collect();
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let results: Mutex<Vec<Outcome>> = Mutex::new(Vec::new());
+    let failure: Mutex<Option<EvalError>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..workers.max(1) {
+            scope.spawn(|| {
+                let loaded = OnnxDenoiser::load(&ctx.library, &ctx.denoiser, ctx.null_class, 1)
+                    .and_then(|d| {
+                        OnnxEvaluator::load(&ctx.library, &ctx.evaluator, 1).map(|e| (d, e))
+                    });
+                let mut sessions = match loaded {
+                    Ok((denoiser, evaluator)) => Sessions {
+                        denoiser,
+                        evaluator,
+                    },
+                    Err(e) => {
+                        if let Ok(mut f) = failure.lock() {
+                            f.get_or_insert(e.into());
+                        }
+                        return;
+                    }
+                };
+                loop {
+                    if failure.lock().map(|f| f.is_some()).unwrap_or(true) {
+                        return;
+                    }
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(&(class, seed)) = jobs.get(i) else {
+                        return;
+                    };
+                    match run_job(ctx, settings, methods, cache, &mut sessions, (class, seed)) {
+                        Ok(v) => {
+                            if let Ok(mut r) = results.lock() {
+                                r.extend(v);
+                            }
+                            progress(done.fetch_add(1, Ordering::SeqCst) + 1, jobs.len());
+                        }
+                        Err(e) => {
+                            if let Ok(mut f) = failure.lock() {
+                                f.get_or_insert(e);
+                            }
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    let mut r = results
+        .into_inner()
+        .map_err(|_| EvalError::Settings("a worker panicked".into()))?;
+    let order = |name: &str| methods.iter().position(|m| m.name == name).unwrap_or(0);
+    r.sort_by_key(|o| (order(&o.method), o.class, o.seed));
+    Ok(r)
+}
+
+/// One row of the report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// Method (or "real").
+    pub method: String,
+    /// Samples.
+    pub samples: usize,
+    /// FID against the reference windows.
+    pub fid: f64,
+    /// Diversity of the embeddings.
+    pub diversity: f64,
+    /// Fraction classified as the requested class.
+    pub accuracy: f64,
+    /// Mean physics metrics.
+    pub metrics: PhysicsMetrics,
+    /// phys-err of the two halves of the seeds (even, odd): how stable the figure is.
+    pub phys_err_halves: [f32; 2],
+    /// Accuracy of the two halves.
+    pub accuracy_halves: [f64; 2],
+    /// Projections per sample.
+    pub projections: f64,
+    /// Resets per sample.
+    pub resets: f64,
+}
+
+/// One judged sample, as a report row sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct Item<'a> {
+    /// Requested class.
+    pub class: usize,
+    /// The evaluator's class.
+    pub predicted: usize,
+    /// The evaluator's embedding.
+    pub embed: &'a [f32],
+    /// Physics metrics.
+    pub metrics: PhysicsMetrics,
+    /// Projections run.
+    pub projections: usize,
+    /// Resets.
+    pub resets: usize,
+}
+
+/// Mean of the physics metrics.
+pub fn mean_metrics(ms: &[PhysicsMetrics]) -> PhysicsMetrics {
+    let n = ms.len().max(1) as f32;
+    let mut m = PhysicsMetrics::default();
+    for x in ms {
+        m.penetrate_mm += x.penetrate_mm / n;
+        m.float_mm += x.float_mm / n;
+        m.skate_mm += x.skate_mm / n;
+        m.phys_err_mm += x.phys_err_mm / n;
+    }
+    m
+}
+
+/// A report row of `items`, against the `reference` embeddings.
+pub fn row(method: &str, items: &[Item], reference: &[Vec<f32>]) -> Row {
+    let embeds: Vec<Vec<f32>> = items.iter().map(|i| i.embed.to_vec()).collect();
+    let acc = |sel: &dyn Fn(usize) -> bool| {
+        let v: Vec<_> = items.iter().enumerate().filter(|(k, _)| sel(*k)).collect();
+        v.iter().filter(|(_, i)| i.class == i.predicted).count() as f64 / v.len().max(1) as f64
+    };
+    let half = |parity: usize| {
+        let ms: Vec<PhysicsMetrics> = items
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| k % 2 == parity)
+            .map(|(_, i)| i.metrics)
+            .collect();
+        mean_metrics(&ms).phys_err_mm
+    };
+    let n = items.len().max(1) as f64;
+    Row {
+        method: method.into(),
+        samples: items.len(),
+        fid: fid(&embeds, reference),
+        diversity: diversity(&embeds, 300, 7),
+        accuracy: acc(&|_| true),
+        metrics: mean_metrics(&items.iter().map(|i| i.metrics).collect::<Vec<_>>()),
+        phys_err_halves: [half(0), half(1)],
+        accuracy_halves: [acc(&|k| k % 2 == 0), acc(&|k| k % 2 == 1)],
+        projections: items.iter().map(|i| i.projections).sum::<usize>() as f64 / n,
+        resets: items.iter().map(|i| i.resets).sum::<usize>() as f64 / n,
+    }
+}
+
+/// The rows of every method, in `methods` order.
+pub fn method_rows(methods: &[Method], outcomes: &[Outcome], reference: &[Vec<f32>]) -> Vec<Row> {
+    methods
+        .iter()
+        .map(|m| {
+            let items: Vec<_> = outcomes
+                .iter()
+                .filter(|o| o.method == m.name)
+                .map(|o| Item {
+                    class: o.class,
+                    predicted: o.predicted,
+                    embed: &o.embed,
+                    metrics: o.metrics,
+                    projections: o.projections,
+                    resets: o.resets,
+                })
+                .collect();
+            row(&m.name, &items, reference)
+        })
+        .collect()
+}
