@@ -183,15 +183,14 @@ impl Method {
     }
 }
 
-/// The paper's Table 4 schedules (50 steps): uniform 4, start 3 end 1, start 2 end 2, start 1 end 3,
-/// end 4 space 3, end 4 space 2 and end 4 space 1 (the default).
+/// The paper's six Table 4 schedules (50 steps): uniform 4, start 3 end 1, start 2 end 2, end 4
+/// space 3, end 4 space 2 and end 4 space 1 (the default).
 pub fn table4_methods() -> Vec<Method> {
     use ProjectionSchedule as P;
     vec![
         Method::of(P::Uniform(4)),
         Method::of(P::StartEnd(3, 1)),
         Method::of(P::StartEnd(2, 2)),
-        Method::of(P::StartEnd(1, 3)),
         Method::of(P::EndSpace(4, 3)),
         Method::of(P::EndSpace(4, 2)),
         Method::of(P::EndSpace(4, 1)),

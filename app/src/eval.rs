@@ -308,6 +308,13 @@ fn write_report(
         "rows": rows,
         "outcomes": outcomes,
     });
+    md.push_str(&findings(rows));
+    let font = std::fs::read(physdiff::assets::assets_dir()?.join("fonts/DejaVuSans.ttf"))?;
+    for (name, charts) in figures(rows) {
+        let path = a.out.join(name);
+        crate::plot::save_png(&charts, 560, 420, &font, &path)?;
+        md.push_str(&format!("\n![{name}]({name})\n"));
+    }
     let md_path = a.out.join("report.md");
     let json_path = a.out.join("results.json");
     sim::error::write_atomic(
@@ -318,4 +325,186 @@ fn write_report(
     print!("{md}");
     println!("\nwrote {} and {}", md_path.display(), json_path.display());
     Ok(())
+}
+
+fn find<'a>(rows: &'a [Row], name: &str) -> Option<&'a Row> {
+    rows.iter().find(|r| r.method == name)
+}
+
+/// Figure 5 (projections at the end, 0..50) and Figure 6 (inside vs after sampling) analogues,
+/// where the rows for them were run.
+fn figures(rows: &[Row]) -> Vec<(&'static str, Vec<crate::plot::Chart>)> {
+    use crate::plot::{Chart, Series};
+    let count_name = |n: usize| match n {
+        0 => "none".to_string(),
+        50 => "all".to_string(),
+        n => format!("end{n}space1"),
+    };
+    let mut out = Vec::new();
+    let counts: Vec<(f64, &Row)> = [0, 1, 2, 3, 4, 6, 8, 12, 25, 50]
+        .iter()
+        .filter_map(|&n| find(rows, &count_name(n)).map(|r| (n as f64, r)))
+        .collect();
+    let blue = [40, 90, 180];
+    let red = [200, 60, 50];
+    if counts.len() >= 3 {
+        let chart = |title: &str, y: &str, f: &dyn Fn(&Row) -> f64| Chart {
+            title: title.into(),
+            x_label: "projection steps (at the end of sampling)".into(),
+            y_label: y.into(),
+            series: vec![Series {
+                label: "PhysDiff".into(),
+                points: counts.iter().map(|(n, r)| (*n, f(r))).collect(),
+                color: blue,
+            }],
+            log1p_x: true,
+        };
+        out.push((
+            "figure5.png",
+            vec![
+                chart("Phys-Err vs projections", "phys-err (mm)", &|r| {
+                    f64::from(r.metrics.phys_err_mm)
+                }),
+                chart("FID vs projections", "FID", &|r| r.fid),
+                chart("Accuracy vs projections", "accuracy (%)", &|r| {
+                    100.0 * r.accuracy
+                }),
+            ],
+        ));
+    }
+    let inside: Vec<(f64, &Row)> = (1..=3)
+        .filter_map(|n| find(rows, &format!("end{n}space1")).map(|r| (n as f64, r)))
+        .collect();
+    let post: Vec<(f64, &Row)> = (1..=3)
+        .filter_map(|n| find(rows, &format!("post{n}")).map(|r| (n as f64, r)))
+        .collect();
+    if !inside.is_empty() && !post.is_empty() {
+        let chart = |title: &str, y: &str, f: &dyn Fn(&Row) -> f64| Chart {
+            title: title.into(),
+            x_label: "projection steps".into(),
+            y_label: y.into(),
+            series: vec![
+                Series {
+                    label: "inside (endNspace1)".into(),
+                    points: inside.iter().map(|(n, r)| (*n, f(r))).collect(),
+                    color: blue,
+                },
+                Series {
+                    label: "after (postN)".into(),
+                    points: post.iter().map(|(n, r)| (*n, f(r))).collect(),
+                    color: red,
+                },
+            ],
+            log1p_x: false,
+        };
+        out.push((
+            "figure6.png",
+            vec![
+                chart(
+                    "Phys-Err: inside vs post-processing",
+                    "phys-err (mm)",
+                    &|r| f64::from(r.metrics.phys_err_mm),
+                ),
+                chart("FID: inside vs post-processing", "FID", &|r| r.fid),
+            ],
+        ));
+    }
+    out
+}
+
+/// The paper's claims, checked against this run's own numbers.
+fn findings(rows: &[Row]) -> String {
+    let mut md = String::from("\n## What these numbers say\n\n");
+    let (Some(none), Some(pd)) = (find(rows, "none"), find(rows, "end4space1")) else {
+        md.push_str("(needs the rows none and end4space1)\n");
+        return md;
+    };
+    let reduction = 100.0
+        * (1.0 - f64::from(pd.metrics.phys_err_mm) / f64::from(none.metrics.phys_err_mm).max(1e-9));
+    md.push_str(&format!(
+        "- Phys-err: end4space1 {:.2} mm vs none {:.2} mm: {:.0} % {} (paper: 78-94 % lower).\n",
+        pd.metrics.phys_err_mm,
+        none.metrics.phys_err_mm,
+        reduction.abs(),
+        if reduction >= 0.0 { "lower" } else { "higher" }
+    ));
+    md.push_str(&format!(
+        "- FID: {:.2} -> {:.2} ({}); accuracy {} % -> {} % (paper: FID equal or better).\n",
+        none.fid,
+        pd.fid,
+        if pd.fid <= none.fid {
+            "better"
+        } else {
+            "worse"
+        },
+        pct(none.accuracy),
+        pct(pd.accuracy)
+    ));
+    let table4 = [
+        "uniform4",
+        "start3end1",
+        "start2end2",
+        "end4space3",
+        "end4space2",
+        "end4space1",
+    ];
+    let mut t4: Vec<&Row> = table4.iter().filter_map(|n| find(rows, n)).collect();
+    if t4.len() == table4.len() {
+        t4.sort_by(|a, b| a.metrics.phys_err_mm.total_cmp(&b.metrics.phys_err_mm));
+        let order: Vec<&str> = t4.iter().map(|r| r.method.as_str()).collect();
+        md.push_str(&format!(
+            "- Table 4, by phys-err (best first): {}. The paper's best is end4space1 on both phys-err and FID; here it ranks {} of 6 on phys-err and {} of 6 on FID.\n",
+            order.join(", "),
+            order.iter().position(|n| *n == "end4space1").map_or(0, |p| p + 1),
+            {
+                let mut f: Vec<&Row> = t4.clone();
+                f.sort_by(|a, b| a.fid.total_cmp(&b.fid));
+                f.iter().position(|r| r.method == "end4space1").map_or(0, |p| p + 1)
+            }
+        ));
+    }
+    let pairs: Vec<(f32, f32, f64, f64)> = (1..=3)
+        .filter_map(|n| {
+            let i = find(rows, &format!("end{n}space1"))?;
+            let p = find(rows, &format!("post{n}"))?;
+            Some((i.metrics.phys_err_mm, p.metrics.phys_err_mm, i.fid, p.fid))
+        })
+        .collect();
+    if !pairs.is_empty() {
+        let worse = pairs.iter().filter(|(i, p, _, _)| p > i).count();
+        let worse_fid = pairs.iter().filter(|(_, _, i, p)| p > i).count();
+        md.push_str(&format!(
+            "- Post-processing vs inside, for 1..{} projections: post-processing has the higher phys-err in {worse} of {} and the higher FID in {worse_fid} of {} (paper: post-processing is worse).\n",
+            pairs.len(),
+            pairs.len(),
+            pairs.len()
+        ));
+    }
+    let counts: Vec<&Row> = [
+        "none",
+        "end1space1",
+        "end2space1",
+        "end4space1",
+        "end8space1",
+        "end25space1",
+        "all",
+    ]
+    .iter()
+    .filter_map(|n| find(rows, n))
+    .collect();
+    if counts.len() >= 4 {
+        let monotone = counts
+            .windows(2)
+            .all(|w| w[1].metrics.phys_err_mm <= w[0].metrics.phys_err_mm + 0.05);
+        md.push_str(&format!(
+            "- More projections {} lower phys-err ({}).\n",
+            if monotone { "always" } else { "do not always" },
+            counts
+                .iter()
+                .map(|r| format!("{} {:.2}", r.method, r.metrics.phys_err_mm))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    md
 }

@@ -2,6 +2,7 @@
 
 mod commands;
 mod eval;
+mod plot;
 
 use std::process::ExitCode;
 

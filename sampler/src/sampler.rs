@@ -267,6 +267,8 @@ impl Sampler {
         let mut x = match previous.steps.get(k) {
             Some(s) => s.x_t.clone(),
             None if k == 0 => self.initial(frames, dim),
+            // Every sampling step kept: only post-processing projections remain.
+            None if k == n && previous.steps.len() == n => previous.kinematic_result.clone(),
             None => {
                 return Err(SampleError::Settings(format!(
                     "cannot resume from step {k} of {}",
@@ -572,6 +574,42 @@ pub(crate) mod tests {
             assert_eq!(resumed, fresh, "resume from {k}");
             assert_eq!(calls, 50 - k, "only steps from {k} on are recomputed");
         }
+        // From the end: a kinematic run resumed at step 50 with post-processing is post-processing.
+        let none = s
+            .run(
+                &mut GaussDenoiser,
+                &mut Clamp::default(),
+                None,
+                8,
+                5,
+                &ProjectionSchedule::None,
+                &mut |_| go(),
+            )
+            .expect("runs");
+        let post = ProjectionSchedule::Post(2);
+        let resumed = s
+            .resume_from(
+                &none,
+                50,
+                &mut GaussDenoiser,
+                &mut Clamp::default(),
+                None,
+                &post,
+                &mut |_| go(),
+            )
+            .expect("resumes");
+        let fresh = s
+            .run(
+                &mut GaussDenoiser,
+                &mut Clamp::default(),
+                None,
+                8,
+                5,
+                &post,
+                &mut |_| go(),
+            )
+            .expect("runs");
+        assert_eq!(resumed, fresh, "post-processing resumed from the end");
     }
 
     #[test]
