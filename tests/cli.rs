@@ -349,3 +349,52 @@ fn sample_is_deterministic_and_refuses_bad_input() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn export_writes_glb_and_bvh_that_read_back() {
+    let dir = common::temp_dir("cli-export");
+    let walk = common::repo()
+        .join("assets/clips/walk.json")
+        .display()
+        .to_string();
+    let glb = dir.join("walk.glb").display().to_string();
+    let bvh = dir.join("walk.bvh").display().to_string();
+    let r = physdiff(&["export", "--in", &walk, "--out", &glb, "--physics"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let doc = gltf::Gltf::open(&glb).unwrap();
+    assert_eq!(doc.animations().count(), 1);
+    assert_eq!(
+        doc.scenes().next().unwrap().nodes().count(),
+        2,
+        "physics and kinematic"
+    );
+    let r = physdiff(&["export", "--in", &walk, "--out", &bvh]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let v: serde_json::Value =
+        serde_json::from_slice(&physdiff(&["info", &bvh, "--json"]).stdout).unwrap();
+    assert_eq!(v["frames"], 39);
+    assert_eq!(v["fps"], 30.0);
+    fails_with(
+        &[
+            "export",
+            "--in",
+            &walk,
+            "--out",
+            &dir.join("walk.fbx").display().to_string(),
+        ],
+        "expected .json, .glb or .bvh",
+    );
+    fails_with(
+        &[
+            "project",
+            "--in",
+            &walk,
+            "--out",
+            "/nonexistent/dir/walk.glb",
+        ],
+        "/nonexistent/dir/walk.glb",
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert_eq!(left.len(), 2, "{left:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,77 @@
+//! The sampler's cost (issue 3's speed figures): 120 frames, 50 steps, classifier-free guidance
+//! (the conditional and unconditional passes in one batch), ONNX Runtime on 2 threads; with no
+//! projection (the MDM baseline) and with the paper's `end4space1` physics projection.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use physdiff::assets::Assets;
+use physdiff::model::{ModelInfo, library_dirs};
+use physdiff::pipeline::{FeatureSpace, SimProjection};
+use sampler::onnx::{OnnxDenoiser, find_onnxruntime};
+use sampler::{NoiseSchedule, ProjectionSchedule, Sampler};
+
+fn bench(c: &mut Criterion) {
+    let Ok(assets) = Assets::load() else {
+        eprintln!("assets not found");
+        return;
+    };
+    let Ok(model) = ModelInfo::load(&assets.dir.join("models/denoiser.json")) else {
+        eprintln!("assets/models/denoiser.json not found");
+        return;
+    };
+    let Ok(library) = find_onnxruntime(&library_dirs(&assets.dir)) else {
+        eprintln!("ONNX Runtime not found (bash tools/fetch-onnxruntime.sh)");
+        return;
+    };
+    let Ok(mut denoiser) = OnnxDenoiser::load(
+        &library,
+        &assets.dir.join("models/denoiser.onnx"),
+        model.null_class_id,
+        2,
+    ) else {
+        eprintln!("denoiser.onnx does not load");
+        return;
+    };
+    let space = FeatureSpace {
+        mean: model.feature_mean.clone(),
+        std: model.feature_std.clone(),
+        fps: model.fps,
+    };
+    let walk = model.classes.iter().position(|c| c == "walk");
+    let Ok(noise) = NoiseSchedule::cosine(1000) else {
+        return;
+    };
+    let Ok(s) = Sampler::new(noise, 50, 0.0, 2.5, 0) else {
+        return;
+    };
+    let mut group = c.benchmark_group("sample_120_frames_50_steps");
+    group.sample_size(10);
+    for schedule in [
+        ProjectionSchedule::None,
+        ProjectionSchedule::paper_default(),
+    ] {
+        let mut projection =
+            SimProjection::new(assets.humanoid.clone(), space.clone(), Default::default());
+        group.bench_function(schedule.to_string(), |b| {
+            b.iter(|| {
+                black_box(
+                    s.run(
+                        &mut denoiser,
+                        &mut projection,
+                        walk,
+                        120,
+                        model.feature_dim,
+                        &schedule,
+                        &mut |_| true,
+                    )
+                    .map(|h| h.result.data.len()),
+                )
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
