@@ -122,6 +122,10 @@ fn bad_motion_files_give_one_line() {
     fails_with(&["info", &zero_q], "zero quaternion");
     fails_with(
         &["info", &write(&dir, "motion.bvh", "HIERARCHY")],
+        "no MOTION section",
+    );
+    fails_with(
+        &["info", &write(&dir, "motion.fbx", "")],
         "unknown motion file type",
     );
 
@@ -396,5 +400,100 @@ fn export_writes_glb_and_bvh_that_read_back() {
     );
     let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
     assert_eq!(left.len(), 2, "{left:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Pixels of a PNG as RGBA.
+fn png_pixels(path: &str) -> (u32, u32, Vec<u8>) {
+    let p = tiny_skia::Pixmap::load_png(path).expect("a PNG");
+    (p.width(), p.height(), p.data().to_vec())
+}
+
+#[test]
+fn headless_screenshot_shows_the_character_and_the_projection() {
+    let dir = common::temp_dir("cli-shot");
+    // The walk sunk by 5 cm: the left view (the input) has parts under the ground, tinted red;
+    // the physics projection stands on the ground.
+    let h = common::humanoid();
+    let mut sunk = common::clip("walk");
+    for f in &mut sunk.frames {
+        f.root_pos.y -= 0.05;
+    }
+    let input = dir.join("sunk.json");
+    sunk.save_json(&h, &input).unwrap();
+    let out = dir.join("shot.png").display().to_string();
+    let r = physdiff(&[
+        "screenshot",
+        "--in",
+        &input.display().to_string(),
+        "--frame",
+        "10",
+        "--size",
+        "640x320",
+        "--out",
+        &out,
+    ]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    if !r.status.success() && stderr.contains("no graphics adapter") {
+        assert!(
+            std::env::var_os("PHYSDIFF_REQUIRE_TOOLS").is_none(),
+            "no Vulkan adapter: apt-get install mesa-vulkan-drivers libvulkan1"
+        );
+        eprintln!("skipped: no graphics adapter");
+        return;
+    }
+    assert!(r.status.success(), "{stderr}");
+    let (w, hgt, px) = png_pixels(&out);
+    assert_eq!((w, hgt), (640, 320));
+    let count = |x0: u32, x1: u32, pred: &dyn Fn(u8, u8, u8) -> bool| {
+        let mut n = 0;
+        for y in 0..hgt {
+            for x in x0..x1 {
+                let i = ((y * w + x) * 4) as usize;
+                if pred(px[i], px[i + 1], px[i + 2]) {
+                    n += 1;
+                }
+            }
+        }
+        n
+    };
+    // The character: its blue (left side) shapes, in both views.
+    let blue = |r: u8, g: u8, b: u8| {
+        b > 120 && u16::from(b) > u16::from(r) + 40 && u16::from(b) > u16::from(g) + 20
+    };
+    let (blue_l, blue_r) = (count(0, w / 2, &blue), count(w / 2, w, &blue));
+    assert!(
+        blue_l > 200 && blue_r > 200,
+        "character pixels {blue_l} / {blue_r}"
+    );
+    // Under the ground: saturated red, only where the input penetrates.
+    let under = |r: u8, g: u8, b: u8| r > 200 && g < 115 && b < 115;
+    let (red_l, red_r) = (count(0, w / 2, &under), count(w / 2, w, &under));
+    assert!(
+        red_l > 50 && red_l > 5 * red_r.max(1),
+        "under-ground pixels {red_l} vs {red_r}"
+    );
+    fails_with(
+        &[
+            "screenshot",
+            "--in",
+            &input.display().to_string(),
+            "--out",
+            &dir.join("x.jpg").display().to_string(),
+        ],
+        "PNG",
+    );
+    fails_with(
+        &[
+            "screenshot",
+            "--in",
+            &input.display().to_string(),
+            "--size",
+            "10",
+            "--out",
+            &out,
+        ],
+        "WIDTHxHEIGHT",
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

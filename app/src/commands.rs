@@ -37,6 +37,8 @@ pub enum Command {
     Sample(SampleArgs),
     /// The paper's experiments: FID, accuracy, diversity and physics metrics for every schedule.
     Eval(crate::eval::EvalArgs),
+    /// A PNG of the viewer's two views, rendered offscreen (no display needed).
+    Screenshot(crate::viewer::shot::ScreenshotArgs),
 }
 
 #[derive(Debug, Args)]
@@ -217,6 +219,7 @@ pub fn run(cmd: Command) -> Result<()> {
         Command::ProjectClips(a) => project_clips(a),
         Command::Sample(a) => sample(a),
         Command::Eval(a) => crate::eval::eval(a),
+        Command::Screenshot(a) => crate::viewer::shot::screenshot(a),
     }
 }
 
@@ -697,11 +700,16 @@ fn project_clips(a: ProjectClipsArgs) -> Result<()> {
     Ok(())
 }
 
-fn sample(a: SampleArgs) -> Result<()> {
-    use physdiff::pipeline::{FeatureSpace, SimProjection};
-    use sampler::{NoiseSchedule, ProjectionSchedule, Sampler};
-    let format = sim::files::output_format(&a.out)?;
-    let assets = Assets::load()?;
+/// The trained model, checked against this build, ready to sample `action` for `frames` frames.
+pub struct Generator {
+    pub model: physdiff::model::ModelInfo,
+    pub class: usize,
+    pub denoiser: sampler::onnx::OnnxDenoiser,
+    pub space: physdiff::pipeline::FeatureSpace,
+}
+
+pub fn generator(assets: &Assets, action: &str, frames: usize) -> Result<Generator> {
+    use physdiff::pipeline::FeatureSpace;
     let h = &assets.humanoid;
     let model = physdiff::model::ModelInfo::load(&assets.dir.join("models/denoiser.json"))?;
     if model.codec_version != sim::codec::CODEC_VERSION
@@ -715,23 +723,19 @@ fn sample(a: SampleArgs) -> Result<()> {
             sim::codec::feature_dim(h)
         );
     }
-    let Some(class) = model.classes.iter().position(|c| *c == a.action) else {
+    let Some(class) = model.classes.iter().position(|c| *c == action) else {
         bail!(
             "unknown action {:?}; valid: {}",
-            a.action,
+            action,
             model.classes.join(", ")
         );
     };
     let (lo, hi) = (model.length_range[0], model.length_range[1]);
-    if !(lo..=hi).contains(&a.frames) {
-        bail!(
-            "--frames {} is outside the model's range {lo}-{hi}",
-            a.frames
-        );
+    if !(lo..=hi).contains(&frames) {
+        bail!("--frames {} is outside the model's range {lo}-{hi}", frames);
     }
-    let schedule: ProjectionSchedule = a.schedule.parse()?;
     let library = sampler::onnx::find_onnxruntime(&physdiff::model::library_dirs(&assets.dir))?;
-    let mut denoiser = sampler::onnx::OnnxDenoiser::load(
+    let denoiser = sampler::onnx::OnnxDenoiser::load(
         &library,
         &assets.dir.join("models/denoiser.onnx"),
         model.null_class_id,
@@ -742,6 +746,58 @@ fn sample(a: SampleArgs) -> Result<()> {
         std: model.feature_std.clone(),
         fps: model.fps,
     };
+    Ok(Generator {
+        model,
+        class,
+        denoiser,
+        space,
+    })
+}
+
+/// A motion of `action` (120 frames, 50 steps, guidance 2.5, eta 0) sampled with `schedule`.
+pub fn sample_motion(
+    assets: &Assets,
+    action: &str,
+    seed: u64,
+    schedule: &sampler::ProjectionSchedule,
+) -> Result<Motion> {
+    use sampler::{NoiseSchedule, Sampler};
+    let mut g = generator(assets, action, 120)?;
+    let mut projection = physdiff::pipeline::SimProjection::new(
+        assets.humanoid.clone(),
+        g.space.clone(),
+        Default::default(),
+    );
+    let s = Sampler::new(NoiseSchedule::cosine(1000)?, 50, 0.0, 2.5, seed)?;
+    let history = s.run(
+        &mut g.denoiser,
+        &mut projection,
+        Some(g.class),
+        120,
+        g.model.feature_dim,
+        schedule,
+        &mut |_| true,
+    )?;
+    Ok(sim::codec::decode(
+        &assets.humanoid,
+        &g.space.features(&history.result),
+        sim::codec::Placement::default(),
+    )?)
+}
+
+fn sample(a: SampleArgs) -> Result<()> {
+    use physdiff::pipeline::SimProjection;
+    use sampler::{NoiseSchedule, ProjectionSchedule, Sampler};
+    let format = sim::files::output_format(&a.out)?;
+    let assets = Assets::load()?;
+    let h = &assets.humanoid;
+    let schedule: ProjectionSchedule = a.schedule.parse()?;
+    let Generator {
+        model,
+        class,
+        mut denoiser,
+        space,
+    } = generator(&assets, &a.action, a.frames)?;
     let config = sim::projection::ProjectionConfig {
         residual_budget: a.residual_budget,
         ..Default::default()

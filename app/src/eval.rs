@@ -228,6 +228,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         &real_row,
         &rows,
         &outcomes,
+        &real.iter().map(|(c, _, m)| (*c, *m)).collect::<Vec<_>>(),
     )?;
     Ok(())
 }
@@ -262,6 +263,7 @@ fn write_report(
     real: &Row,
     rows: &[Row],
     outcomes: &[Outcome],
+    real_by_class: &[(usize, sim::metrics::PhysicsMetrics)],
 ) -> Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("{}", a.out.display()))?;
     let mut md = String::new();
@@ -309,6 +311,7 @@ fn write_report(
         "outcomes": outcomes,
     });
     md.push_str(&findings(rows));
+    md.push_str(&per_class(classes, outcomes, real_by_class));
     let font = std::fs::read(physdiff::assets::assets_dir()?.join("fonts/DejaVuSans.ttf"))?;
     for (name, charts) in figures(rows) {
         let path = a.out.join(name);
@@ -504,6 +507,66 @@ fn findings(rows: &[Row]) -> String {
                 .map(|r| format!("{} {:.2}", r.method, r.metrics.phys_err_mm))
                 .collect::<Vec<_>>()
                 .join(", ")
+        ));
+    }
+    md
+}
+
+/// Per class: the real data's float (airborne frames count as float), and phys-err of `none` and
+/// `end4space1`; then the reduction over the classes whose real motion stays on the ground.
+fn per_class(
+    classes: &[String],
+    outcomes: &[Outcome],
+    real: &[(usize, sim::metrics::PhysicsMetrics)],
+) -> String {
+    use physdiff::evaluation::mean_metrics;
+    let of = |method: &str, c: usize| {
+        let v: Vec<_> = outcomes
+            .iter()
+            .filter(|o| o.method == method && o.class == c)
+            .map(|o| o.metrics)
+            .collect();
+        let resets = outcomes
+            .iter()
+            .filter(|o| o.method == method && o.class == c)
+            .map(|o| o.resets as f64)
+            .sum::<f64>()
+            / v.len().max(1) as f64;
+        (mean_metrics(&v), resets, !v.is_empty())
+    };
+    let mut md = String::from(
+        "\n## Per class: none vs end4space1\n\n| class | real float | none: penetrate / float / skate = phys-err | end4space1: penetrate / float / skate = phys-err | change | resets per sample |\n|---|---|---|---|---|---|\n",
+    );
+    let (mut g_none, mut g_pd) = (Vec::new(), Vec::new());
+    let mut ground = Vec::new();
+    for (c, name) in classes.iter().enumerate() {
+        let (n, _, ok_n) = of("none", c);
+        let (p, resets, ok_p) = of("end4space1", c);
+        if !ok_n || !ok_p {
+            continue;
+        }
+        let rf: Vec<_> = real.iter().filter(|r| r.0 == c).map(|r| r.1).collect();
+        let real_float = mean_metrics(&rf).float_mm;
+        let change = 100.0 * (p.phys_err_mm / n.phys_err_mm.max(1e-6) - 1.0);
+        md.push_str(&format!(
+            "| {name} | {real_float:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {change:+.0} % | {resets:.1} |\n",
+            n.penetrate_mm, n.float_mm, n.skate_mm, n.phys_err_mm,
+            p.penetrate_mm, p.float_mm, p.skate_mm, p.phys_err_mm
+        ));
+        if real_float < 5.0 {
+            g_none.push(n);
+            g_pd.push(p);
+            ground.push(name.as_str());
+        }
+    }
+    if !ground.is_empty() {
+        let (n, p) = (mean_metrics(&g_none), mean_metrics(&g_pd));
+        md.push_str(&format!(
+            "\nClasses whose real motion stays on the ground (real float under 5 mm: {}): phys-err {:.2} -> {:.2} mm, {:.0} % lower. Flight (jumps, flips) counts as float in PhysDiff's metric, so the classes with flight keep a float that is no artifact.\n",
+            ground.join(", "),
+            n.phys_err_mm,
+            p.phys_err_mm,
+            100.0 * (1.0 - p.phys_err_mm / n.phys_err_mm.max(1e-6))
         ));
     }
     md

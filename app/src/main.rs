@@ -3,6 +3,7 @@
 mod commands;
 mod eval;
 mod plot;
+mod viewer;
 
 use std::process::ExitCode;
 
@@ -31,13 +32,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Some(cmd) => commands::run(cmd),
-        None => {
-            // The viewer is the main job once it exists; until then, show what there is.
-            use clap::CommandFactory;
-            let _ = Cli::command().print_help();
-            println!("\nThe viewer is not built yet: use a subcommand above.");
-            Ok(())
-        }
+        None => viewer::run(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -245,6 +245,26 @@ fn draw_chart(c: &mut Canvas, chart: &Chart, x0: f32, y0: f32, w: f32, h: f32) {
     }
 }
 
+/// Writes `s` into `pixmap` at (x, y) (baseline, left) in DejaVu Sans of `size` px.
+pub fn draw_text(
+    pixmap: &mut Pixmap,
+    font: &[u8],
+    s: &str,
+    x: f32,
+    y: f32,
+    size: f32,
+    rgb: [u8; 3],
+) -> Result<()> {
+    let font = FontRef::try_from_slice(font).map_err(|e| anyhow!("font: {e}"))?;
+    let mut canvas = Canvas {
+        pixmap: std::mem::replace(pixmap, Pixmap::new(1, 1).ok_or_else(|| anyhow!("pixmap"))?),
+        font,
+    };
+    canvas.text(s, x, y, size, 0.0, rgb);
+    *pixmap = canvas.pixmap;
+    Ok(())
+}
+
 /// Draws `charts` side by side into one PNG of `height` pixels, `panel_width` per chart, written
 /// atomically to `path`.
 pub fn save_png(
