@@ -1132,13 +1132,55 @@ impl ViewerApp {
         }
     }
 
+    fn bench_tick(&mut self, dt: f64) {
+        let busy = self.busy();
+        let Some(b) = self.bench.as_mut() else { return };
+        let started = *b.started.get_or_insert_with(Instant::now);
+        if busy {
+            b.busy.0 += 1;
+            b.busy.1 += dt;
+        } else {
+            b.idle.0 += 1;
+            b.idle.1 += dt;
+        }
+        let due = b
+            .last_toggle
+            .is_none_or(|t| t.elapsed().as_secs_f64() > 3.0);
+        let mut toggle = None;
+        if !busy && due && started.elapsed().as_secs_f64() > 3.0 && self.history.is_some() {
+            if b.toggles > 0
+                && let Some(s) = self.last_recompute
+            {
+                b.recompute_secs.push(s);
+            }
+            b.toggles += 1;
+            b.last_toggle = Some(Instant::now());
+            toggle = Some(self.mask.len().saturating_sub(8));
+            eprintln!(
+                "viewer bench: idle {:.1} fps ({} frames), during recompute {:.1} fps ({} frames), toggle -> final motion {:?} s",
+                b.idle.0 as f64 / b.idle.1.max(1e-9),
+                b.idle.0,
+                b.busy.0 as f64 / b.busy.1.max(1e-9),
+                b.busy.0,
+                b.recompute_secs
+            );
+        }
+        if let Some(k) = toggle {
+            self.toggle_step(k);
+        }
+    }
+
     fn tick(&mut self, ctx: &egui::Context) {
         let now = Instant::now();
-        let dt = self
+        let raw = self
             .last_tick
-            .map(|t| (now - t).as_secs_f32())
-            .unwrap_or(0.0)
-            .min(0.1);
+            .map(|t| (now - t).as_secs_f64())
+            .unwrap_or(0.0);
+        let dt = (raw as f32).min(0.1);
+        if self.bench.is_some() && self.last_tick.is_some() {
+            self.bench_tick(raw);
+            ctx.request_repaint();
+        }
         self.last_tick = Some(now);
         if dt > 0.0 {
             self.fps_estimate = 0.9 * self.fps_estimate + 0.1 / dt;
