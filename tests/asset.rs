@@ -88,26 +88,9 @@ fn humanoid_has_deepmimics_joints_masses_and_size() {
 
 #[test]
 fn gltf_validator_reports_no_errors() {
-    let tools = common::repo().join("tools/gltf");
-    if !tools.join("node_modules/gltf-validator").is_dir() {
-        assert!(
-            std::env::var_os("PHYSDIFF_REQUIRE_TOOLS").is_none(),
-            "gltf-validator is not installed: npm ci --prefix tools/gltf"
-        );
-        eprintln!("skipped: gltf-validator not installed (npm ci --prefix tools/gltf)");
-        return;
+    if let Some(report) =
+        common::gltf_validator_report(&common::repo().join("assets/humanoid.glb"))
+    {
+        assert_eq!(report["errors"], 0, "{report}");
     }
-    let out = std::process::Command::new("node")
-        .arg(tools.join("validate.js"))
-        .arg(common::repo().join("assets/humanoid.glb"))
-        .output()
-        .expect("node runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "validator: {stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: serde_json::Value = serde_json::from_str(stdout.trim()).expect("report");
-    assert_eq!(report["errors"], 0, "{report}");
 }

@@ -109,24 +109,10 @@ fn side_by_side_glb_passes_the_khronos_validator() {
     sim::files::write_motion(&h, &path, "physics", &projected, &[("kinematic", &m)]).unwrap();
     let doc = gltf::Gltf::open(&path).unwrap();
     assert_eq!(doc.scenes().next().unwrap().nodes().count(), 2);
-    let tools = common::repo().join("tools/gltf");
-    if !tools.join("node_modules/gltf-validator").is_dir() {
-        assert!(
-            std::env::var_os("PHYSDIFF_REQUIRE_TOOLS").is_none(),
-            "gltf-validator is not installed: npm ci --prefix tools/gltf"
-        );
-        eprintln!("skipped: gltf-validator not installed (npm ci --prefix tools/gltf)");
-        return;
+    if let Some(report) = common::gltf_validator_report(&path) {
+        assert_eq!(report["errors"], 0, "{report}");
+        assert_eq!(report["warnings"], 0, "{report}");
     }
-    let out = std::process::Command::new("node")
-        .arg(tools.join("validate.js"))
-        .arg(&path)
-        .output()
-        .expect("node runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let report: serde_json::Value = serde_json::from_str(stdout.trim()).expect("report");
-    assert_eq!(report["errors"], 0, "{report}");
-    assert_eq!(report["warnings"], 0, "{report}");
 }
 
 #[test]

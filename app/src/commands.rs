@@ -37,6 +37,8 @@ pub enum Command {
     Sample(SampleArgs),
     /// The paper's experiments: FID, accuracy, diversity and physics metrics for every schedule.
     Eval(crate::eval::EvalArgs),
+    /// Open the viewer on a motion file (.json, .bvh, DeepMimic .txt) beside its projection.
+    View(ViewArgs),
     /// A PNG of the viewer's two views, rendered offscreen (no display needed).
     Screenshot(crate::viewer::shot::ScreenshotArgs),
 }
@@ -71,6 +73,13 @@ pub struct SampleArgs {
     /// projection, 1 m to the right).
     #[arg(long)]
     out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// The motion to show.
+    #[arg(long = "in")]
+    input: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -220,6 +229,10 @@ pub fn run(cmd: Command) -> Result<()> {
         Command::Sample(a) => sample(a),
         Command::Eval(a) => crate::eval::eval(a),
         Command::Screenshot(a) => crate::viewer::shot::screenshot(a),
+        Command::View(a) => {
+            sim::files::read_motion(&a.input, &Assets::load()?.humanoid)?;
+            crate::viewer::run(Some(a.input))
+        }
     }
 }
 

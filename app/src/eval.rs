@@ -553,7 +553,7 @@ fn per_class(
             n.penetrate_mm, n.float_mm, n.skate_mm, n.phys_err_mm,
             p.penetrate_mm, p.float_mm, p.skate_mm, p.phys_err_mm
         ));
-        if real_float < 5.0 {
+        if real_float < 15.0 {
             g_none.push(n);
             g_pd.push(p);
             ground.push(name.as_str());
@@ -562,7 +562,7 @@ fn per_class(
     if !ground.is_empty() {
         let (n, p) = (mean_metrics(&g_none), mean_metrics(&g_pd));
         md.push_str(&format!(
-            "\nClasses whose real motion stays on the ground (real float under 5 mm: {}): phys-err {:.2} -> {:.2} mm, {:.0} % lower. Flight (jumps, flips) counts as float in PhysDiff's metric, so the classes with flight keep a float that is no artifact.\n",
+            "\nClasses whose real motion stays on the ground (real float under 15 mm: {}): phys-err {:.2} -> {:.2} mm, {:.0} % lower. Flight (jumps, flips) counts as float in PhysDiff's metric, so the classes with flight keep a float that is no artifact.\n",
             ground.join(", "),
             n.phys_err_mm,
             p.phys_err_mm,

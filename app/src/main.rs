@@ -32,7 +32,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Some(cmd) => commands::run(cmd),
-        None => viewer::run(),
+        None => viewer::run(None),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

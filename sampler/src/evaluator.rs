@@ -10,7 +10,7 @@ use std::path::Path;
 use ort::session::Session;
 use ort::value::Tensor;
 
-use crate::onnx::environment;
+use crate::onnx::session;
 use crate::sampler::{Sample, SampleError};
 
 fn eval_err(what: &str, e: impl std::fmt::Display) -> SampleError {
@@ -53,18 +53,7 @@ impl std::fmt::Debug for OnnxEvaluator {
 impl OnnxEvaluator {
     /// Loads ONNX Runtime from `library` and the model from `model`.
     pub fn load(library: &Path, model: &Path, threads: usize) -> Result<Self, SampleError> {
-        let env = environment(library)?;
-        let session = Session::builder(&env)
-            .map_err(|e| eval_err("session", e))?
-            .with_intra_threads(threads.max(1))
-            .map_err(|e| eval_err("session", e))?
-            .commit_from_file(model)
-            .map_err(|e| {
-                eval_err(
-                    &format!("{}: not a usable evaluator model", model.display()),
-                    e,
-                )
-            })?;
+        let session = session(library, model, threads, "evaluator", SampleError::Evaluator)?;
         let names: Vec<String> = session
             .inputs()
             .iter()

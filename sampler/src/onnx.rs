@@ -87,6 +87,25 @@ pub(crate) fn environment(library: &Path) -> Result<ort::environment::Environmen
     Ok(env)
 }
 
+/// A session of `model` on `threads` intra-op threads, in the shared environment; errors say
+/// (through `wrap`) that `model` is not a usable `what` model.
+pub(crate) fn session(
+    library: &Path,
+    model: &Path,
+    threads: usize,
+    what: &str,
+    wrap: fn(String) -> SampleError,
+) -> Result<Session, SampleError> {
+    let env = environment(library)?;
+    let fail = |e: ort::Error| wrap(format!("{}: not a usable {what} model: {e}", model.display()));
+    Session::builder(&env)
+        .map_err(fail)?
+        .with_intra_threads(threads.max(1))
+        .map_err(|e| fail(e.into()))?
+        .commit_from_file(model)
+        .map_err(fail)
+}
+
 /// The ONNX denoiser.
 pub struct OnnxDenoiser {
     session: Session,
@@ -114,18 +133,7 @@ impl OnnxDenoiser {
         null_class: usize,
         threads: usize,
     ) -> Result<Self, SampleError> {
-        let env = environment(library)?;
-        let session = Session::builder(&env)
-            .map_err(|e| ort_err("session", e))?
-            .with_intra_threads(threads.max(1))
-            .map_err(|e| ort_err("session", e))?
-            .commit_from_file(model)
-            .map_err(|e| {
-                ort_err(
-                    &format!("{}: not a usable denoiser model", model.display()),
-                    e,
-                )
-            })?;
+        let session = session(library, model, threads, "denoiser", SampleError::Denoiser)?;
         let names: Vec<String> = session
             .inputs()
             .iter()

@@ -22,25 +22,10 @@ use json::validation::Checked::Valid;
 
 use crate::asset::{push_character, push_materials};
 use crate::error::{Result, SimError, write_atomic};
+use crate::fk::local_rotations;
 use crate::glb::{GlbBuilder, extras};
 use crate::humanoid::{Humanoid, JointKind};
 use crate::motion::{JointValue, Motion, MotionMeta, Pose, make_sign_continuous};
-
-/// Local rotation of every joint (index = joint index) in a pose; identity for fixed joints.
-pub fn local_rotations(h: &Humanoid, pose: &Pose) -> Vec<Quat> {
-    let mut local = vec![Quat::IDENTITY; h.joints().len()];
-    local[0] = pose.root_rot;
-    for (&ji, v) in h.motion_joints().iter().zip(&pose.joints) {
-        local[ji] = match (v, h.joints()[ji].kind) {
-            (JointValue::Rot(q), _) => *q,
-            (JointValue::Angle(a), JointKind::Revolute { axis, .. }) => {
-                Quat::from_axis_angle(axis, *a)
-            }
-            _ => Quat::IDENTITY,
-        };
-    }
-    local
-}
 
 /// A `.glb` of `motions` (name, motion), each its own character `spacing` m apart along +Z, all
 /// animated by one animation (see the module docs). All motions must share one frame rate.

@@ -5,13 +5,12 @@ use glam::{Quat, Vec3};
 use crate::humanoid::{Geometry, Humanoid, Iso3, JointKind};
 use crate::motion::{JointValue, Pose};
 
-/// Every body's world transform (`world_from_body`, index = joint index) for a pose:
-/// `world_from_body[0] = (root_rot, root_pos)`, and for a joint `j` with parent `p`,
-/// `world_from_body[j] = world_from_body[p] * T(offset_j) * R_j` where `R_j` is the joint's local
-/// rotation (the quaternion of a spherical joint, `axis-angle(axis, theta)` of a revolute one,
-/// identity when fixed).
-pub fn forward_kinematics(h: &Humanoid, pose: &Pose) -> Vec<Iso3> {
+/// Every joint's local rotation in a pose (index = joint index): the root's world rotation for
+/// the root, the quaternion of a spherical joint, `axis-angle(axis, theta)` of a revolute one,
+/// identity when fixed.
+pub fn local_rotations(h: &Humanoid, pose: &Pose) -> Vec<Quat> {
     let mut local = vec![Quat::IDENTITY; h.joints().len()];
+    local[0] = pose.root_rot;
     for (&ji, v) in h.motion_joints().iter().zip(&pose.joints) {
         local[ji] = match (v, h.joints()[ji].kind) {
             (JointValue::Rot(q), _) => *q,
@@ -21,6 +20,16 @@ pub fn forward_kinematics(h: &Humanoid, pose: &Pose) -> Vec<Iso3> {
             _ => Quat::IDENTITY,
         };
     }
+    local
+}
+
+/// Every body's world transform (`world_from_body`, index = joint index) for a pose:
+/// `world_from_body[0] = (root_rot, root_pos)`, and for a joint `j` with parent `p`,
+/// `world_from_body[j] = world_from_body[p] * T(offset_j) * R_j` where `R_j` is the joint's local
+/// rotation (the quaternion of a spherical joint, `axis-angle(axis, theta)` of a revolute one,
+/// identity when fixed).
+pub fn forward_kinematics(h: &Humanoid, pose: &Pose) -> Vec<Iso3> {
+    let local = local_rotations(h, pose);
     let mut world_from_body: Vec<Iso3> = Vec::with_capacity(h.joints().len());
     for (j, joint) in h.joints().iter().enumerate() {
         let t = match joint.parent {

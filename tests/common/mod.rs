@@ -48,3 +48,24 @@ pub fn temp_dir(tag: &str) -> PathBuf {
     std::fs::create_dir_all(&d).expect("temp dir");
     d
 }
+
+/// The Khronos glTF validator's report on `path` (`tools/gltf/validate.js`), or `None` when the
+/// validator is not installed (an error under `PHYSDIFF_REQUIRE_TOOLS`, as in CI).
+pub fn gltf_validator_report(path: &Path) -> Option<serde_json::Value> {
+    let tools = repo().join("tools/gltf");
+    if !tools.join("node_modules/gltf-validator").is_dir() {
+        assert!(
+            std::env::var_os("PHYSDIFF_REQUIRE_TOOLS").is_none(),
+            "gltf-validator is not installed: npm ci --prefix tools/gltf"
+        );
+        eprintln!("skipped: gltf-validator not installed (npm ci --prefix tools/gltf)");
+        return None;
+    }
+    let out = std::process::Command::new("node")
+        .arg(tools.join("validate.js"))
+        .arg(path)
+        .output()
+        .expect("node runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    Some(serde_json::from_str(stdout.trim()).expect("a validator report"))
+}

@@ -106,6 +106,19 @@ struct Views {
     kin_shown: Shown,
     phys_shown: Shown,
     title: String,
+    /// Lowest-point height (mm) per frame of each view, for the plot.
+    lows: [Vec<[f64; 2]>; 2],
+}
+
+fn lows_of(h: &sim::Humanoid, m: Option<&Motion>) -> Vec<[f64; 2]> {
+    m.map(|m| {
+        lowest_heights(h, m)
+            .iter()
+            .enumerate()
+            .map(|(i, y)| [i as f64, f64::from(*y) * 1000.0])
+            .collect()
+    })
+    .unwrap_or_default()
 }
 
 /// The viewer's state.
@@ -129,6 +142,7 @@ pub struct ViewerApp {
     /// A clip or file shown instead of diffusion.
     clip: Option<Motion>,
     clip_name: String,
+    clip_names: Vec<String>,
     file_path: String,
     frame: f32,
     playing: bool,
@@ -223,6 +237,7 @@ impl ViewerApp {
             step_errors: Vec::new(),
             clip: None,
             clip_name: String::new(),
+            clip_names: Vec::new(),
             file_path: String::new(),
             frame: 0.0,
             playing: true,
@@ -250,6 +265,10 @@ impl ViewerApp {
                     }
                     Err(e) => app.error = Some(format!("{e:#}")),
                 }
+                app.clip_names = a
+                    .catalogue()
+                    .map(|c| c.clips.iter().map(|c| c.name.clone()).collect())
+                    .unwrap_or_default();
                 app.assets = Some(a);
             }
             Err(e) => app.error = Some(format!("{e:#}")),
@@ -383,6 +402,7 @@ impl ViewerApp {
             schedule: self.schedule(),
             resume,
         };
+        let keep_clip = self.clip.is_some() && request.resume.is_none() && self.history.is_none();
         self.status = match &request.resume {
             Some((_, k)) => format!(
                 "recomputing from step {k} (t = {})",
@@ -390,7 +410,9 @@ impl ViewerApp {
             ),
             None => "sampling".into(),
         };
-        self.clip = None;
+        if !keep_clip {
+            self.clip = None;
+        }
         self.job = Some(spawn(request, den, proj));
         self.job_started = Some(Instant::now());
     }
@@ -418,7 +440,9 @@ impl ViewerApp {
                 self.last_recompute = Some(secs);
                 self.history = Some(h);
                 self.compute_step_errors();
-                self.show_step(self.selected);
+                if self.clip.is_none() {
+                    self.show_step(self.selected);
+                }
             }
             Err(sampler::SampleError::Cancelled) => self.status = "paused (cancelled)".into(),
             Err(e) => self.status = format!("error: {e}"),
@@ -518,6 +542,10 @@ impl ViewerApp {
         self.views = Views {
             kin_shown: kin_shown.unwrap_or_default(),
             phys_shown: phys_shown.unwrap_or_default(),
+            lows: [
+                lows_of(&a.humanoid, kin.as_ref()),
+                lows_of(&a.humanoid, phys.as_ref()),
+            ],
             kinematic: kin,
             physics: phys,
             preview,
@@ -553,6 +581,10 @@ impl ViewerApp {
                     resets,
                 })
                 .unwrap_or_default(),
+            lows: [
+                lows_of(&a.humanoid, Some(&m)),
+                lows_of(&a.humanoid, phys.as_ref()),
+            ],
             physics: phys,
             kinematic: Some(m.clone()),
             preview: false,
@@ -764,18 +796,8 @@ impl ViewerApp {
                 p.points(Points::new("x^", proj).radius(3.0));
             });
         ui.label("lowest point (mm) over frames");
-        let a = self.assets.clone();
-        let series = |m: &Option<Motion>| -> PlotPoints {
-            match (m, &a) {
-                (Some(m), Some(a)) => lowest_heights(&a.humanoid, m)
-                    .iter()
-                    .enumerate()
-                    .map(|(i, y)| [i as f64, f64::from(*y) * 1000.0])
-                    .collect(),
-                _ => PlotPoints::default(),
-            }
-        };
-        let (k, p) = (series(&self.views.kinematic), series(&self.views.physics));
+        let k = PlotPoints::from(self.views.lows[0].clone());
+        let p = PlotPoints::from(self.views.lows[1].clone());
         Plot::new("low_plot")
             .height(120.0)
             .legend(Legend::default())
@@ -787,12 +809,7 @@ impl ViewerApp {
 
     fn motion_source_ui(&mut self, ui: &mut egui::Ui) {
         ui.label("Any motion, without diffusion:");
-        let clips: Vec<String> = self
-            .assets
-            .as_ref()
-            .and_then(|a| a.catalogue().ok())
-            .map(|c| c.clips.iter().map(|c| c.name.clone()).collect())
-            .unwrap_or_default();
+        let clips = self.clip_names.clone();
         let mut pick = None;
         egui::ComboBox::from_id_salt("clip")
             .selected_text(if self.clip.is_some() {
@@ -1060,7 +1077,9 @@ impl ViewerApp {
             ui.painter()
                 .add(egui_wgpu::Callback::new_paint_callback(rect, cb));
         }
-        let label = if id == 0 {
+        let label = if id == 0 && self.clip.is_some() {
+            format!("the motion: {}", self.clip_name)
+        } else if id == 0 {
             "kinematic x~ (the denoiser's estimate)".to_string()
         } else if self.views.preview {
             "physics x^: PREVIEW, not fed back (this step is not projected)".to_string()
@@ -1382,8 +1401,8 @@ impl eframe::App for ViewerApp {
     }
 }
 
-/// Opens the viewer window.
-pub fn run() -> Result<()> {
+/// Opens the viewer window; `open` is shown first (a motion file beside its projection).
+pub fn run(open: Option<PathBuf>) -> Result<()> {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("physdiff")
@@ -1396,7 +1415,13 @@ pub fn run() -> Result<()> {
     eframe::run_native(
         "physdiff",
         options,
-        Box::new(|cc| Ok(Box::new(ViewerApp::new(cc)))),
+        Box::new(move |cc| {
+            let mut app = ViewerApp::new(cc);
+            if let Some(p) = &open {
+                app.open_file(p);
+            }
+            Ok(Box::new(app))
+        }),
     )
     .map_err(|e| anyhow!("cannot open the viewer window: {e}"))
 }
