@@ -88,8 +88,7 @@ fn humanoid_has_deepmimics_joints_masses_and_size() {
 
 #[test]
 fn gltf_validator_reports_no_errors() {
-    if let Some(report) =
-        common::gltf_validator_report(&common::repo().join("assets/humanoid.glb"))
+    if let Some(report) = common::gltf_validator_report(&common::repo().join("assets/humanoid.glb"))
     {
         assert_eq!(report["errors"], 0, "{report}");
     }

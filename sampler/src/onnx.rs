@@ -97,7 +97,12 @@ pub(crate) fn session(
     wrap: fn(String) -> SampleError,
 ) -> Result<Session, SampleError> {
     let env = environment(library)?;
-    let fail = |e: ort::Error| wrap(format!("{}: not a usable {what} model: {e}", model.display()));
+    let fail = |e: ort::Error| {
+        wrap(format!(
+            "{}: not a usable {what} model: {e}",
+            model.display()
+        ))
+    };
     Session::builder(&env)
         .map_err(fail)?
         .with_intra_threads(threads.max(1))

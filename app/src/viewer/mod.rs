@@ -994,6 +994,19 @@ impl ViewerApp {
             {
                 self.shot_requested = true;
             }
+            for ext in ["glb", "bvh"] {
+                if ui
+                    .button(format!("Export .{ext}"))
+                    .on_hover_text(if ext == "glb" {
+                        "glTF animation: the physics motion and the kinematic one 1 m to its right"
+                    } else {
+                        "BVH of the physics motion (the kinematic one if there is none)"
+                    })
+                    .clicked()
+                {
+                    self.export(ext);
+                }
+            }
             ui.add(egui::DragValue::new(&mut self.settings.shot_size[0]).range(64..=4096));
             ui.label("x");
             ui.add(egui::DragValue::new(&mut self.settings.shot_size[1]).range(64..=4096));
@@ -1002,6 +1015,33 @@ impl ViewerApp {
             }
             ui.label(format!("{:.0} fps", self.fps_estimate));
         });
+    }
+
+    /// Writes the shown motions to `physdiff-<action>-seed<S>.<ext>` in the working directory.
+    fn export(&mut self, ext: &str) {
+        let Some(a) = &self.assets else { return };
+        let name = if self.clip.is_some() {
+            self.clip_name.replace('.', "_")
+        } else {
+            format!("{}-seed{}", self.settings.action, self.settings.seed)
+        };
+        let path = std::env::current_dir()
+            .unwrap_or_default()
+            .join(format!("physdiff-{name}.{ext}"));
+        let result = match (&self.views.physics, &self.views.kinematic) {
+            (Some(p), Some(k)) => {
+                sim::files::write_motion(&a.humanoid, &path, "physics", p, &[("kinematic", k)])
+            }
+            (None, Some(k)) => sim::files::write_motion(&a.humanoid, &path, "kinematic", k, &[]),
+            _ => {
+                self.status = "nothing to export yet".into();
+                return;
+            }
+        };
+        self.status = match result {
+            Ok(()) => format!("exported {}", path.display()),
+            Err(e) => format!("export failed: {e}"),
+        };
     }
 
     fn frame_all(&mut self) {
