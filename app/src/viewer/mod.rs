@@ -1463,7 +1463,11 @@ pub fn run(open: Option<PathBuf>) -> Result<()> {
             Ok(Box::new(app))
         }),
     )
-    .map_err(|e| anyhow!("cannot open the viewer window: {e}"))
+    .map_err(|e| {
+        anyhow!(
+            "cannot open the viewer window ({e}); without a display, `physdiff screenshot` renders the views to a PNG"
+        )
+    })
 }
 
 #[cfg(test)]
