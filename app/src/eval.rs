@@ -283,8 +283,74 @@ fn write_report(
         pct(heldout),
         s.reference_per_class
     ));
-    md.push_str("| method | FID | diversity | accuracy % | penetrate | float | skate | phys-err | projections | resets |\n");
-    md.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
+    let header = "| method | FID | diversity | accuracy % | penetrate | float | skate | phys-err | projections | resets |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    // The paper's tables: Table 2 (the real data, MDM = none, PhysDiff = end4space1), Table 4 (the
+    // schedules), the data of Figures 5 and 6; then every row.
+    let groups: [(&str, Vec<&str>); 4] = [
+        (
+            "Table 2 analogue: real data, the kinematic model (MDM) and PhysDiff",
+            vec!["real", "none", "end4space1"],
+        ),
+        (
+            "Table 4 analogue: projection schedules (4 projections each)",
+            vec![
+                "uniform4",
+                "start3end1",
+                "start2end2",
+                "end4space3",
+                "end4space2",
+                "end4space1",
+            ],
+        ),
+        (
+            "Figure 5 data: projections at the end of sampling",
+            vec![
+                "none",
+                "end1space1",
+                "end2space1",
+                "end3space1",
+                "end4space1",
+                "end6space1",
+                "end8space1",
+                "end12space1",
+                "end25space1",
+                "all",
+            ],
+        ),
+        (
+            "Figure 6 data: post-processing vs inside the loop",
+            vec![
+                "end1space1",
+                "post1",
+                "end2space1",
+                "post2",
+                "end3space1",
+                "post3",
+            ],
+        ),
+    ];
+    for (title, names) in &groups {
+        let found: Vec<&Row> = names
+            .iter()
+            .filter_map(|n| {
+                if *n == "real" {
+                    Some(real)
+                } else {
+                    find(rows, n)
+                }
+            })
+            .collect();
+        if found.len() < 2 {
+            continue;
+        }
+        md.push_str(&format!("### {title}\n\n{header}"));
+        for r in found {
+            md.push_str(&table_row(r));
+            md.push('\n');
+        }
+        md.push('\n');
+    }
+    md.push_str(&format!("### Every method\n\n{header}"));
     md.push_str(&table_row(real));
     md.push('\n');
     for r in rows {
