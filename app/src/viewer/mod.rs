@@ -156,7 +156,12 @@ pub struct ViewerApp {
     fps_estimate: f32,
     /// `PHYSDIFF_VIEWER_BENCH`: toggles a step every few seconds and logs frame rates to stderr.
     bench: Option<Bench>,
+    /// The preview projection being computed for step `.0`, off the UI thread.
+    preview_job: Option<(usize, PreviewJob)>,
 }
+
+/// A preview projection on its own thread: the projected motion and its resets.
+type PreviewJob = std::thread::JoinHandle<Result<(Motion, usize), String>>;
 
 /// Frame-rate bookkeeping of the benchmark mode.
 #[derive(Debug, Default)]
@@ -250,6 +255,7 @@ impl ViewerApp {
             meshes: None,
             fps_estimate: 0.0,
             bench: std::env::var_os("PHYSDIFF_VIEWER_BENCH").map(|_| Bench::default()),
+            preview_job: None,
         };
         match Assets::load() {
             Ok(a) => {
@@ -449,6 +455,39 @@ impl ViewerApp {
         }
     }
 
+    /// Shows the preview projection once its thread is done (if that step is still shown).
+    fn poll_preview(&mut self) {
+        if !self
+            .preview_job
+            .as_ref()
+            .is_some_and(|(_, j)| j.is_finished())
+        {
+            return;
+        }
+        let Some((k, job)) = self.preview_job.take() else {
+            return;
+        };
+        let Some(a) = self.assets.clone() else { return };
+        match job.join() {
+            Ok(Ok((p, resets))) if k == self.selected && self.clip.is_none() => {
+                self.views.phys_shown = Shown {
+                    metrics: physics_metrics(&a.humanoid, &p),
+                    tracking_mm: self
+                        .views
+                        .kinematic
+                        .as_ref()
+                        .map(|km| mean_distance(&a.humanoid, &p, km)),
+                    resets: Some(resets),
+                };
+                self.views.lows[1] = lows_of(&a.humanoid, Some(&p));
+                self.views.physics = Some(p);
+            }
+            Ok(Ok(_)) => {}
+            Ok(Err(e)) => self.status = format!("preview projection: {e}"),
+            Err(_) => self.status = "the preview projection stopped unexpectedly".into(),
+        }
+    }
+
     fn decode(&self, s: &Sample) -> Option<Motion> {
         let (a, m) = (self.assets.as_ref()?, self.model.as_ref()?);
         decode(&a.humanoid, &m.space.features(s), Placement::default()).ok()
@@ -515,18 +554,20 @@ impl ViewerApp {
         let (phys, preview, resets) = match (phys, &kin) {
             (Some(p), _) => (Some(p), preview, None),
             (None, Some(km)) => {
-                // Not projected in this schedule: a preview projection, not fed back.
+                // Not projected in this schedule: a preview projection, not fed back, computed
+                // on its own thread (`poll_preview` shows it when it is done).
                 let cfg = ProjectionConfig {
                     residual_budget: self.settings.budget,
                     ..Default::default()
                 };
-                match project(&a.humanoid, km, &mut TrackingPolicy::new(), &cfg) {
-                    Ok((p, r)) => (Some(p), true, Some(r.resets)),
-                    Err(e) => {
-                        self.status = format!("preview projection: {e}");
-                        (None, true, None)
-                    }
-                }
+                let (hu, m) = (a.humanoid.clone(), km.clone());
+                let job = std::thread::spawn(move || {
+                    project(&hu, &m, &mut TrackingPolicy::new(), &cfg)
+                        .map(|(p, r)| (p, r.resets))
+                        .map_err(|e| e.to_string())
+                });
+                self.preview_job = Some((k, job));
+                (None, true, None)
             }
             _ => (None, false, None),
         };
@@ -1137,7 +1178,7 @@ impl ViewerApp {
             ui.painter().text(
                 rect.center(),
                 egui::Align2::CENTER_CENTER,
-                if self.busy() {
+                if self.busy() || self.preview_job.is_some() {
                     "computing..."
                 } else {
                     "nothing to show"
@@ -1401,6 +1442,10 @@ impl eframe::App for ViewerApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.poll_job();
+        self.poll_preview();
+        if self.preview_job.is_some() {
+            ctx.request_repaint();
+        }
         self.keys(&ctx);
         self.tick(&ctx);
         if self.shot_requested {
@@ -1531,6 +1576,15 @@ mod tests {
             h.state().views.preview,
             "step 30 is not projected: a preview"
         );
+        let start = Instant::now();
+        while h.state().views.physics.is_none() {
+            assert!(
+                start.elapsed().as_secs() < 120,
+                "the preview projection did not come"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(20));
+            h.step();
+        }
         let preview_metrics = h.state().physics_metrics().expect("a preview projection");
         h.get_by_label("projection at step 30").click();
         h.step();
