@@ -1482,6 +1482,10 @@ impl eframe::App for ViewerApp {
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        // The benchmark mode's automatic toggles are not the user's settings.
+        if self.bench.is_some() {
+            return;
+        }
         eframe::set_value(storage, SETTINGS_KEY, &self.settings);
     }
 }
