@@ -167,13 +167,6 @@ pub struct Method {
 }
 
 impl Method {
-    fn new(name: &str, schedule: ProjectionSchedule) -> Self {
-        Self {
-            name: name.into(),
-            schedule,
-        }
-    }
-
     /// The schedule's text as the method name.
     pub fn of(schedule: ProjectionSchedule) -> Self {
         Self {
@@ -197,28 +190,37 @@ pub fn table4_methods() -> Vec<Method> {
     ]
 }
 
-/// Every method of the full evaluation: `none`, Table 4, the Figure 5 counts (1, 2, 3, 4, 6, 8,
-/// 12, 25, 50 projections at the end, one step apart) and Figure 6's post-processing (1, 2, 3).
-pub fn all_methods() -> Vec<Method> {
+/// Figure 5's projection counts, placed at the end of sampling one step apart (0 = `none`, 50 =
+/// every step of a 50-step run).
+pub const FIGURE5_COUNTS: [usize; 10] = [0, 1, 2, 3, 4, 6, 8, 12, 25, 50];
+
+/// Figure 6's post-processing counts (compared with as many projections inside the loop).
+pub const FIGURE6_COUNTS: [usize; 3] = [1, 2, 3];
+
+/// `n` projections at the end of a 50-step run: `none` for 0, `all` for 50, else `endNspace1`.
+pub fn end_method(n: usize) -> Method {
     use ProjectionSchedule as P;
-    let mut out = vec![Method::new("none", P::None)];
-    for m in table4_methods() {
-        if !out.contains(&m) {
-            out.push(m);
-        }
-    }
-    for n in [1, 2, 3, 4, 6, 8, 12, 25, 50] {
-        let m = if n == 50 {
-            Method::of(P::All)
-        } else {
-            Method::of(P::EndSpace(n, 1))
-        };
+    Method::of(match n {
+        0 => P::None,
+        50 => P::All,
+        n => P::EndSpace(n, 1),
+    })
+}
+
+/// Every method of the full evaluation: `none`, Table 4, the Figure 5 counts
+/// ([`FIGURE5_COUNTS`]) and Figure 6's post-processing ([`FIGURE6_COUNTS`]).
+pub fn all_methods() -> Vec<Method> {
+    let mut out = vec![end_method(0)];
+    for m in table4_methods()
+        .into_iter()
+        .chain(FIGURE5_COUNTS.map(end_method))
+    {
         if !out.iter().any(|o| o.schedule == m.schedule) {
             out.push(m);
         }
     }
-    for n in [1, 2, 3] {
-        out.push(Method::of(P::Post(n)));
+    for n in FIGURE6_COUNTS {
+        out.push(Method::of(ProjectionSchedule::Post(n)));
     }
     out
 }

@@ -7,8 +7,9 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use physdiff::assets::Assets;
 use physdiff::evaluation::{
-    EvalContext, EvalSettings, Item, Method, Outcome, Row, all_methods, class_windows,
-    heldout_windows, method_rows, row, run_eval, sample_metrics, window_sample,
+    EvalContext, EvalSettings, FIGURE5_COUNTS, FIGURE6_COUNTS, Item, Method, Outcome, Row,
+    all_methods, class_windows, end_method, heldout_windows, method_rows, row, run_eval,
+    sample_metrics, table4_methods, window_sample,
 };
 use physdiff::model::{EvaluatorInfo, ModelInfo, library_dirs};
 use physdiff::pipeline::FeatureSpace;
@@ -286,48 +287,27 @@ fn write_report(
     let header = "| method | FID | diversity | accuracy % | penetrate | float | skate | phys-err | projections | resets |\n|---|---|---|---|---|---|---|---|---|---|\n";
     // The paper's tables: Table 2 (the real data, MDM = none, PhysDiff = end4space1), Table 4 (the
     // schedules), the data of Figures 5 and 6; then every row.
-    let groups: [(&str, Vec<&str>); 4] = [
+    let names = |ms: Vec<Method>| -> Vec<String> { ms.into_iter().map(|m| m.name).collect() };
+    let mut table2 = vec!["real".to_string()];
+    table2.extend(names(vec![end_method(0), end_method(4)]));
+    let figure6: Vec<String> = FIGURE6_COUNTS
+        .iter()
+        .flat_map(|&n| [end_method(n).name, format!("post{n}")])
+        .collect();
+    let groups: [(&str, Vec<String>); 4] = [
         (
             "Table 2 analogue: real data, the kinematic model (MDM) and PhysDiff",
-            vec!["real", "none", "end4space1"],
+            table2,
         ),
         (
             "Table 4 analogue: projection schedules (4 projections each)",
-            vec![
-                "uniform4",
-                "start3end1",
-                "start2end2",
-                "end4space3",
-                "end4space2",
-                "end4space1",
-            ],
+            names(table4_methods()),
         ),
         (
             "Figure 5 data: projections at the end of sampling",
-            vec![
-                "none",
-                "end1space1",
-                "end2space1",
-                "end3space1",
-                "end4space1",
-                "end6space1",
-                "end8space1",
-                "end12space1",
-                "end25space1",
-                "all",
-            ],
+            names(FIGURE5_COUNTS.map(end_method).to_vec()),
         ),
-        (
-            "Figure 6 data: post-processing vs inside the loop",
-            vec![
-                "end1space1",
-                "post1",
-                "end2space1",
-                "post2",
-                "end3space1",
-                "post3",
-            ],
-        ),
+        ("Figure 6 data: post-processing vs inside the loop", figure6),
     ];
     for (title, names) in &groups {
         let found: Vec<&Row> = names
@@ -404,15 +384,10 @@ fn find<'a>(rows: &'a [Row], name: &str) -> Option<&'a Row> {
 /// where the rows for them were run.
 fn figures(rows: &[Row]) -> Vec<(&'static str, Vec<crate::plot::Chart>)> {
     use crate::plot::{Chart, Series};
-    let count_name = |n: usize| match n {
-        0 => "none".to_string(),
-        50 => "all".to_string(),
-        n => format!("end{n}space1"),
-    };
     let mut out = Vec::new();
-    let counts: Vec<(f64, &Row)> = [0, 1, 2, 3, 4, 6, 8, 12, 25, 50]
+    let counts: Vec<(f64, &Row)> = FIGURE5_COUNTS
         .iter()
-        .filter_map(|&n| find(rows, &count_name(n)).map(|r| (n as f64, r)))
+        .filter_map(|&n| find(rows, &end_method(n).name).map(|r| (n as f64, r)))
         .collect();
     let blue = [40, 90, 180];
     let red = [200, 60, 50];
@@ -441,11 +416,13 @@ fn figures(rows: &[Row]) -> Vec<(&'static str, Vec<crate::plot::Chart>)> {
             ],
         ));
     }
-    let inside: Vec<(f64, &Row)> = (1..=3)
-        .filter_map(|n| find(rows, &format!("end{n}space1")).map(|r| (n as f64, r)))
+    let inside: Vec<(f64, &Row)> = FIGURE6_COUNTS
+        .iter()
+        .filter_map(|&n| find(rows, &end_method(n).name).map(|r| (n as f64, r)))
         .collect();
-    let post: Vec<(f64, &Row)> = (1..=3)
-        .filter_map(|n| find(rows, &format!("post{n}")).map(|r| (n as f64, r)))
+    let post: Vec<(f64, &Row)> = FIGURE6_COUNTS
+        .iter()
+        .filter_map(|&n| find(rows, &format!("post{n}")).map(|r| (n as f64, r)))
         .collect();
     if !inside.is_empty() && !post.is_empty() {
         let chart = |title: &str, y: &str, f: &dyn Fn(&Row) -> f64| Chart {
@@ -509,15 +486,8 @@ fn findings(rows: &[Row]) -> String {
         pct(none.accuracy),
         pct(pd.accuracy)
     ));
-    let table4 = [
-        "uniform4",
-        "start3end1",
-        "start2end2",
-        "end4space3",
-        "end4space2",
-        "end4space1",
-    ];
-    let mut t4: Vec<&Row> = table4.iter().filter_map(|n| find(rows, n)).collect();
+    let table4 = table4_methods();
+    let mut t4: Vec<&Row> = table4.iter().filter_map(|m| find(rows, &m.name)).collect();
     if t4.len() == table4.len() {
         t4.sort_by(|a, b| a.metrics.phys_err_mm.total_cmp(&b.metrics.phys_err_mm));
         let order: Vec<&str> = t4.iter().map(|r| r.method.as_str()).collect();
@@ -532,9 +502,10 @@ fn findings(rows: &[Row]) -> String {
             }
         ));
     }
-    let pairs: Vec<(f32, f32, f64, f64)> = (1..=3)
-        .filter_map(|n| {
-            let i = find(rows, &format!("end{n}space1"))?;
+    let pairs: Vec<(f32, f32, f64, f64)> = FIGURE6_COUNTS
+        .iter()
+        .filter_map(|&n| {
+            let i = find(rows, &end_method(n).name)?;
             let p = find(rows, &format!("post{n}"))?;
             Some((i.metrics.phys_err_mm, p.metrics.phys_err_mm, i.fid, p.fid))
         })
