@@ -6,9 +6,8 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use physdiff::assets::Assets;
-use physdiff::model::{ModelInfo, library_dirs};
-use physdiff::pipeline::{FeatureSpace, SimProjection};
-use sampler::onnx::{OnnxDenoiser, find_onnxruntime};
+use physdiff::model::load_denoiser;
+use physdiff::pipeline::SimProjection;
 use sampler::{NoiseSchedule, ProjectionSchedule, Sampler};
 
 fn bench(c: &mut Criterion) {
@@ -16,28 +15,14 @@ fn bench(c: &mut Criterion) {
         eprintln!("assets not found");
         return;
     };
-    let Ok(model) = ModelInfo::load(&assets.dir.join("models/denoiser.json")) else {
-        eprintln!("assets/models/denoiser.json not found");
-        return;
+    let (model, mut denoiser) = match load_denoiser(&assets.dir, &assets.humanoid, 2) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("the denoiser does not load: {e}");
+            return;
+        }
     };
-    let Ok(library) = find_onnxruntime(&library_dirs(&assets.dir)) else {
-        eprintln!("ONNX Runtime not found (bash tools/fetch-onnxruntime.sh)");
-        return;
-    };
-    let Ok(mut denoiser) = OnnxDenoiser::load(
-        &library,
-        &assets.dir.join("models/denoiser.onnx"),
-        model.null_class_id,
-        2,
-    ) else {
-        eprintln!("denoiser.onnx does not load");
-        return;
-    };
-    let space = FeatureSpace {
-        mean: model.feature_mean.clone(),
-        std: model.feature_std.clone(),
-        fps: model.fps,
-    };
+    let space = model.feature_space();
     let walk = model.classes.iter().position(|c| c == "walk");
     let Ok(noise) = NoiseSchedule::cosine(1000) else {
         return;

@@ -36,6 +36,14 @@ pub enum ModelError {
     /// Not the expected JSON.
     #[error("{0}: not a model metadata file: {1}")]
     Format(PathBuf, String),
+    /// Trained for another feature codec than this build's.
+    #[error(
+        "the denoiser was trained for codec {0} with {1} features; this build has codec {2} with {3}"
+    )]
+    Codec(u32, usize, u32, usize),
+    /// ONNX Runtime or the model file failed.
+    #[error(transparent)]
+    Onnx(#[from] sampler::SampleError),
 }
 
 impl ModelInfo {
@@ -59,6 +67,44 @@ impl ModelInfo {
             ))
         }
     }
+}
+
+impl ModelInfo {
+    /// The normalised feature space the model works in.
+    pub fn feature_space(&self) -> crate::pipeline::FeatureSpace {
+        crate::pipeline::FeatureSpace {
+            mean: self.feature_mean.clone(),
+            std: self.feature_std.clone(),
+            fps: self.fps,
+        }
+    }
+}
+
+/// The trained denoiser of the assets directory `assets`: its metadata (checked against this
+/// build's feature codec for `h`) and its ONNX session on `threads` threads.
+pub fn load_denoiser(
+    assets: &Path,
+    h: &sim::Humanoid,
+    threads: usize,
+) -> Result<(ModelInfo, sampler::onnx::OnnxDenoiser), ModelError> {
+    let model = ModelInfo::load(&assets.join("models/denoiser.json"))?;
+    let (codec, dim) = (sim::codec::CODEC_VERSION, sim::codec::feature_dim(h));
+    if model.codec_version != codec || model.feature_dim != dim {
+        return Err(ModelError::Codec(
+            model.codec_version,
+            model.feature_dim,
+            codec,
+            dim,
+        ));
+    }
+    let library = sampler::onnx::find_onnxruntime(&library_dirs(assets))?;
+    let denoiser = sampler::onnx::OnnxDenoiser::load(
+        &library,
+        &assets.join("models/denoiser.onnx"),
+        model.null_class_id,
+        threads,
+    )?;
+    Ok((model, denoiser))
 }
 
 /// Folders searched for the ONNX Runtime library after `$ORT_DYLIB_PATH`: `.ort/` beside the

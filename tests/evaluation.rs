@@ -7,7 +7,6 @@ mod common;
 
 use physdiff::evaluation::{EvalContext, EvalSettings, Method, run_eval};
 use physdiff::model::{ModelInfo, library_dirs};
-use physdiff::pipeline::FeatureSpace;
 use sampler::ProjectionSchedule;
 
 #[test]
@@ -22,11 +21,7 @@ fn outcomes_do_not_depend_on_workers_or_the_cache() {
         denoiser: models.join("denoiser.onnx"),
         null_class: info.null_class_id,
         evaluator: models.join("evaluator.onnx"),
-        space: FeatureSpace {
-            mean: info.feature_mean.clone(),
-            std: info.feature_std.clone(),
-            fps: info.fps,
-        },
+        space: info.feature_space(),
         dim: info.feature_dim,
     };
     let settings = EvalSettings {

@@ -722,20 +722,7 @@ pub struct Generator {
 }
 
 pub fn generator(assets: &Assets, action: &str, frames: usize) -> Result<Generator> {
-    use physdiff::pipeline::FeatureSpace;
-    let h = &assets.humanoid;
-    let model = physdiff::model::ModelInfo::load(&assets.dir.join("models/denoiser.json"))?;
-    if model.codec_version != sim::codec::CODEC_VERSION
-        || model.feature_dim != sim::codec::feature_dim(h)
-    {
-        bail!(
-            "the denoiser was trained for codec {} with {} features; this build has codec {} with {}",
-            model.codec_version,
-            model.feature_dim,
-            sim::codec::CODEC_VERSION,
-            sim::codec::feature_dim(h)
-        );
-    }
+    let (model, denoiser) = physdiff::model::load_denoiser(&assets.dir, &assets.humanoid, 2)?;
     let Some(class) = model.classes.iter().position(|c| *c == action) else {
         bail!(
             "unknown action {:?}; valid: {}",
@@ -747,18 +734,7 @@ pub fn generator(assets: &Assets, action: &str, frames: usize) -> Result<Generat
     if !(lo..=hi).contains(&frames) {
         bail!("--frames {} is outside the model's range {lo}-{hi}", frames);
     }
-    let library = sampler::onnx::find_onnxruntime(&physdiff::model::library_dirs(&assets.dir))?;
-    let denoiser = sampler::onnx::OnnxDenoiser::load(
-        &library,
-        &assets.dir.join("models/denoiser.onnx"),
-        model.null_class_id,
-        2,
-    )?;
-    let space = FeatureSpace {
-        mean: model.feature_mean.clone(),
-        std: model.feature_std.clone(),
-        fps: model.fps,
-    };
+    let space = model.feature_space();
     Ok(Generator {
         model,
         class,

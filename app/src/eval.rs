@@ -12,7 +12,6 @@ use physdiff::evaluation::{
     sample_metrics, table4_methods, window_sample,
 };
 use physdiff::model::{EvaluatorInfo, ModelInfo, library_dirs};
-use physdiff::pipeline::FeatureSpace;
 use sampler::ProjectionSchedule;
 use sampler::evaluator::OnnxEvaluator;
 use sha2::{Digest, Sha256};
@@ -109,11 +108,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         );
     }
     let library = sampler::onnx::find_onnxruntime(&library_dirs(&assets.dir))?;
-    let space = FeatureSpace {
-        mean: model.feature_mean.clone(),
-        std: model.feature_std.clone(),
-        fps: model.fps,
-    };
+    let space = model.feature_space();
     let ctx = EvalContext {
         humanoid: h,
         library: library.clone(),

@@ -14,7 +14,7 @@ use anyhow::{Result, anyhow};
 use eframe::egui;
 use eframe::egui_wgpu;
 use physdiff::assets::Assets;
-use physdiff::model::{ModelInfo, library_dirs};
+use physdiff::model::ModelInfo;
 use physdiff::pipeline::{FeatureSpace, SimProjection};
 use sampler::onnx::OnnxDenoiser;
 use sampler::worker::{Job, Request, spawn};
@@ -185,19 +185,8 @@ impl std::fmt::Debug for ViewerApp {
 const SETTINGS_KEY: &str = "physdiff-settings";
 
 fn load_model(assets: &Assets) -> Result<(Model, OnnxDenoiser)> {
-    let info = ModelInfo::load(&assets.dir.join("models/denoiser.json"))?;
-    let library = sampler::onnx::find_onnxruntime(&library_dirs(&assets.dir))?;
-    let denoiser = OnnxDenoiser::load(
-        &library,
-        &assets.dir.join("models/denoiser.onnx"),
-        info.null_class_id,
-        2,
-    )?;
-    let space = FeatureSpace {
-        mean: info.feature_mean.clone(),
-        std: info.feature_std.clone(),
-        fps: info.fps,
-    };
+    let (info, denoiser) = physdiff::model::load_denoiser(&assets.dir, &assets.humanoid, 2)?;
+    let space = info.feature_space();
     Ok((Model { info, space }, denoiser))
 }
 
