@@ -201,10 +201,7 @@ impl ViewerApp {
         let mut app = Self::headless(settings);
         if let (Some(rs), Some(assets)) = (cc.wgpu_render_state.as_ref(), app.assets.as_ref()) {
             let renderer = Renderer::new(&rs.device, rs.target_format, &assets.humanoid);
-            app.meshes = Some(Meshes {
-                ground: renderer.ground_mesh,
-                unit_box: renderer.box_mesh,
-            });
+            app.meshes = Some(Meshes::of(&assets.humanoid));
             rs.renderer.write().callback_resources.insert(renderer);
         } else if app.error.is_none() {
             app.error = Some("no wgpu renderer: the 3D views are off".into());

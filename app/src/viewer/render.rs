@@ -185,10 +185,6 @@ pub struct Renderer {
     indices: wgpu::Buffer,
     meshes: Vec<MeshRange>,
     views: Vec<ViewGpu>,
-    /// Index of the ground quad mesh.
-    pub ground_mesh: usize,
-    /// Index of the unit box mesh (bars and markers).
-    pub box_mesh: usize,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -202,7 +198,8 @@ impl std::fmt::Debug for Renderer {
 
 impl Renderer {
     /// Builds the pipeline for `color_format` (depth [`DEPTH_FORMAT`]) and uploads the meshes of
-    /// every shape of `h`, then a ground quad and a unit box.
+    /// every shape of `h`, then a ground quad and a unit box (the layout of
+    /// [`super::scene::Meshes::of`]).
     pub fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat, h: &Humanoid) -> Self {
         let mut meshes = Vec::new();
         let mut verts: Vec<Vertex> = Vec::new();
@@ -234,9 +231,8 @@ impl Renderer {
             normals: vec![[0.0, 1.0, 0.0]; 4],
             indices: vec![0, 2, 1, 0, 3, 2],
         };
-        let ground_mesh = meshes.len();
+        debug_assert_eq!(meshes.len(), super::scene::Meshes::of(h).ground);
         add(&ground, &mut meshes);
-        let box_mesh = meshes.len();
         add(
             &TriMesh::of(&sim::humanoid::Geometry::Cuboid {
                 half_extents: Vec3::ONE,
@@ -336,8 +332,6 @@ impl Renderer {
             indices,
             meshes,
             views: Vec::new(),
-            ground_mesh,
-            box_mesh,
         }
     }
 

@@ -10,13 +10,25 @@ use sim::motion::Motion;
 
 use super::render::DrawList;
 
-/// Mesh indices the scene needs (from the renderer).
-#[derive(Debug, Clone, Copy)]
+/// Mesh indices the scene needs. The renderer uploads one mesh per shape of the humanoid, in
+/// joint order, then the ground quad, then the unit box.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Meshes {
     /// The ground quad.
     pub ground: usize,
     /// The unit box.
     pub unit_box: usize,
+}
+
+impl Meshes {
+    /// The layout for `h`'s shapes.
+    pub fn of(h: &Humanoid) -> Self {
+        let shapes: usize = h.joints().iter().map(|j| j.body.shapes.len()).sum();
+        Self {
+            ground: shapes,
+            unit_box: shapes + 1,
+        }
+    }
 }
 
 /// The draw list of `motion` at `frame`; `ghost` is drawn translucent inside it.

@@ -9,7 +9,7 @@ use physdiff::assets::Assets;
 use sim::Motion;
 
 use super::offscreen::{ShotView, headless_device, render_views, save_png};
-use super::render::{Camera, Renderer};
+use super::render::Camera;
 use super::scene::{Meshes, scene};
 
 #[derive(Debug, Args)]
@@ -109,11 +109,7 @@ pub fn screenshot(a: ScreenshotArgs) -> Result<()> {
         (None, None) => bail!("give --in FILE or --action NAME"),
     };
     let (device, queue) = headless_device()?;
-    let probe = Renderer::new(&device, super::offscreen::SHOT_FORMAT, hu);
-    let meshes = Meshes {
-        ground: probe.ground_mesh,
-        unit_box: probe.box_mesh,
-    };
+    let meshes = Meshes::of(hu);
     let frame = a.frame.min(left.frames.len() - 1);
     let views: Vec<ShotView> = [(&left, false), (&right, true)]
         .iter()
