@@ -43,32 +43,39 @@ pub enum Command {
     Screenshot(crate::viewer::shot::ScreenshotArgs),
 }
 
+/// The sampler's settings, shared by `sample` and `eval`.
+#[derive(Debug, Args)]
+pub struct SamplingArgs {
+    /// Frames at 30 fps.
+    #[arg(long, default_value_t = 120)]
+    pub frames: usize,
+    /// Sampling steps.
+    #[arg(long, default_value_t = 50)]
+    pub steps: usize,
+    /// Classifier-free guidance scale.
+    #[arg(long, default_value_t = 2.5)]
+    pub guidance: f32,
+    /// The paper's eta: 0 = DDPM-like, 1 = deterministic DDIM.
+    #[arg(long, default_value_t = 0.0)]
+    pub eta: f32,
+    /// Residual force budget of the projection (fraction of the body weight).
+    #[arg(long, default_value_t = 1.0)]
+    pub residual_budget: f32,
+}
+
 #[derive(Debug, Args)]
 pub struct SampleArgs {
     /// Action class (physdiff sample --action list shows them).
     #[arg(long, default_value = "walk")]
     action: String,
-    /// Frames at 30 fps.
-    #[arg(long, default_value_t = 120)]
-    frames: usize,
     /// Random seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Sampling steps.
-    #[arg(long, default_value_t = 50)]
-    steps: usize,
-    /// Classifier-free guidance scale.
-    #[arg(long, default_value_t = 2.5)]
-    guidance: f32,
-    /// The paper's eta: 0 = DDPM-like, 1 = deterministic DDIM.
-    #[arg(long, default_value_t = 0.0)]
-    eta: f32,
+    #[command(flatten)]
+    sampling: SamplingArgs,
     /// Projection schedule: none, all, uniformN, startMendN, endNspaceK, postN or steps (0 = last).
     #[arg(long, default_value = "end4space1")]
     schedule: String,
-    /// Residual force budget of the projection (fraction of the body weight).
-    #[arg(long, default_value_t = 1.0)]
-    residual_budget: f32,
     /// Output motion: .json, .bvh or .glb (a .glb also holds the same seed sampled without
     /// projection, 1 m to the right).
     #[arg(long)]
@@ -786,17 +793,17 @@ fn sample(a: SampleArgs) -> Result<()> {
         class,
         mut denoiser,
         space,
-    } = generator(&assets, &a.action, a.frames)?;
+    } = generator(&assets, &a.action, a.sampling.frames)?;
     let config = sim::projection::ProjectionConfig {
-        residual_budget: a.residual_budget,
+        residual_budget: a.sampling.residual_budget,
         ..Default::default()
     };
     let mut projection = SimProjection::new(h.clone(), space.clone(), config);
     let s = Sampler::new(
         NoiseSchedule::cosine(1000)?,
-        a.steps,
-        a.eta,
-        a.guidance,
+        a.sampling.steps,
+        a.sampling.eta,
+        a.sampling.guidance,
         a.seed,
     )?;
     let start = std::time::Instant::now();
@@ -804,7 +811,7 @@ fn sample(a: SampleArgs) -> Result<()> {
         &mut denoiser,
         &mut projection,
         Some(class),
-        a.frames,
+        a.sampling.frames,
         model.feature_dim,
         &schedule,
         &mut |_| true,
@@ -820,7 +827,7 @@ fn sample(a: SampleArgs) -> Result<()> {
         class: Some(a.action.clone()),
         source: Some(format!(
             "physdiff sample, schedule {schedule}, {} steps, guidance {}, eta {}",
-            a.steps, a.guidance, a.eta
+            a.sampling.steps, a.sampling.guidance, a.sampling.eta
         )),
     };
     // A .glb also shows the kinematic model's motion (the same seed without projection) beside it.
@@ -849,10 +856,10 @@ fn sample(a: SampleArgs) -> Result<()> {
     let resets: usize = projection.reports.iter().map(|r| r.resets).sum();
     println!(
         "sampled {} frames of {:?} in {:.2} s ({} steps, {} projections, {} resets, schedule {schedule})",
-        a.frames,
+        a.sampling.frames,
         a.action,
         secs,
-        a.steps,
+        a.sampling.steps,
         projection.reports.len(),
         resets
     );

@@ -31,21 +31,8 @@ pub struct EvalArgs {
     /// Methods (projection schedules), comma-separated; default: the full list.
     #[arg(long, value_delimiter = ',')]
     methods: Vec<String>,
-    /// Frames per sample.
-    #[arg(long, default_value_t = 120)]
-    frames: usize,
-    /// Sampling steps.
-    #[arg(long, default_value_t = 50)]
-    steps: usize,
-    /// Classifier-free guidance scale.
-    #[arg(long, default_value_t = 2.5)]
-    guidance: f32,
-    /// The paper's eta.
-    #[arg(long, default_value_t = 0.0)]
-    eta: f32,
-    /// Residual force budget of the projection.
-    #[arg(long, default_value_t = 1.0)]
-    residual_budget: f32,
+    #[command(flatten)]
+    sampling: crate::commands::SamplingArgs,
     /// Worker threads (each runs its own sessions on one core).
     #[arg(long, default_value_t = 2)]
     workers: usize,
@@ -91,20 +78,20 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         all_methods()
     };
     let settings = EvalSettings {
-        frames: a.frames,
-        steps: a.steps,
-        guidance: a.guidance,
-        eta: a.eta,
+        frames: a.sampling.frames,
+        steps: a.sampling.steps,
+        guidance: a.sampling.guidance,
+        eta: a.sampling.eta,
         seeds: a.seeds.unwrap_or(if a.quick { 2 } else { 8 }),
         base_seed: 0,
-        residual_budget: a.residual_budget,
+        residual_budget: a.sampling.residual_budget,
         reference_per_class: 24,
     };
     let (lo, hi) = (model.length_range[0], model.length_range[1]);
-    if !(lo..=hi).contains(&a.frames) {
+    if !(lo..=hi).contains(&a.sampling.frames) {
         bail!(
             "--frames {} is outside the model's range {lo}-{hi}",
-            a.frames
+            a.sampling.frames
         );
     }
     let library = sampler::onnx::find_onnxruntime(&library_dirs(&assets.dir))?;
@@ -155,7 +142,12 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         held.len()
     );
     let judge_windows = |ev: &mut OnnxEvaluator, phase: f64| -> Result<Vec<_>> {
-        let ws = class_windows(&data, a.frames, settings.reference_per_class, phase);
+        let ws = class_windows(
+            &data,
+            a.sampling.frames,
+            settings.reference_per_class,
+            phase,
+        );
         let mut out = Vec::new();
         for w in &ws {
             let s = window_sample(&data, &space, w);
