@@ -5,7 +5,7 @@ use std::path::Path;
 
 use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
 use anyhow::{Context, Result, anyhow};
-use tiny_skia::{Color, Paint, PathBuilder, Pixmap, Rect, Stroke, Transform};
+use tiny_skia::{Color, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
 /// One line of a chart.
 #[derive(Debug, Clone)]
@@ -63,7 +63,7 @@ fn label(v: f64) -> String {
 }
 
 struct Canvas<'a> {
-    pixmap: Pixmap,
+    pixmap: &'a mut Pixmap,
     font: FontRef<'a>,
 }
 
@@ -256,12 +256,7 @@ pub fn draw_text(
     rgb: [u8; 3],
 ) -> Result<()> {
     let font = FontRef::try_from_slice(font).map_err(|e| anyhow!("font: {e}"))?;
-    let mut canvas = Canvas {
-        pixmap: std::mem::replace(pixmap, Pixmap::new(1, 1).ok_or_else(|| anyhow!("pixmap"))?),
-        font,
-    };
-    canvas.text(s, x, y, size, 0.0, rgb);
-    *pixmap = canvas.pixmap;
+    Canvas { pixmap, font }.text(s, x, y, size, 0.0, rgb);
     Ok(())
 }
 
@@ -278,12 +273,10 @@ pub fn save_png(
     let width = panel_width * charts.len().max(1) as u32;
     let mut pixmap = Pixmap::new(width, height).ok_or_else(|| anyhow!("bad image size"))?;
     pixmap.fill(Color::WHITE);
-    if let Some(r) = Rect::from_xywh(0.0, 0.0, width as f32, height as f32) {
-        let mut paint = Paint::default();
-        paint.set_color(Color::WHITE);
-        pixmap.fill_rect(r, &paint, Transform::identity(), None);
-    }
-    let mut canvas = Canvas { pixmap, font };
+    let mut canvas = Canvas {
+        pixmap: &mut pixmap,
+        font,
+    };
     for (i, chart) in charts.iter().enumerate() {
         draw_chart(
             &mut canvas,
@@ -294,8 +287,7 @@ pub fn save_png(
             height as f32,
         );
     }
-    let bytes = canvas
-        .pixmap
+    let bytes = pixmap
         .encode_png()
         .map_err(|e| anyhow!("PNG encoding: {e}"))?;
     sim::error::write_atomic(path, &bytes).with_context(|| format!("{}", path.display()))?;
