@@ -190,6 +190,11 @@ fn bad_outputs_leave_no_partial_file() {
     );
     let as_file = write(&dir, "a_file", "x");
     fails_with(&["dataset", "--out", &as_file], "a_file");
+    // Before any sampling: the report folder cannot be made.
+    fails_with(
+        &["eval", "--quick", "--out", &format!("{as_file}/report")],
+        "a_file",
+    );
     fails_with(
         &[
             "make-humanoid",

@@ -51,6 +51,8 @@ fn file_hash(h: &mut Sha256, path: &std::path::Path) -> Result<()> {
 }
 
 pub fn eval(a: EvalArgs) -> Result<()> {
+    // The output folder first: an unwritable one is an error before the run, not after it.
+    std::fs::create_dir_all(&a.out).with_context(|| format!("{}", a.out.display()))?;
     let assets = Assets::load()?;
     let h = &assets.humanoid;
     let models = assets.dir.join("models");
@@ -253,7 +255,6 @@ fn write_report(
     outcomes: &[Outcome],
     real_by_class: &[(usize, sim::metrics::PhysicsMetrics)],
 ) -> Result<()> {
-    std::fs::create_dir_all(&a.out).with_context(|| format!("{}", a.out.display()))?;
     let mut md = String::new();
     md.push_str("# physdiff eval\n\n");
     md.push_str(&format!(
