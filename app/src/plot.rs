@@ -52,14 +52,28 @@ fn ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     out
 }
 
-fn label(v: f64) -> String {
-    if v.abs() >= 100.0 || v == v.round() {
-        format!("{v:.0}")
-    } else if v.abs() >= 1.0 {
-        format!("{v:.1}")
-    } else {
-        format!("{v:.2}")
-    }
+/// Labels of tick values: the fewest decimals (at most 4) that tell neighbours apart.
+fn labels(ticks: &[f64]) -> Vec<String> {
+    let with = |d: usize| -> Vec<String> {
+        ticks
+            .iter()
+            .map(|v| {
+                let s = format!("{v:.d$}");
+                if s.trim_start_matches('-')
+                    .chars()
+                    .all(|c| c == '0' || c == '.')
+                {
+                    s.trim_start_matches('-').to_string()
+                } else {
+                    s
+                }
+            })
+            .collect()
+    };
+    (0..4)
+        .map(with)
+        .find(|l| l.windows(2).all(|w| w[0] != w[1]))
+        .unwrap_or_else(|| with(4))
 }
 
 struct Canvas<'a> {
@@ -180,21 +194,24 @@ fn draw_chart(c: &mut Canvas, chart: &Chart, x0: f32, y0: f32, w: f32, h: f32) {
     let sy = |y: f64| bottom - (bottom - top) * ((y - ylo) / (yhi - ylo)) as f32;
     let grey = [215, 215, 215];
     let ink = [40, 40, 40];
-    let xt: Vec<f64> = if chart.log1p_x {
-        let mut v: Vec<f64> = pts.iter().map(|p| p.0).collect();
-        v.sort_by(f64::total_cmp);
-        v.dedup();
-        v
+    // x ticks at the data's own x values when there are few of them (projection counts), else
+    // round ones.
+    let mut data_x: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    data_x.sort_by(f64::total_cmp);
+    data_x.dedup();
+    let xt = if chart.log1p_x || data_x.len() <= 12 {
+        data_x
     } else {
         ticks(xlo, xhi, 6)
     };
-    for &t in &xt {
+    for (&t, l) in xt.iter().zip(labels(&xt)) {
         c.line(&[(sx(t), top), (sx(t), bottom)], grey, 1.0);
-        c.text(&label(t), sx(t), bottom + 18.0, 13.0, 0.5, ink);
+        c.text(&l, sx(t), bottom + 18.0, 13.0, 0.5, ink);
     }
-    for t in ticks(ylo, yhi, 5) {
+    let yt = ticks(ylo, yhi, 5);
+    for (&t, l) in yt.iter().zip(labels(&yt)) {
         c.line(&[(left, sy(t)), (right, sy(t))], grey, 1.0);
-        c.text(&label(t), left - 6.0, sy(t) + 4.0, 13.0, 1.0, ink);
+        c.text(&l, left - 6.0, sy(t) + 4.0, 13.0, 1.0, ink);
     }
     c.line(
         &[
@@ -297,6 +314,14 @@ pub fn save_png(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn labels_tell_neighbouring_ticks_apart() {
+        assert_eq!(labels(&[1.70, 1.72, 1.74]), ["1.70", "1.72", "1.74"]);
+        assert_eq!(labels(&[0.0, 10.0, 20.0]), ["0", "10", "20"]);
+        assert_eq!(labels(&[1.5, 2.0, 2.5]), ["1.5", "2.0", "2.5"]);
+        assert_eq!(labels(&[-0.0, 0.5]), ["0.0", "0.5"]);
+    }
 
     #[test]
     fn ticks_are_round_and_cover_the_range() {
