@@ -242,6 +242,8 @@ pub struct EvalSettings {
     pub base_seed: u64,
     /// Residual force budget of the projection.
     pub residual_budget: f32,
+    /// Segments of the projection (`ProjectionConfig::segments`).
+    pub segments: usize,
     /// Real windows per class in the FID reference set.
     pub reference_per_class: usize,
 }
@@ -361,6 +363,7 @@ fn run_job(
     )?;
     let config = ProjectionConfig {
         residual_budget: settings.residual_budget,
+        segments: settings.segments,
         ..Default::default()
     };
     let mut projection = SimProjection::new(ctx.humanoid.clone(), ctx.space.clone(), config);

@@ -32,6 +32,7 @@ fn outcomes_do_not_depend_on_workers_or_the_cache() {
         seeds: 2,
         base_seed: 0,
         residual_budget: 1.0,
+        segments: 1,
         reference_per_class: 4,
     };
     let methods = vec![

@@ -174,11 +174,69 @@ fn check_artifacts(artifacts: &[Artifact]) {
 
 #[test]
 fn projection_is_deterministic() {
-    let m = looped("run", 2.0);
-    let (a, ra, _) = projected(&m);
-    let (b, rb, _) = projected(&m);
-    assert_eq!(a, b, "same input, same output, bit for bit");
-    assert_eq!(ra, rb);
+    // 2 s run in one segment, 4 s in two threads (the default).
+    for seconds in [2.0, 4.0] {
+        let m = looped("run", seconds);
+        let (a, ra, _) = projected(&m);
+        let (b, rb, _) = projected(&m);
+        assert_eq!(a, b, "same input, same output, bit for bit");
+        assert_eq!(ra, rb);
+        assert_eq!(ra.segments, if seconds < 3.0 { 1 } else { 2 });
+    }
+}
+
+/// The tracking controller without [`sim::projection::Policy::fork`]: cannot run in segments.
+struct Unforkable(TrackingPolicy);
+
+impl sim::projection::Policy for Unforkable {
+    fn act(&mut self, obs: &sim::projection::Observation) -> sim::projection::Action {
+        self.0.act(obs)
+    }
+}
+
+#[test]
+fn segments_agree_with_one_simulation_and_hide_their_seam() {
+    let h = common::humanoid();
+    let with = |segments| ProjectionConfig {
+        segments,
+        ..Default::default()
+    };
+    // The largest mean joint displacement between consecutive frames (mm).
+    let largest_step = |m: &Motion| {
+        m.frames
+            .windows(2)
+            .map(|w| sim::projection::pose_distance(&h, &w[0], &w[1]) * 1000.0)
+            .fold(0.0f32, f32::max)
+    };
+    for clip in ["walk", "run"] {
+        let m = looped(clip, 4.0);
+        let (one, r1) = project(&h, &m, &mut TrackingPolicy::new(), &with(1)).unwrap();
+        let (two, r2) = project(&h, &m, &mut TrackingPolicy::new(), &with(2)).unwrap();
+        assert_eq!((r1.segments, r2.segments), (1, 2));
+        assert_eq!(two.frames.len(), m.frames.len());
+        assert_eq!(r2.tracking_error_mm.len(), m.frames.len());
+        assert_eq!(r1.resets + r2.resets, 0, "{clip}: no resets");
+        assert!(
+            r2.mean_tracking_error_mm <= 1.25 * r1.mean_tracking_error_mm + 2.0,
+            "{clip}: tracking {} mm in two segments vs {} in one",
+            r2.mean_tracking_error_mm,
+            r1.mean_tracking_error_mm
+        );
+        let (p1, p2) = (physics_metrics(&h, &one), physics_metrics(&h, &two));
+        assert!(
+            (p1.phys_err_mm - p2.phys_err_mm).abs() <= 2.0,
+            "{clip}: phys-err {p1:?} vs {p2:?}"
+        );
+        let (s1, s2) = (largest_step(&one), largest_step(&two));
+        assert!(
+            s2 <= 1.5 * s1 + 5.0,
+            "{clip}: a jump at the seam: largest frame step {s2} mm vs {s1} in one segment"
+        );
+    }
+    // A policy that cannot be copied runs in one segment, whatever the configuration says.
+    let m = looped("walk", 4.0);
+    let (_, r) = project(&h, &m, &mut Unforkable(TrackingPolicy::new()), &with(2)).unwrap();
+    assert_eq!(r.segments, 1);
 }
 
 #[test]

@@ -61,6 +61,10 @@ pub struct SamplingArgs {
     /// Residual force budget of the projection (fraction of the body weight).
     #[arg(long, default_value_t = 1.0)]
     pub residual_budget: f32,
+    /// Segments the projection simulates in parallel, one thread each (1: one simulation of the
+    /// whole motion; see `sim::projection::project`).
+    #[arg(long, default_value_t = sim::projection::ProjectionConfig::default().segments)]
+    pub segments: usize,
 }
 
 #[derive(Debug, Args)]
@@ -118,6 +122,10 @@ pub struct ProjectClipsArgs {
     /// Cap of the horizontal residual force (fraction of the body weight).
     #[arg(long, default_value_t = 1.0)]
     horizontal_fraction: f32,
+    /// Segments the projection simulates in parallel, one thread each (1: one simulation of the
+    /// whole motion; see `sim::projection::project`).
+    #[arg(long, default_value_t = sim::projection::ProjectionConfig::default().segments)]
+    segments: usize,
     /// Only clips whose name contains this.
     #[arg(long)]
     only: Option<String>,
@@ -141,6 +149,10 @@ pub struct ProjectArgs {
     /// Physics steps per frame.
     #[arg(long, default_value_t = 6)]
     substeps: usize,
+    /// Segments the projection simulates in parallel, one thread each (1: one simulation of the
+    /// whole motion; see `sim::projection::project`).
+    #[arg(long, default_value_t = sim::projection::ProjectionConfig::default().segments)]
+    segments: usize,
     /// Print the report and metrics as JSON.
     #[arg(long)]
     json: bool,
@@ -562,6 +574,7 @@ fn project(a: ProjectArgs) -> Result<()> {
     let m = read_motion(&a.input, h)?.motion;
     let cfg = sim::projection::ProjectionConfig {
         residual_budget: a.residual_budget,
+        segments: a.segments,
         sim: sim::physics::SimSettings {
             substeps: a.substeps,
             ..Default::default()
@@ -642,6 +655,7 @@ fn project_clips(a: ProjectClipsArgs) -> Result<()> {
         torque_arm: a.torque_arm,
         up_fraction: a.up_fraction,
         horizontal_fraction: a.horizontal_fraction,
+        segments: a.segments,
         sim: sim::physics::SimSettings {
             substeps: a.substeps,
             solver_iterations: a.solver_iterations,
@@ -796,6 +810,7 @@ fn sample(a: SampleArgs) -> Result<()> {
     } = generator(&assets, &a.action, a.sampling.frames)?;
     let config = sim::projection::ProjectionConfig {
         residual_budget: a.sampling.residual_budget,
+        segments: a.sampling.segments,
         ..Default::default()
     };
     let mut projection = SimProjection::new(h.clone(), space.clone(), config);

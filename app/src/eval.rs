@@ -87,6 +87,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         seeds: a.seeds.unwrap_or(if a.quick { 2 } else { 8 }),
         base_seed: 0,
         residual_budget: a.sampling.residual_budget,
+        segments: a.sampling.segments,
         reference_per_class: 24,
     };
     let (lo, hi) = (model.length_range[0], model.length_range[1]);

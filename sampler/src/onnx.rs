@@ -107,6 +107,11 @@ pub(crate) fn session(
         .map_err(fail)?
         .with_intra_threads(threads.max(1))
         .map_err(|e| fail(e.into()))?
+        // The pool's threads spin while a run lasts (fast) but would go on spinning after it, on
+        // the core the physics projection's second segment runs on next: stop them when a run
+        // returns (120 frames, 50 steps, end4space1: 440 -> 365 ms, the none baseline unchanged).
+        .with_config_entry("session.force_spinning_stop", "1")
+        .map_err(|e| fail(e.into()))?
         .commit_from_file(model)
         .map_err(fail)
 }

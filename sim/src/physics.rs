@@ -7,7 +7,7 @@
 //! - Masses, centres of mass and inertia from the asset ([`crate::humanoid::Body::inertia_about_com`]);
 //!   colliders are massless. The pelvis body's origin sits at its centre of mass, because rapier
 //!   integrates the free root's linear velocity at the body origin.
-//! - A ground slab whose top is `y = 0` (2 km wide), friction 0.9, no restitution; gravity 9.81 m/s^2 down.
+//! - The ground: the half-space `y <= 0`, friction 0.9, no restitution; gravity 9.81 m/s^2 down.
 //! - Joints are driven by implicit PD springs (rapier puts `dt^2 k` on the mass-matrix diagonal, so
 //!   they are stable at any gain): per axis the spring's rest position is re-linearised every
 //!   physics step to `rest = q + e + (k_d / k_p) qdot_ref`, where `e` is the error to the target
@@ -282,8 +282,7 @@ impl SimCharacter {
             InteractionGroups::new(Group::GROUP_2, Group::GROUP_1, InteractionTestMode::And);
         let ground_body = world.bodies.insert(RigidBodyBuilder::fixed());
         let ground = world.colliders.insert_with_parent(
-            ColliderBuilder::cuboid(1000.0, 1.0, 1000.0)
-                .translation(Vec3::new(0.0, -1.0, 0.0))
+            ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Y))
                 .friction(settings.friction)
                 .restitution(0.0)
                 .collision_groups(ground_group),
