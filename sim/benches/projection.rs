@@ -1,5 +1,6 @@
 //! The physics projection's cost: a looped walk of 1, 2, 4 and 8 s projected with the default
-//! settings (6 physics steps per 30 Hz frame). Real-time factor = motion seconds / wall seconds.
+//! settings (6 physics steps per 30 Hz frame, two segments in parallel from 88 frames on), and in
+//! one segment (one core). Real-time factor = motion seconds / wall seconds.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -19,24 +20,30 @@ fn bench(c: &mut Criterion) {
         eprintln!("walk.txt not found");
         return;
     };
-    let cfg = ProjectionConfig::default();
-    let mut group = c.benchmark_group("project_walk");
-    group.sample_size(10);
-    for seconds in [1.0f32, 2.0, 4.0, 8.0] {
-        let m = clip.looped(30.0, seconds, false, 0.3, Default::default());
-        group.bench_with_input(
-            BenchmarkId::from_parameter(format!("{seconds}s")),
-            &m,
-            |b, m| {
-                b.iter(|| {
-                    black_box(
-                        project(&h, m, &mut TrackingPolicy::new(), &cfg).map(|r| r.1.physics_steps),
-                    )
-                })
-            },
-        );
+    for (name, segments) in [("project_walk", 2), ("project_walk_one_segment", 1)] {
+        let cfg = ProjectionConfig {
+            segments,
+            ..Default::default()
+        };
+        let mut group = c.benchmark_group(name);
+        group.sample_size(10);
+        for seconds in [1.0f32, 2.0, 4.0, 8.0] {
+            let m = clip.looped(30.0, seconds, false, 0.3, Default::default());
+            group.bench_with_input(
+                BenchmarkId::from_parameter(format!("{seconds}s")),
+                &m,
+                |b, m| {
+                    b.iter(|| {
+                        black_box(
+                            project(&h, m, &mut TrackingPolicy::new(), &cfg)
+                                .map(|r| r.1.physics_steps),
+                        )
+                    })
+                },
+            );
+        }
+        group.finish();
     }
-    group.finish();
 }
 
 criterion_group!(benches, bench);
