@@ -108,7 +108,7 @@ fn artifacts_are_removed_by_projection() {
 
 /// Feet made to slide (the body drifts 0.5 m/s over its gait) and joints jittered: the
 /// requirement is that skate falls by 70 %; the stiff tracking controller copies both instead
-/// (sliding 4.5 -> 19.6 mm per frame, jitter 11.4 -> 13.4, over these clips, measured
+/// (sliding 4.5 -> 19.8 mm per frame, jitter 11.4 -> 13.4, over these clips, measured
 /// 2026-12-14). Kept as the open target of the physics issue; run with `--ignored`.
 #[test]
 #[ignore = "known shortfall: the tracking controller copies foot sliding and jitter (see the README)"]
