@@ -1,6 +1,7 @@
 //! The sampler's cost (issue 3's speed figures): 120 frames, 50 steps, classifier-free guidance
 //! (the conditional and unconditional passes in one batch), ONNX Runtime on 2 threads; with no
-//! projection (the MDM baseline) and with the paper's `end4space1` physics projection.
+//! projection (the MDM baseline) and with the paper's `end4space1` physics projection, simulated
+//! in two segments (the default) and in one.
 
 use std::hint::black_box;
 
@@ -32,13 +33,22 @@ fn bench(c: &mut Criterion) {
     };
     let mut group = c.benchmark_group("sample_120_frames_50_steps");
     group.sample_size(10);
-    for schedule in [
-        ProjectionSchedule::None,
-        ProjectionSchedule::paper_default(),
+    // The projection in two segments (the default) and in one (the paper's single simulation).
+    for (name, schedule, segments) in [
+        ("none", ProjectionSchedule::None, 2),
+        ("end4space1", ProjectionSchedule::paper_default(), 2),
+        (
+            "end4space1_one_segment",
+            ProjectionSchedule::paper_default(),
+            1,
+        ),
     ] {
-        let mut projection =
-            SimProjection::new(assets.humanoid.clone(), space.clone(), Default::default());
-        group.bench_function(schedule.to_string(), |b| {
+        let config = sim::projection::ProjectionConfig {
+            segments,
+            ..Default::default()
+        };
+        let mut projection = SimProjection::new(assets.humanoid.clone(), space.clone(), config);
+        group.bench_function(name, |b| {
             b.iter(|| {
                 black_box(
                     s.run(
