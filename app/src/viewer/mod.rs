@@ -679,38 +679,37 @@ impl ViewerApp {
                 .add(egui::DragValue::new(&mut self.settings.seed))
                 .changed();
             ui.end_row();
-            ui.label("frames")
-                .on_hover_text("length at 30 fps (the model's range: 30-120)");
-            rerun |= ui
-                .add(egui::Slider::new(&mut self.settings.frames, 30..=120))
-                .drag_stopped();
-            ui.end_row();
-            ui.label("steps")
-                .on_hover_text("sampling steps S (the noise schedule respaced)");
-            rerun |= ui
-                .add(egui::Slider::new(&mut self.settings.steps, 5..=100))
-                .drag_stopped();
-            ui.end_row();
-            ui.label("guidance")
-                .on_hover_text("classifier-free guidance scale w");
-            rerun |= ui
-                .add(egui::Slider::new(&mut self.settings.guidance, 0.0..=5.0))
-                .drag_stopped();
-            ui.end_row();
-            ui.label("eta").on_hover_text(
+            let s = &mut self.settings;
+            rerun |= slider_row_ui(
+                ui,
+                "frames",
+                "length at 30 fps (the model's range: 30-120)",
+                egui::Slider::new(&mut s.frames, 30..=120),
+            );
+            rerun |= slider_row_ui(
+                ui,
+                "steps",
+                "sampling steps S (the noise schedule respaced)",
+                egui::Slider::new(&mut s.steps, 5..=100),
+            );
+            rerun |= slider_row_ui(
+                ui,
+                "guidance",
+                "classifier-free guidance scale w",
+                egui::Slider::new(&mut s.guidance, 0.0..=5.0),
+            );
+            rerun |= slider_row_ui(
+                ui,
+                "eta",
                 "the paper's eta: 0 = DDPM-like (fresh noise), 1 = deterministic DDIM",
+                egui::Slider::new(&mut s.eta, 0.0..=1.0),
             );
-            rerun |= ui
-                .add(egui::Slider::new(&mut self.settings.eta, 0.0..=1.0))
-                .drag_stopped();
-            ui.end_row();
-            ui.label("residual budget").on_hover_text(
+            rerun |= slider_row_ui(
+                ui,
+                "residual budget",
                 "largest residual force on the root, in body weights (vertical always below 0.7)",
+                egui::Slider::new(&mut s.budget, 0.0..=2.0),
             );
-            rerun |= ui
-                .add(egui::Slider::new(&mut self.settings.budget, 0.0..=2.0))
-                .drag_stopped();
-            ui.end_row();
         });
         if rerun && !self.busy() {
             self.history = None;
@@ -1503,6 +1502,15 @@ pub fn run(open: Option<PathBuf>) -> Result<()> {
             "cannot open the viewer window ({e}); without a display, `physdiff screenshot` renders the views to a PNG"
         )
     })
+}
+
+/// One row of a settings grid: a label with its hover text and a slider; `true` when a drag of
+/// the slider ended (the moment to recompute).
+fn slider_row_ui(ui: &mut egui::Ui, label: &str, hover: &str, slider: egui::Slider) -> bool {
+    ui.label(label).on_hover_text(hover);
+    let done = ui.add(slider).drag_stopped();
+    ui.end_row();
+    done
 }
 
 #[cfg(test)]
