@@ -172,8 +172,8 @@ pub struct ProjectionConfig {
     /// Split the motion into this many segments simulated in parallel, one thread each (1: the
     /// whole motion in one simulation, as in the paper). See [`project`]. 2 by default, for the
     /// two cores of a small laptop: over the 20 clips (4 s each) the mean tracking error was 35.8
-    /// mm in one segment and 35.4 mm in two, phys-err the same within 1.4 mm per clip, and the
-    /// projection 1.7 times faster (`physdiff project-clips --segments 1|2`).
+    /// mm in one segment and in two, phys-err the same within 0.5 mm per clip, and a 4 s
+    /// projection 33.4 -> 20.0 ms (`physdiff project-clips --segments 1|2`, the projection bench).
     pub segments: usize,
     /// Frames a segment after the first starts early, to settle from its starting pose before the
     /// frames it delivers.
@@ -274,10 +274,11 @@ pub fn root_limits(
 /// Projects `reference` onto what the simulated humanoid can do while `policy` imitates it.
 ///
 /// With `cfg.segments = k > 1` (and a policy that can [`Policy::fork`]) the motion is cut at
-/// `k - 1` frames `s_j` that give every segment as many frames to simulate, and the segments are simulated at the same time, one thread
-/// each: segment `j` starts `segment_warmup` frames before `s_j` from the grounded reference pose
-/// there (as the first segment starts at frame 0) and runs `segment_blend` frames past `s_{j+1}`;
-/// frames before `s_j` come from segment `j - 1`, and over `s_j .. s_j + blend` the output
+/// `k - 1` frames `s_j` that give every segment as many frames to simulate, and the segments
+/// are simulated at the same time, one thread each: segment `j` starts `segment_warmup` frames
+/// before `s_j` from the grounded reference pose there (as the first segment starts at frame 0)
+/// and runs `segment_blend` frames past `s_{j+1}`; frames before `s_j` come from segment
+/// `j - 1`, and over `s_j .. s_j + blend` the output
 /// crossfades from segment `j - 1` to segment `j` (`Pose::lerp`, weight `(t - s_j + 1) / (blend +
 /// 1)`). Each segment is a simulation of its own, so the result is deterministic whatever the
 /// threads do; the price is one restart per cut, hidden by the warm-up and the crossfade. Motions
@@ -312,11 +313,7 @@ pub fn project(
         None
     };
     let (out, report) = match forks {
-        None => {
-            let (out, mut report) = simulate(h, frames, &velocities, 0, fps, policy, cfg)?;
-            report.segments = 1;
-            (out, report)
-        }
+        None => simulate(h, frames, &velocities, 0, fps, policy, cfg)?,
         Some(mut forks) => {
             // Cuts that give every segment the same number of frames `(n + (k - 1)(W + B)) / k`:
             // `c_j = W + j (n - W - B) / k`.
@@ -421,17 +418,18 @@ fn stitch(
         let own_end = cuts[j + 1];
         for t in cuts[j]..own_end {
             let mine = &poses[t - start];
-            let pose = match j.checked_sub(1) {
+            // A crossfaded frame is new and measured again; the others keep their segment's error.
+            let (pose, error) = match j.checked_sub(1) {
                 Some(p) if t < cuts[j] + blend => {
                     let (pstart, _) = ranges[p];
                     let w = (t - cuts[j] + 1) as f32 / (blend + 1) as f32;
-                    segments[p].0[t - pstart].lerp(mine, w)
+                    let pose = segments[p].0[t - pstart].lerp(mine, w);
+                    let error = pose_distance(h, &pose, &frames[t]) * 1000.0;
+                    (pose, error)
                 }
-                _ => mine.clone(),
+                _ => (mine.clone(), r.tracking_error_mm[t - start]),
             };
-            report
-                .tracking_error_mm
-                .push(pose_distance(h, &pose, &frames[t]) * 1000.0);
+            report.tracking_error_mm.push(error);
             report.contacts.push(r.contacts[t - start]);
             out.push(pose);
         }
@@ -484,7 +482,10 @@ fn simulate(
     sim.set_state(&grounded(h, &frames[0]), &velocities[0])?;
     policy.reset();
     let mut out = Vec::with_capacity(n);
-    let mut report = ProjectionReport::default();
+    let mut report = ProjectionReport {
+        segments: 1,
+        ..Default::default()
+    };
     let first = sim.pose();
     report
         .tracking_error_mm
