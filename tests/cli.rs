@@ -279,6 +279,18 @@ fn metrics_and_project_work_and_refuse_bad_input() {
         "substeps",
     );
     fails_with(
+        &[
+            "project",
+            "--in",
+            &walk,
+            "--out",
+            &projected,
+            "--segments",
+            "0",
+        ],
+        "segments",
+    );
+    fails_with(
         &["project", "--in", "/nonexistent.json", "--out", &projected],
         "/nonexistent.json",
     );

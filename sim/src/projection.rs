@@ -299,13 +299,18 @@ pub fn project(
             cfg.residual_budget
         )));
     }
+    if cfg.segments == 0 {
+        return Err(SimError::Invalid(
+            "segments must be at least 1 (1: one simulation of the whole motion)".into(),
+        ));
+    }
     let frames = &reference.frames;
     let n = frames.len();
     let fps = reference.fps;
     let velocities: Vec<PoseVelocity> = (0..n)
         .map(|t| finite_difference_velocity(frames, t, fps))
         .collect();
-    let k = cfg.segments.max(1);
+    let k = cfg.segments;
     let (warmup, blend) = (cfg.segment_warmup, cfg.segment_blend);
     let forks: Option<Vec<Box<dyn Policy + Send>>> = if k > 1 && n >= k * (warmup + blend + 30) {
         (1..k).map(|_| policy.fork()).collect()
