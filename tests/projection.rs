@@ -43,10 +43,22 @@ fn shifted(m: &Motion, dy: f32) -> Motion {
 }
 
 /// The whole body drifts forward on top of the gait, so planted feet slide (0.5 m/s).
-fn sliding(m: &Motion) -> Motion {
+fn drifting(m: &Motion) -> Motion {
     let mut out = m.clone();
     for (t, f) in out.frames.iter_mut().enumerate() {
         f.root_pos.x += 0.5 * t as f32 / m.fps;
+    }
+    out
+}
+
+/// The body sways over its feet (3 cm, at 1.5 Hz forward-back and 1.1 Hz sideways, on top of
+/// the gait), so planted feet slide back and forth without the body going anywhere faster.
+fn swaying(m: &Motion) -> Motion {
+    let mut out = m.clone();
+    for (t, f) in out.frames.iter_mut().enumerate() {
+        let time = t as f32 / m.fps;
+        f.root_pos.x += 0.03 * (std::f32::consts::TAU * 1.5 * time).sin();
+        f.root_pos.z += 0.03 * (std::f32::consts::TAU * 1.1 * time).cos();
     }
     out
 }
@@ -92,29 +104,43 @@ fn mean(ms: &[PhysicsMetrics]) -> PhysicsMetrics {
 
 /// Artifacts added on purpose to four clips of the walk family: after projection, penetrate and
 /// float are at the level of the projected clean clips (within 3 mm) and, where the artifact adds
-/// skate, it falls by at least 70 %. Averaged over the clips, because a single walk is chaotic (a rounding difference in the
-/// target changes which frame a heel lands in, and skate by a few mm).
+/// skate, it falls by at least 70 %. Averaged over the clips, because a single walk is chaotic (a
+/// rounding difference in the target changes which frame a heel lands in, and skate by a few mm).
+///
+/// The clips are first lowered so that their median lowest point is on the ground: DeepMimic's
+/// clips float 5-10 mm (see `notes/data.md`), which leaves most of their stance frames outside
+/// the metric's 5 mm band, so that measured on them "before" would count only a fraction of the
+/// sliding an artifact adds (swaying: 2.5 mm per frame unlowered, 8.4 lowered).
 #[test]
 fn artifacts_are_removed_by_projection() {
     // (artifact, whether skate is what it adds): a sunk motion's "skate" is the metric counting
-    // swing feet under the ground as in contact, not sliding; raising adds none. Sliding feet and
-    // jittered joints are in `sliding_and_jitter_are_not_copied`, which fails today.
-    let artifacts: [Artifact; 2] = [
+    // swing feet under the ground as in contact, not sliding; raising adds none.
+    let artifacts: [Artifact; 4] = [
         ("raised 10 cm", |m| shifted(m, 0.10), false),
         ("sunk 5 cm", |m| shifted(m, -0.05), false),
+        ("swaying", swaying, true),
+        ("jittered", jittered, true),
     ];
     check_artifacts(&artifacts);
 }
 
-/// Feet made to slide (the body drifts 0.5 m/s over its gait) and joints jittered: the
-/// requirement is that skate falls by 70 %; the stiff tracking controller copies both instead
-/// (sliding 4.5 -> 19.8 mm per frame, jitter 11.4 -> 13.4, over these clips, measured
-/// 2026-12-14). Kept as the open target of the physics issue; run with `--ignored`.
+/// A body that drifts 0.5 m/s faster than its gait (the feet slide forward 17 mm per stance
+/// frame): planting the feet would need strides 0.4 m longer than the reference's, which a
+/// tracking controller does not invent, so the residual drags the feet instead (lowered clips:
+/// skate 14.7 -> 17.5 mm per frame, measured 2026-12-14). The open part of the physics issue;
+/// run with `--ignored`.
 #[test]
-#[ignore = "known shortfall: the tracking controller copies foot sliding and jitter (see the README)"]
-fn sliding_and_jitter_are_not_copied() {
-    let artifacts: [Artifact; 2] = [("sliding", sliding, true), ("jittered", jittered, true)];
+#[ignore = "known shortfall: a body drifting faster than its gait still drags its feet (see the README)"]
+fn drifting_body_does_not_drag_its_feet() {
+    let artifacts: [Artifact; 1] = [("drifting", drifting, true)];
     check_artifacts(&artifacts);
+}
+
+/// The clip moved vertically so that its median lowest point is on the ground.
+fn grounded_clip(h: &sim::Humanoid, m: &Motion) -> Motion {
+    let mut low = sim::metrics::lowest_heights(h, m);
+    low.sort_by(f32::total_cmp);
+    shifted(m, -low.get(low.len() / 2).copied().unwrap_or(0.0))
 }
 
 fn check_artifacts(artifacts: &[Artifact]) {
@@ -125,7 +151,10 @@ fn check_artifacts(artifacts: &[Artifact]) {
         "walker_turn_left0",
         "walker_turn_right1",
     ];
-    let clean: Vec<Motion> = clips.iter().map(|c| looped(c, 4.0)).collect();
+    let clean: Vec<Motion> = clips
+        .iter()
+        .map(|c| grounded_clip(&h, &looped(c, 4.0)))
+        .collect();
     let runs: Vec<_> = clean.iter().map(projected).collect();
     assert!(
         runs.iter().all(|r| r.1.resets == 0),

@@ -117,8 +117,12 @@ pub struct ProjectClipsArgs {
     #[arg(long, default_value_t = 0.9)]
     friction: f32,
     /// Cap of the upward residual force (fraction of the body weight, at most 0.9).
-    #[arg(long, default_value_t = 0.7)]
+    #[arg(long, default_value_t = sim::projection::ProjectionConfig::default().up_fraction)]
     up_fraction: f32,
+    /// Imitate the reference as it is, without planting its stance feet
+    /// (`sim::planting`).
+    #[arg(long)]
+    no_foot_planting: bool,
     /// Cap of the horizontal residual force (fraction of the body weight).
     #[arg(long, default_value_t = 1.0)]
     horizontal_fraction: f32,
@@ -153,6 +157,9 @@ pub struct ProjectArgs {
     /// whole motion; see `sim::projection::project`).
     #[arg(long, default_value_t = sim::projection::ProjectionConfig::default().segments)]
     segments: usize,
+    /// Imitate the reference as it is, without planting its stance feet (`sim::planting`).
+    #[arg(long)]
+    no_foot_planting: bool,
     /// Print the report and metrics as JSON.
     #[arg(long)]
     json: bool,
@@ -567,6 +574,15 @@ fn metrics(a: MetricsArgs) -> Result<()> {
     Ok(())
 }
 
+/// The tracking controller, with foot planting unless `raw`.
+fn tracking_policy(raw: bool) -> sim::projection::TrackingPolicy {
+    if raw {
+        sim::projection::TrackingPolicy::raw()
+    } else {
+        sim::projection::TrackingPolicy::new()
+    }
+}
+
 fn project(a: ProjectArgs) -> Result<()> {
     sim::files::output_format(&a.out)?;
     let assets = Assets::load()?;
@@ -583,7 +599,7 @@ fn project(a: ProjectArgs) -> Result<()> {
     };
     let start = std::time::Instant::now();
     let (projected, report) =
-        sim::projection::project(h, &m, &mut sim::projection::TrackingPolicy::new(), &cfg)?;
+        sim::projection::project(h, &m, &mut tracking_policy(a.no_foot_planting), &cfg)?;
     let secs = start.elapsed().as_secs_f64();
     sim::files::write_motion(h, &a.out, "physics", &projected, &[("kinematic", &m)])?;
     let before = sim::metrics::physics_metrics(h, &m);
@@ -664,7 +680,7 @@ fn project_clips(a: ProjectClipsArgs) -> Result<()> {
         },
         ..Default::default()
     };
-    let policy = sim::projection::TrackingPolicy::new();
+    let policy = tracking_policy(a.no_foot_planting);
     if !a.json {
         println!(
             "| clip | s | penetrate | float | skate | phys-err | -> penetrate | float | skate | phys-err | tracking mm | resets | residual mg | x real time |"
@@ -689,7 +705,7 @@ fn project_clips(a: ProjectClipsArgs) -> Result<()> {
             src.to_motion(cat.fps, meta)
         };
         let start = std::time::Instant::now();
-        let (p, r) = sim::projection::project(h, &m, &mut { policy }, &cfg)?;
+        let (p, r) = sim::projection::project(h, &m, &mut policy.clone(), &cfg)?;
         let secs = start.elapsed().as_secs_f64();
         let (b, f) = (
             sim::metrics::physics_metrics(h, &m),

@@ -18,6 +18,7 @@ pub mod mesh;
 pub mod metrics;
 pub mod motion;
 pub mod physics;
+pub mod planting;
 pub mod projection;
 pub mod urdf;
 

@@ -7,7 +7,7 @@
 //! [`SimCharacter::drive_root`]. The projection owns the budget `b` (a fraction of the body weight
 //! `m g`), whatever a policy asks for: horizontal residual force at most `b m g`, residual torque at
 //! most `b m g * torque_arm` (2 m by default), and the vertical force clipped hard to
-//! `[-b m g, min(b, up_fraction, 0.9) m g]` (defaults: budget 1.0, up_fraction 0.7), so that the vertical push never reaches the body's weight and a
+//! `[-b m g, min(b, up_fraction, 0.9) m g]` (defaults: budget 1.0, up_fraction 0.3), so that the vertical push never reaches the body's weight and a
 //! floating reference is pulled down by gravity, not held up.
 //!
 //! The projection starts from the reference's first frame, lowered or lifted so that its lowest
@@ -28,6 +28,7 @@ use crate::physics::{
     PoseVelocity, RootGains, RootLimits, RootTarget, SimCharacter, SimSettings,
     finite_difference_velocity, rotation_error,
 };
+use crate::planting::{FootPlanter, PlantSettings};
 
 /// Gravity (m/s^2).
 pub const GRAVITY: f32 = 9.81;
@@ -38,6 +39,8 @@ pub const MAX_VERTICAL_FRACTION: f32 = 0.9;
 /// What a policy sees at each physics step.
 #[derive(Debug, Clone, Copy)]
 pub struct Observation<'a> {
+    /// The character.
+    pub humanoid: &'a Humanoid,
     /// The reference frame being tracked (the next one).
     pub frame: usize,
     /// Physics step within the frame.
@@ -59,6 +62,8 @@ pub struct Observation<'a> {
 
     /// Total mass (kg).
     pub mass: f32,
+    /// The motion's frame rate (frames per second).
+    pub fps: f32,
 }
 
 /// What a policy asks for.
@@ -90,24 +95,71 @@ pub trait Policy {
 /// feed-forward, and the root target is the reference's pelvis (centre of mass, rotation and their
 /// velocities), so that the residual wrench comes from the root's position and orientation error.
 ///
-/// It copies what the reference does, artifacts included, within the budget: a reference whose
-/// planted feet slide drags the character along (see the README's measurements). Two corrections
-/// were tried and measured worse on clean clips, so they are not here: shifting the root target down
-/// by the reference's float (walk family tracking error 17 -> 57 mm) and anchoring the root target
-/// to the planted feet (17 -> 63-258 mm, depending on the variant).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct TrackingPolicy;
+/// By default ([`TrackingPolicy::new`]) the targets' legs are first re-solved by
+/// [`FootPlanter`] so that the reference's stance feet do not slide: a reference whose planted
+/// feet slide would otherwise drag the character's feet along the ground (the residual wrench is
+/// stronger than friction). [`TrackingPolicy::raw`] imitates the reference as it is. Over the 20
+/// clips (`physdiff project-clips [--no-foot-planting]`, 2026-12-14) planting took the mean skate
+/// after projection from 4.9 to 3.1 mm per frame (walk family 3.0 -> 0.8), phys-err from 18.2 to
+/// 17.2 mm and the mean tracking error from 42.5 to 38.3 mm.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TrackingPolicy {
+    plant: Option<PlantSettings>,
+    planter: Option<FootPlanter>,
+    /// The planted target of the frame last seen.
+    cached: Option<(usize, Pose)>,
+}
 
 impl TrackingPolicy {
-    /// The tracking controller (it has no state).
+    /// The tracking controller with foot planting.
     pub fn new() -> Self {
-        Self
+        Self::with_planting(Some(PlantSettings::default()))
+    }
+
+    /// The tracking controller without foot planting: the targets are the reference itself.
+    pub fn raw() -> Self {
+        Self::with_planting(None)
+    }
+
+    /// With the given foot-planting settings (`None`: none).
+    pub fn with_planting(plant: Option<PlantSettings>) -> Self {
+        Self {
+            plant,
+            planter: None,
+            cached: None,
+        }
+    }
+
+    fn targets(&mut self, obs: &Observation) -> Vec<JointValue> {
+        let Some(settings) = self.plant else {
+            return obs.reference.joints.clone();
+        };
+        let planter = self
+            .planter
+            .get_or_insert_with(|| FootPlanter::new(obs.humanoid, settings, obs.fps));
+        let fresh = !matches!(&self.cached, Some((frame, _)) if *frame == obs.frame);
+        if fresh {
+            let pose = planter.plant(obs.humanoid, obs.reference);
+            self.cached = Some((obs.frame, pose));
+        }
+        let Some((_, pose)) = &self.cached else {
+            return obs.reference.joints.clone();
+        };
+        let pose = pose.clone();
+        pose.joints
     }
 }
 
 impl Policy for TrackingPolicy {
     fn fork(&self) -> Option<Box<dyn Policy + Send>> {
-        Some(Box::new(*self))
+        Some(Box::new(Self::with_planting(self.plant)))
+    }
+
+    fn reset(&mut self) {
+        if let Some(p) = &mut self.planter {
+            p.reset();
+        }
+        self.cached = None;
     }
 
     fn act(&mut self, obs: &Observation) -> Action {
@@ -116,7 +168,7 @@ impl Policy for TrackingPolicy {
             + v.root_angular
                 .cross(obs.reference_com - obs.reference.root_pos);
         Action {
-            targets: obs.reference.joints.clone(),
+            targets: self.targets(obs),
             target_rates: v.joints.clone(),
             root: RootTarget {
                 com: obs.reference_com,
@@ -153,9 +205,12 @@ pub struct ProjectionConfig {
     /// Lever arm (m) that turns the force budget into the torque budget.
     pub torque_arm: f32,
     /// Cap of the upward residual force, as a fraction of `m g` (itself capped at
-    /// [`MAX_VERTICAL_FRACTION`]). 0.7 by measurement: at 0.9 a reference raised by 10 cm still
-    /// floated 13 mm after projection, at 0.5 the walk's tracking error rose from 20 to 26 mm and its
-    /// skate from 3.9 to 8.1 mm.
+    /// [`MAX_VERTICAL_FRACTION`]). 0.3 by measurement, with foot planting: at 0.7 the upward
+    /// push unloaded the feet so much that friction could not hold them (the four walk clips of
+    /// `tests/projection.rs`, one segment: skate after projection 1.18 mm per frame clean and 2.33
+    /// swaying at 0.7, 0.59 and 0.84 at 0.3, 0.51 and 0.90 at 0.15; tracking error 19, 22, 23 mm).
+    /// Without planting, 0.7 was the best (at 0.9 a reference raised by 10 cm still floated 13 mm,
+    /// at 0.5 the walk tracked 20 -> 26 mm).
     pub up_fraction: f32,
     /// Cap of the horizontal residual force, as a fraction of `m g` (1.0: the budget alone decides;
     /// 0.5 raised the walk family's tracking error from 17 to 20 mm and did not stop a sliding
@@ -187,7 +242,7 @@ impl Default for ProjectionConfig {
         Self {
             residual_budget: 1.0,
             torque_arm: 2.0,
-            up_fraction: 0.7,
+            up_fraction: 0.3,
             horizontal_fraction: 1.0,
             sim: SimSettings::default(),
             reset_distance: 0.5,
@@ -507,6 +562,7 @@ fn simulate(
             let pose = sim.pose();
             let (root_linear, root_angular) = sim.root_velocity();
             let obs = Observation {
+                humanoid: h,
                 frame: t,
                 substep: s,
                 pose: &pose,
@@ -517,6 +573,7 @@ fn simulate(
                 reference_velocity: &velocities[t],
                 reference_com,
                 mass,
+                fps,
             };
             let action = policy.act(&obs);
             if action.targets.len() != pose.joints.len()
