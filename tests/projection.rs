@@ -127,7 +127,7 @@ fn artifacts_are_removed_by_projection() {
 /// A body that drifts 0.5 m/s faster than its gait (the feet slide forward 17 mm per stance
 /// frame): planting the feet would need strides 0.4 m longer than the reference's, which a
 /// tracking controller does not invent, so the residual drags the feet instead (lowered clips:
-/// skate 14.7 -> 17.5 mm per frame, measured 2026-12-14). The open part of the physics issue;
+/// skate 14.7 -> 14.9 mm per frame, measured 2026-12-14). The open part of the physics issue;
 /// run with `--ignored`.
 #[test]
 #[ignore = "known shortfall: a body drifting faster than its gait still drags its feet (see the README)"]

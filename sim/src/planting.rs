@@ -4,11 +4,22 @@
 //!
 //! Per leg (a `*_hip` spherical, `*_knee` revolute and `*_ankle` spherical chain), frame by frame:
 //! - the foot is in **stance** while the reference foot's lowest point is below
-//!   [`PlantSettings::contact_height`] (it leaves stance above [`PlantSettings::release_height`]);
+//!   [`PlantSettings::contact_height`] and its slip (smoothed, [`PlantSettings::smoothing`]) is
+//!   slower than [`PlantSettings::contact_speed`]; it leaves stance above
+//!   [`PlantSettings::release_height`] or [`PlantSettings::release_speed`] (height alone is not
+//!   enough: DeepMimic's walk skims the ground at 2-3 m/s before its heel strikes);
 //! - in stance the foot's slip is cancelled: `delta_t = delta_{t-1} - s_t`, where `s_t` is the
 //!   horizontal displacement of the reference foot's lowest point carried as a material point of
 //!   the foot from `t-1` to `t` (the same displacement as the skate metric,
 //!   [`crate::metrics`]), so the planted foot `T(delta_t) * world_from_foot_ref` does not slide;
+//!   `|delta_t|` is capped at [`PlantSettings::max_correction`] (5 cm), beyond which the foot
+//!   slides with the reference: an uncapped correction also planted the feet of generated motions
+//!   that slide a lot, and moved their legs so far from the data that the FID of `physdiff eval`
+//!   rose from 1.80 to 2.53 (capped: 1.75, phys-err 21.2 instead of 19.5 mm; `--methods
+//!   none,end4space1`, 2026-12-14);
+//! - a swing foot skimming the ground faster than [`PlantSettings::contact_speed`] is lifted to
+//!   [`PlantSettings::clearance`], so that it does not land while still swinging, and a planted
+//!   foot the leg cannot reach any more is lifted and brought back through the air;
 //! - out of stance `delta` decays by [`PlantSettings::release_decay`] per frame, so that the
 //!   swing leg returns smoothly to the reference;
 //! - the leg is solved for the ankle at `ankle_ref + delta` and the reference foot's world
@@ -162,6 +173,8 @@ pub struct PlantSettings {
     pub clearance: f32,
     /// Weight of the past in the smoothed slip speed that decides stance.
     pub smoothing: f32,
+    /// The largest stance correction (m): beyond it the foot slides with the reference.
+    pub max_correction: f32,
     /// A stance foot whose planted place is farther than this (m) beyond the leg's reach steps.
     pub overreach: f32,
     /// A step ends when the correction is smaller than this (m).
@@ -178,6 +191,7 @@ impl Default for PlantSettings {
             release_decay: 0.7,
             overreach: 0.01,
             step_done: 0.01,
+            max_correction: 0.05,
             smoothing: 0.5,
             clearance: 0.05,
         }
@@ -264,6 +278,8 @@ impl FootPlanter {
             if state.stance {
                 if was {
                     state.delta -= slip;
+                    // A correction larger than this lets the foot slide with the reference.
+                    state.delta = state.delta.clamp_length_max(self.settings.max_correction);
                 }
                 // Out of the leg's reach: step, i.e. lift the foot and bring it back to the
                 // reference through the air.
