@@ -707,7 +707,7 @@ impl ViewerApp {
             rerun |= slider_row_ui(
                 ui,
                 "residual budget",
-                "largest residual force on the root, in body weights (vertical always below 0.7)",
+                "largest residual force on the root, in body weights (upward at most 0.3)",
                 egui::Slider::new(&mut s.budget, 0.0..=2.0),
             );
         });
