@@ -225,6 +225,10 @@ pub fn all_methods() -> Vec<Method> {
     out
 }
 
+fn planting_default() -> bool {
+    true
+}
+
 /// Settings of an evaluation run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EvalSettings {
@@ -244,6 +248,9 @@ pub struct EvalSettings {
     pub residual_budget: f32,
     /// Segments of the projection (`ProjectionConfig::segments`).
     pub segments: usize,
+    /// Whether the projection's policy plants feet ([`SimProjection::with_foot_planting`]).
+    #[serde(default = "planting_default")]
+    pub foot_planting: bool,
     /// Real windows per class in the FID reference set.
     pub reference_per_class: usize,
 }
@@ -366,7 +373,8 @@ fn run_job(
         segments: settings.segments,
         ..Default::default()
     };
-    let mut projection = SimProjection::new(ctx.humanoid.clone(), ctx.space.clone(), config);
+    let mut projection = SimProjection::new(ctx.humanoid.clone(), ctx.space.clone(), config)
+        .with_foot_planting(settings.foot_planting);
     let base = sampler.run(
         denoiser,
         &mut projection,

@@ -62,6 +62,9 @@ pub struct SimProjection {
     pub space: FeatureSpace,
     /// The report of every projection so far.
     pub reports: Vec<ProjectionReport>,
+    /// Whether the tracking policy plants the reference's stance feet (`sim::planting`; on by
+    /// default, see [`SimProjection::with_foot_planting`]).
+    pub foot_planting: bool,
 }
 
 impl SimProjection {
@@ -72,7 +75,15 @@ impl SimProjection {
             config,
             space,
             reports: Vec::new(),
+            foot_planting: true,
         }
+    }
+
+    /// The same projection with foot planting on or off (off: the reference imitated as it is,
+    /// [`TrackingPolicy::raw`]).
+    pub fn with_foot_planting(mut self, on: bool) -> Self {
+        self.foot_planting = on;
+        self
     }
 }
 
@@ -87,7 +98,11 @@ impl Projection for SimProjection {
         let (projected, report) = project(
             &self.humanoid,
             &motion,
-            &mut TrackingPolicy::new(),
+            &mut if self.foot_planting {
+                TrackingPolicy::new()
+            } else {
+                TrackingPolicy::raw()
+            },
             &self.config,
         )
         .map_err(|e| SampleError::Projection(e.to_string()))?;

@@ -33,6 +33,7 @@ fn outcomes_do_not_depend_on_workers_or_the_cache() {
         base_seed: 0,
         residual_budget: 1.0,
         segments: 1,
+        foot_planting: true,
         reference_per_class: 4,
     };
     let methods = vec![

@@ -45,3 +45,36 @@ fn projecting_features_removes_what_physics_forbids() {
         "{before:?} -> {after:?}"
     );
 }
+
+#[test]
+fn foot_planting_can_be_switched_off() {
+    let h = common::humanoid();
+    let m = common::clip("walker_0walk_forward");
+    let (features, _) = encode(&h, &m).unwrap();
+    let dim = features.dim;
+    let space = FeatureSpace {
+        mean: vec![0.0; dim],
+        std: vec![1.0; dim],
+        fps: 30.0,
+    };
+    let x = space.sample(&features);
+    let planted = SimProjection::new(h.clone(), space.clone(), Default::default())
+        .project(&x)
+        .unwrap();
+    let raw = SimProjection::new(h.clone(), space.clone(), Default::default())
+        .with_foot_planting(false)
+        .project(&x)
+        .unwrap();
+    // Off: exactly the projection with the raw tracking policy.
+    let motion = decode(&h, &space.features(&x), Placement::default()).unwrap();
+    let (expected, _) = sim::projection::project(
+        &h,
+        &motion,
+        &mut sim::projection::TrackingPolicy::raw(),
+        &Default::default(),
+    )
+    .unwrap();
+    let (expected, _) = encode(&h, &expected).unwrap();
+    assert_eq!(raw.data, space.sample(&expected).data);
+    assert_ne!(raw.data, planted.data, "planting changes the result");
+}

@@ -65,6 +65,9 @@ pub struct SamplingArgs {
     /// whole motion; see `sim::projection::project`).
     #[arg(long, default_value_t = sim::projection::ProjectionConfig::default().segments)]
     pub segments: usize,
+    /// Imitate the denoised motion as it is, without planting its stance feet (`sim::planting`).
+    #[arg(long)]
+    pub no_foot_planting: bool,
 }
 
 #[derive(Debug, Args)]
@@ -829,7 +832,8 @@ fn sample(a: SampleArgs) -> Result<()> {
         segments: a.sampling.segments,
         ..Default::default()
     };
-    let mut projection = SimProjection::new(h.clone(), space.clone(), config);
+    let mut projection = SimProjection::new(h.clone(), space.clone(), config)
+        .with_foot_planting(!a.sampling.no_foot_planting);
     let s = Sampler::new(
         NoiseSchedule::cosine(1000)?,
         a.sampling.steps,

@@ -18,7 +18,8 @@ use sha2::{Digest, Sha256};
 use sim::dataset::{DatasetOptions, build_dataset};
 
 /// Bumped when what a cached outcome means changes.
-const EVAL_VERSION: u32 = 1;
+/// 2: the projection plants feet and caps the upward residual at 0.3 mg (2026-12-14).
+const EVAL_VERSION: u32 = 2;
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -88,6 +89,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         base_seed: 0,
         residual_budget: a.sampling.residual_budget,
         segments: a.sampling.segments,
+        foot_planting: !a.sampling.no_foot_planting,
         reference_per_class: 24,
     };
     let (lo, hi) = (model.length_range[0], model.length_range[1]);
