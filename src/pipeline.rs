@@ -98,11 +98,7 @@ impl Projection for SimProjection {
         let (projected, report) = project(
             &self.humanoid,
             &motion,
-            &mut if self.foot_planting {
-                TrackingPolicy::new()
-            } else {
-                TrackingPolicy::raw()
-            },
+            &mut TrackingPolicy::with_foot_planting(self.foot_planting),
             &self.config,
         )
         .map_err(|e| SampleError::Projection(e.to_string()))?;

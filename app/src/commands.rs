@@ -577,15 +577,6 @@ fn metrics(a: MetricsArgs) -> Result<()> {
     Ok(())
 }
 
-/// The tracking controller, with foot planting unless `raw`.
-fn tracking_policy(raw: bool) -> sim::projection::TrackingPolicy {
-    if raw {
-        sim::projection::TrackingPolicy::raw()
-    } else {
-        sim::projection::TrackingPolicy::new()
-    }
-}
-
 fn project(a: ProjectArgs) -> Result<()> {
     sim::files::output_format(&a.out)?;
     let assets = Assets::load()?;
@@ -601,8 +592,12 @@ fn project(a: ProjectArgs) -> Result<()> {
         ..Default::default()
     };
     let start = std::time::Instant::now();
-    let (projected, report) =
-        sim::projection::project(h, &m, &mut tracking_policy(a.no_foot_planting), &cfg)?;
+    let (projected, report) = sim::projection::project(
+        h,
+        &m,
+        &mut sim::projection::TrackingPolicy::with_foot_planting(!a.no_foot_planting),
+        &cfg,
+    )?;
     let secs = start.elapsed().as_secs_f64();
     sim::files::write_motion(h, &a.out, "physics", &projected, &[("kinematic", &m)])?;
     let before = sim::metrics::physics_metrics(h, &m);
@@ -683,7 +678,7 @@ fn project_clips(a: ProjectClipsArgs) -> Result<()> {
         },
         ..Default::default()
     };
-    let policy = tracking_policy(a.no_foot_planting);
+    let policy = sim::projection::TrackingPolicy::with_foot_planting(!a.no_foot_planting);
     if !a.json {
         println!(
             "| clip | s | penetrate | float | skate | phys-err | -> penetrate | float | skate | phys-err | tracking mm | resets | residual mg | x real time |"

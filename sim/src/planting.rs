@@ -122,18 +122,15 @@ pub fn solve_leg(
     let c = ((d * d - l1 * l1 - l2 * l2) / 2.0 / rho.max(1e-9)).clamp(-1.0, 1.0);
     let phi = b.atan2(a);
     let spread = c.acos();
-    let wrap = |x: f32| crate::motion::wrap_angle(x);
-    let candidates = [wrap(phi + spread), wrap(phi - spread)];
+    let candidates = [phi + spread, phi - spread].map(crate::motion::wrap_angle);
+    let nearer = |x: &f32, y: &f32| (x - knee).abs().total_cmp(&(y - knee).abs());
     let new_knee = candidates
         .into_iter()
         .filter(|x| (lower - 1e-3..=upper + 1e-3).contains(x))
-        .min_by(|x, y| (x - knee).abs().total_cmp(&(y - knee).abs()))
+        .min_by(nearer)
         .unwrap_or_else(|| {
             // Neither within the limits: the nearer one, clamped.
-            let best = candidates
-                .into_iter()
-                .min_by(|x, y| (x - knee).abs().total_cmp(&(y - knee).abs()))
-                .unwrap_or(knee);
+            let best = candidates.into_iter().min_by(nearer).unwrap_or(knee);
             best.clamp(lower, upper)
         });
     let knee_rot = Quat::from_axis_angle(axis, new_knee);

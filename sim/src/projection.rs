@@ -106,8 +106,8 @@ pub trait Policy {
 pub struct TrackingPolicy {
     plant: Option<PlantSettings>,
     planter: Option<FootPlanter>,
-    /// The planted target of the frame last seen.
-    cached: Option<(usize, Pose)>,
+    /// The planted joint targets of the frame last seen.
+    cached: Option<(usize, Vec<JointValue>)>,
 }
 
 impl TrackingPolicy {
@@ -119,6 +119,11 @@ impl TrackingPolicy {
     /// The tracking controller without foot planting: the targets are the reference itself.
     pub fn raw() -> Self {
         Self::with_planting(None)
+    }
+
+    /// With foot planting ([`TrackingPolicy::new`]) or without ([`TrackingPolicy::raw`]).
+    pub fn with_foot_planting(on: bool) -> Self {
+        if on { Self::new() } else { Self::raw() }
     }
 
     /// With the given foot-planting settings (`None`: none).
@@ -137,16 +142,14 @@ impl TrackingPolicy {
         let planter = self
             .planter
             .get_or_insert_with(|| FootPlanter::new(obs.humanoid, settings, obs.fps));
-        let fresh = !matches!(&self.cached, Some((frame, _)) if *frame == obs.frame);
-        if fresh {
-            let pose = planter.plant(obs.humanoid, obs.reference);
-            self.cached = Some((obs.frame, pose));
+        match &self.cached {
+            Some((frame, joints)) if *frame == obs.frame => joints.clone(),
+            _ => {
+                let joints = planter.plant(obs.humanoid, obs.reference).joints;
+                self.cached = Some((obs.frame, joints.clone()));
+                joints
+            }
         }
-        let Some((_, pose)) = &self.cached else {
-            return obs.reference.joints.clone();
-        };
-        let pose = pose.clone();
-        pose.joints
     }
 }
 
