@@ -43,7 +43,7 @@ fn bench(c: &mut Criterion) {
             1,
         ),
     ] {
-        let config = sim::projection::ProjectionConfig {
+        let config = sim::physics::ProjectionConfig {
             segments,
             ..Default::default()
         };

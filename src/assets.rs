@@ -60,7 +60,7 @@ impl Assets {
     /// Finds the assets directory and loads the humanoid.
     pub fn load() -> Result<Assets, AssetError> {
         let dir = assets_dir()?;
-        let humanoid = sim::asset::load_humanoid(&dir.join("humanoid.glb"))?;
+        let humanoid = sim::formats::asset::load_humanoid(&dir.join("humanoid.glb"))?;
         Ok(Assets { dir, humanoid })
     }
 

@@ -17,14 +17,14 @@ use serde::{Deserialize, Serialize};
 
 use sampler::evaluator::OnnxEvaluator;
 use sampler::onnx::OnnxDenoiser;
-use sampler::{NoiseSchedule, ProjectionSchedule, Sample, SampleError, Sampler};
+use sampler::{ProjectionSchedule, Sample, SampleError};
 use sim::Humanoid;
-use sim::codec::{Features, Placement, decode};
+use sim::codec::Features;
 use sim::dataset::Dataset;
-use sim::metrics::{PhysicsMetrics, physics_metrics};
-use sim::projection::ProjectionConfig;
+use sim::physics::{PhysicsMetrics, physics_metrics};
 
-use crate::pipeline::{FeatureSpace, SimProjection};
+use crate::pipeline::FeatureSpace;
+use crate::session::{ProjectionSettings, SamplingSettings, decode_sample};
 use crate::stats::{diversity, fid};
 
 /// Why an evaluation failed.
@@ -225,32 +225,21 @@ pub fn all_methods() -> Vec<Method> {
     out
 }
 
-fn planting_default() -> bool {
-    true
-}
-
-/// Settings of an evaluation run.
+/// Settings of an evaluation run. Serialised in the order frames, steps, guidance, eta, seeds,
+/// base_seed, residual_budget, substeps, segments, foot_planting, reference_per_class (the cache
+/// key and `results.json` hold it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EvalSettings {
-    /// Frames per sample.
-    pub frames: usize,
-    /// Sampling steps.
-    pub steps: usize,
-    /// Classifier-free guidance scale.
-    pub guidance: f32,
-    /// The paper's eta.
-    pub eta: f32,
+    /// The sampler of every sample.
+    #[serde(flatten)]
+    pub sampling: SamplingSettings,
     /// Seeds per class.
     pub seeds: usize,
     /// First seed; the seed of (class c, i) is `base_seed + 1000 c + i`.
     pub base_seed: u64,
-    /// Residual force budget of the projection.
-    pub residual_budget: f32,
-    /// Segments of the projection (`ProjectionConfig::segments`).
-    pub segments: usize,
-    /// Whether the projection's policy plants feet ([`SimProjection::with_foot_planting`]).
-    #[serde(default = "planting_default")]
-    pub foot_planting: bool,
+    /// The projection of every method.
+    #[serde(flatten)]
+    pub projection: ProjectionSettings,
     /// Real windows per class in the FID reference set.
     pub reference_per_class: usize,
 }
@@ -303,8 +292,7 @@ pub fn sample_metrics(
     space: &FeatureSpace,
     s: &Sample,
 ) -> Result<PhysicsMetrics, EvalError> {
-    let m = decode(h, &space.features(s), Placement::default())?;
-    Ok(physics_metrics(h, &m))
+    Ok(physics_metrics(h, &decode_sample(h, space, s)?))
 }
 
 fn cache_path(dir: &Path, method: &str, class: usize, seed: u64) -> PathBuf {
@@ -322,7 +310,7 @@ fn write_cached(path: &Path, o: &Outcome) -> Result<(), EvalError> {
         std::fs::create_dir_all(d).map_err(io)?;
     }
     let text = serde_json::to_string(o).map_err(|e| EvalError::Io(path.into(), e.to_string()))?;
-    sim::error::write_atomic(path, text.as_bytes())
+    sim::formats::write_atomic(path, text.as_bytes())
         .map_err(|e| EvalError::Io(path.into(), e.to_string()))
 }
 
@@ -361,25 +349,13 @@ fn run_job(
     if out.iter().all(Option::is_some) {
         return Ok(out.into_iter().flatten().collect());
     }
-    let sampler = Sampler::new(
-        NoiseSchedule::cosine(1000).map_err(|e| EvalError::Settings(e.to_string()))?,
-        settings.steps,
-        settings.eta,
-        settings.guidance,
-        seed,
-    )?;
-    let config = ProjectionConfig {
-        residual_budget: settings.residual_budget,
-        segments: settings.segments,
-        ..Default::default()
-    };
-    let mut projection = SimProjection::new(ctx.humanoid.clone(), ctx.space.clone(), config)
-        .with_foot_planting(settings.foot_planting);
+    let sampler = settings.sampling.sampler(seed)?;
+    let mut projection = settings.projection.projection(ctx.humanoid, &ctx.space);
     let base = sampler.run(
         denoiser,
         &mut projection,
         Some(class),
-        settings.frames,
+        settings.sampling.frames,
         ctx.dim,
         &ProjectionSchedule::None,
         &mut |_| true,
@@ -394,7 +370,7 @@ fn run_job(
         } else {
             sampler.resume_from(
                 &base,
-                first_projected(&m.schedule, settings.steps),
+                first_projected(&m.schedule, settings.sampling.steps),
                 denoiser,
                 &mut projection,
                 Some(class),

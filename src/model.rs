@@ -70,6 +70,16 @@ impl ModelInfo {
 }
 
 impl ModelInfo {
+    /// The class id of the action named `action`.
+    pub fn class_id(&self, action: &str) -> Result<usize, crate::session::SessionError> {
+        self.classes
+            .iter()
+            .position(|c| c == action)
+            .ok_or_else(|| {
+                crate::session::SessionError::Action(action.to_string(), self.classes.join(", "))
+            })
+    }
+
     /// The normalised feature space the model works in.
     pub fn feature_space(&self) -> crate::pipeline::FeatureSpace {
         crate::pipeline::FeatureSpace {

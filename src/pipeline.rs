@@ -2,12 +2,12 @@
 //!
 //! The sampler works on normalised feature vectors; [`SimProjection`] turns them back into a motion
 //! (`x = x_n * std + mean`, then [`sim::codec::decode`] from the origin), lets the simulated
-//! humanoid imitate it ([`sim::projection::project`]), and encodes and normalises what it did.
+//! humanoid imitate it ([`sim::physics::project`]), and encodes and normalises what it did.
 
 use sampler::{Projection, Sample, SampleError};
 use sim::Humanoid;
 use sim::codec::{Features, Placement, decode, encode};
-use sim::projection::{ProjectionConfig, ProjectionReport, TrackingPolicy, project};
+use sim::physics::{ProjectionConfig, ProjectionReport, TrackingPolicy, project};
 
 /// The normalisation of the denoiser's feature space.
 #[derive(Debug, Clone, PartialEq)]
@@ -62,7 +62,7 @@ pub struct SimProjection {
     pub space: FeatureSpace,
     /// The report of every projection so far.
     pub reports: Vec<ProjectionReport>,
-    /// Whether the tracking policy plants the reference's stance feet (`sim::planting`; on by
+    /// Whether the tracking policy plants the reference's stance feet (`sim::physics::planting`; on by
     /// default, see [`SimProjection::with_foot_planting`]).
     pub foot_planting: bool,
 }

@@ -3,10 +3,12 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+#[path = "../sim/tests/common/mod.rs"]
 mod common;
 
 use physdiff::evaluation::{EvalContext, EvalSettings, Method, run_eval};
 use physdiff::model::{ModelInfo, library_dirs};
+use physdiff::session::{ProjectionSettings, SamplingSettings};
 use sampler::ProjectionSchedule;
 
 #[test]
@@ -25,15 +27,17 @@ fn outcomes_do_not_depend_on_workers_or_the_cache() {
         dim: info.feature_dim,
     };
     let settings = EvalSettings {
-        frames: 30,
-        steps: 10,
-        guidance: 2.5,
-        eta: 0.0,
+        sampling: SamplingSettings {
+            frames: 30,
+            steps: 10,
+            ..Default::default()
+        },
         seeds: 2,
         base_seed: 0,
-        residual_budget: 1.0,
-        segments: 1,
-        foot_planting: true,
+        projection: ProjectionSettings {
+            segments: 1,
+            ..Default::default()
+        },
         reference_per_class: 4,
     };
     let methods = vec![

@@ -3,6 +3,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+#[path = "../sim/tests/common/mod.rs"]
 mod common;
 
 use physdiff::evaluation::{heldout_windows, window_sample};

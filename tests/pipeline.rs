@@ -2,12 +2,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+#[path = "../sim/tests/common/mod.rs"]
 mod common;
 
 use physdiff::pipeline::{FeatureSpace, SimProjection};
 use sampler::Projection;
 use sim::codec::{Placement, decode, encode};
-use sim::metrics::physics_metrics;
+use sim::physics::physics_metrics;
 
 #[test]
 fn projecting_features_removes_what_physics_forbids() {
@@ -67,10 +68,10 @@ fn foot_planting_can_be_switched_off() {
         .unwrap();
     // Off: exactly the projection with the raw tracking policy.
     let motion = decode(&h, &space.features(&x), Placement::default()).unwrap();
-    let (expected, _) = sim::projection::project(
+    let (expected, _) = sim::physics::project(
         &h,
         &motion,
-        &mut sim::projection::TrackingPolicy::raw(),
+        &mut sim::physics::TrackingPolicy::raw(),
         &Default::default(),
     )
     .unwrap();

@@ -1,8 +1,15 @@
-//! `physdiff`: the command line (and, later, the viewer).
+//! `physdiff`: the viewer (no subcommand) and the command line.
+//!
+//! Where things live: [`commands`] (one file per subcommand and the dispatcher), [`args`] (the
+//! clap structs that several subcommands flatten), [`report`] (what several print alike),
+//! [`render`] (the 3D renderer, its scenes and offscreen screenshots, shared by the viewer and
+//! `screenshot`), [`plot`] (the eval's PNG charts) and [`viewer`] (the egui app).
 
+mod args;
 mod commands;
-mod eval;
 mod plot;
+mod render;
+mod report;
 mod viewer;
 
 use std::process::ExitCode;

@@ -307,7 +307,7 @@ pub fn save_png(
     let bytes = pixmap
         .encode_png()
         .map_err(|e| anyhow!("PNG encoding: {e}"))?;
-    sim::error::write_atomic(path, &bytes).with_context(|| format!("{}", path.display()))?;
+    sim::formats::write_atomic(path, &bytes).with_context(|| format!("{}", path.display()))?;
     Ok(())
 }
 

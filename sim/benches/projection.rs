@@ -6,16 +6,16 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use sim::projection::{ProjectionConfig, TrackingPolicy, project};
+use sim::physics::{ProjectionConfig, TrackingPolicy, project};
 
 fn bench(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let Ok(h) = sim::asset::load_humanoid(&root.join("assets/humanoid.glb")) else {
+    let Ok(h) = sim::formats::asset::load_humanoid(&root.join("assets/humanoid.glb")) else {
         eprintln!("assets/humanoid.glb not found");
         return;
     };
     let Ok(clip) =
-        sim::deepmimic::read_deepmimic(&root.join("assets/clips/deepmimic/walk.txt"), &h)
+        sim::formats::deepmimic::read_deepmimic(&root.join("assets/clips/deepmimic/walk.txt"), &h)
     else {
         eprintln!("walk.txt not found");
         return;

@@ -6,8 +6,9 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::codec::{CODEC_VERSION, encode, feature_dim, feature_names};
-use crate::deepmimic::read_deepmimic;
-use crate::error::{Result, SimError, write_atomic};
+use crate::error::{Result, SimError};
+use crate::formats::deepmimic::read_deepmimic;
+use crate::formats::write_atomic;
 use crate::humanoid::Humanoid;
 use crate::motion::{Motion, MotionMeta, mirror_class};
 

@@ -1,7 +1,7 @@
 //! The humanoid as data: a tree of joints, each moving one rigid body made of collision shapes.
 //!
 //! Nothing here is specific to DeepMimic's character: the skeleton, the shapes and the masses come
-//! from a file (`assets/humanoid.glb`, see [`crate::asset`]), made from a URDF by [`crate::urdf`].
+//! from a file (`assets/humanoid.glb`, see [`crate::formats::asset`]), made from a URDF by [`crate::formats::urdf`].
 //!
 //! Conventions: metres, kilograms, radians; +Y is up, the character faces +X in its rest pose and +Z
 //! is its right side. A joint's frame is its body's frame (URDF's convention: the child link's frame

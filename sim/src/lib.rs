@@ -1,26 +1,24 @@
-//! The simulator side of physdiff: the humanoid (skeleton, shapes, masses), motions and their
-//! files, forward kinematics, the feature codec and the training data set. Later: the rapier
-//! character, the imitation policy, the projection and the physics metrics.
+//! The simulator side of physdiff. It knows nothing about diffusion.
 //!
-//! It knows nothing about diffusion.
+//! Where things live:
+//! - the character and its motions as data: [`humanoid`] (skeleton, shapes, masses), [`fk`]
+//!   (forward kinematics, lowest points), [`mesh`] (triangle meshes of the shapes), [`motion`]
+//!   (poses and motions), [`codec`] (motion <-> the denoiser's feature vectors);
+//! - [`formats`]: every file format (the JSON motion file, DeepMimic `.txt`, BVH, glTF export, the
+//!   humanoid asset, URDF) and [`formats::read_motion`] / [`formats::write_motion`] by extension;
+//! - [`physics`]: the projection `P_pi` (the rapier character, the imitation policy, foot
+//!   planting, [`physics::project`]) and the physics metrics;
+//! - [`dataset`]: the bundled clip catalogue and the training data set that `training/` reads.
 
-pub mod asset;
 pub mod codec;
 pub mod dataset;
-pub mod deepmimic;
 pub mod error;
-pub mod export;
-pub mod files;
 pub mod fk;
-pub mod glb;
+pub mod formats;
 pub mod humanoid;
 pub mod mesh;
-pub mod metrics;
 pub mod motion;
 pub mod physics;
-pub mod planting;
-pub mod projection;
-pub mod urdf;
 
 pub use error::{Result, SimError};
 pub use humanoid::{Humanoid, Iso3};

@@ -3,7 +3,7 @@
 Loads DeepMimic's humanoid (humanoid.urdf, global scaling 0.25, as pybullet's DeepMimic code does),
 poses it at every third frame of each bundled DeepMimic clip (quaternions normalised, exactly as the
 Rust importer does) and records, for every link, the world position of the link frame (the joint) and
-of its centre of mass. Writes tests/fixtures/pybullet_fk.json (millimetres, 0.001 mm resolution).
+of its centre of mass. Writes sim/tests/fixtures/pybullet_fk.json (millimetres, 0.001 mm resolution).
 
 Run once (needs the `pybullet` wheel, 3.2.7):
     pip install pybullet==3.2.7
@@ -19,7 +19,7 @@ import pybullet_data
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 CLIPS = ROOT / "assets" / "clips" / "deepmimic"
-OUT = ROOT / "tests" / "fixtures" / "pybullet_fk.json"
+OUT = ROOT / "sim" / "tests" / "fixtures" / "pybullet_fk.json"
 STRIDE = 3
 
 # DeepMimic frame layout: dt, root pos (3), root quat wxyz (4), then per joint (pybullet link index).

@@ -1,128 +1,60 @@
-//! `physdiff screenshot`: the viewer's two views of a motion, rendered offscreen to PNG without a
-//! display: a file and its physics projection, or a sampled motion without and with projection.
+//! The viewer's screenshot button (and key P): both views at the current frame, rendered
+//! offscreen at the chosen size into a PNG in the working directory.
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
-use clap::Args;
-use physdiff::assets::Assets;
-use sim::Motion;
+use anyhow::{Result, anyhow};
+use eframe::egui_wgpu::RenderState;
 
-use super::offscreen::{ShotView, headless_device, render_views, save_png};
-use super::render::Camera;
-use super::scene::{Meshes, scene};
+use super::run_state::RunState;
+use super::settings::Settings;
+use crate::render::Meshes;
+use crate::render::offscreen::{ShotView, render_views, save_png};
+use crate::render::scene::scene;
 
-#[derive(Debug, Args)]
-pub struct ScreenshotArgs {
-    /// A motion (.json, .bvh, DeepMimic .txt): shown beside its physics projection.
-    #[arg(long = "in", conflicts_with = "action")]
-    input: Option<PathBuf>,
-    /// Or sample this action: without projection (left) and with --schedule (right).
-    #[arg(long)]
-    action: Option<String>,
-    /// Seed of the sample.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Projection schedule of the sample's right view.
-    #[arg(long, default_value = "end4space1")]
-    schedule: String,
-    /// Frame to show.
-    #[arg(long, default_value_t = 0)]
+/// Renders both views of `run` at `frame` and writes `physdiff-<action>-seed<S>-frame<F>.png`.
+pub fn save_screenshot(
+    rs: &RenderState,
+    run: &RunState,
+    settings: &Settings,
+    meshes: Meshes,
     frame: usize,
-    /// Image size, WIDTHxHEIGHT.
-    #[arg(long, default_value = "1280x640")]
-    size: String,
-    /// Output PNG.
-    #[arg(long)]
-    out: PathBuf,
-}
-
-fn parse_size(s: &str) -> Result<(u32, u32)> {
-    let Some((w, h)) = s.split_once('x') else {
-        bail!("--size {s:?}: expected WIDTHxHEIGHT, like 1280x640");
-    };
-    match (w.parse::<u32>(), h.parse::<u32>()) {
-        (Ok(w), Ok(h)) if (64..=8192).contains(&w) && (64..=8192).contains(&h) => Ok((w, h)),
-        _ => bail!("--size {s:?}: width and height must be 64-8192 pixels"),
-    }
-}
-
-/// The camera that frames a motion's root at `frame` from the viewer's default angle.
-pub fn camera_for(m: &Motion, frame: usize) -> Camera {
-    let p = &m.frames[frame.min(m.frames.len() - 1)];
-    Camera {
-        target: glam::Vec3::new(p.root_pos.x, 0.8, p.root_pos.z),
-        ..Default::default()
-    }
-}
-
-pub fn screenshot(a: ScreenshotArgs) -> Result<()> {
-    if a.out.extension().and_then(|e| e.to_str()) != Some("png") {
-        bail!(
-            "{}: the screenshot is a PNG (--out FILE.png)",
-            a.out.display()
-        );
-    }
-    let (w, h) = parse_size(&a.size)?;
-    let assets = Assets::load()?;
-    let hu = &assets.humanoid;
-    let (left, right, labels) = match (&a.input, &a.action) {
-        (Some(p), _) => {
-            let m = sim::files::read_motion(p, hu)?.motion;
-            let (phys, r) = sim::projection::project(
-                hu,
-                &m,
-                &mut sim::projection::TrackingPolicy::new(),
-                &Default::default(),
-            )?;
-            eprintln!(
-                "projected: tracking error {:.1} mm, {} resets",
-                r.mean_tracking_error_mm, r.resets
-            );
-            (
-                m,
-                phys,
-                [
-                    "input (kinematic)".to_string(),
-                    "physics projection".to_string(),
-                ],
-            )
-        }
-        (None, Some(action)) => {
-            let schedule: sampler::ProjectionSchedule = a.schedule.parse()?;
-            let kin = crate::commands::sample_motion(
-                &assets,
-                action,
-                a.seed,
-                &sampler::ProjectionSchedule::None,
-            )?;
-            let phys = crate::commands::sample_motion(&assets, action, a.seed, &schedule)?;
-            (
-                kin,
-                phys,
-                [
-                    "none (kinematic model)".to_string(),
-                    format!("{schedule} (PhysDiff)"),
-                ],
-            )
-        }
-        (None, None) => bail!("give --in FILE or --action NAME"),
-    };
-    let (device, queue) = headless_device()?;
-    let meshes = Meshes::of(hu);
-    let frame = a.frame.min(left.frames.len() - 1);
-    let views: Vec<ShotView> = [(&left, false), (&right, true)]
-        .iter()
-        .zip(&labels)
-        .map(|((m, contacts), l)| ShotView {
-            camera: camera_for(&left, frame),
-            list: scene(hu, meshes, m, frame, None, *contacts),
-            label: l.clone(),
+) -> Result<PathBuf> {
+    let a = run
+        .assets
+        .as_ref()
+        .ok_or_else(|| anyhow!("no assets for a screenshot"))?;
+    let views = &run.views;
+    let [w, h] = settings.shot_size;
+    let shots: Vec<ShotView> = [&views.kinematic, &views.physics]
+        .into_iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let ghost = (i == 1 && settings.ghost)
+                .then_some(views.kinematic.as_ref())
+                .flatten();
+            ShotView {
+                camera: settings.camera,
+                list: m
+                    .as_ref()
+                    .map(|m| scene(&a.humanoid, meshes, m, frame, ghost, i == 1))
+                    .unwrap_or_default(),
+                label: match (i, views.preview) {
+                    (0, _) => "kinematic x~".into(),
+                    (_, true) => "physics x^ (preview)".into(),
+                    _ => "physics x^".into(),
+                },
+            }
         })
         .collect();
-    let rgba = render_views(&device, &queue, hu, &views, w, h)?;
-    let font = std::fs::read(assets.dir.join("fonts/DejaVuSans.ttf"))?;
-    save_png(rgba, w, h, &labels, &font, &a.out)?;
-    println!("wrote {} ({w}x{h}, frame {frame})", a.out.display());
-    Ok(())
+    let s = &settings.session;
+    let path = std::env::current_dir().unwrap_or_default().join(format!(
+        "physdiff-{}-seed{}-frame{frame}.png",
+        s.action, s.seed
+    ));
+    let rgba = render_views(&rs.device, &rs.queue, &a.humanoid, &shots, w, h)?;
+    let font = std::fs::read(a.dir.join("fonts/DejaVuSans.ttf"))?;
+    let labels: Vec<String> = shots.iter().map(|v| v.label.clone()).collect();
+    save_png(rgba, w, h, &labels, &font, &path)?;
+    Ok(path)
 }

@@ -1,0 +1,67 @@
+//! Command-line arguments that several subcommands share, one clap struct per concern, each
+//! turned into its settings type of the root crate's session ([`physdiff::session`]), where the
+//! defaults live.
+
+use clap::Args;
+use physdiff::session::{ProjectionSettings, SamplingSettings};
+
+/// The sampler's settings (`sample`, `eval`).
+#[derive(Debug, Args)]
+pub struct SamplingArgs {
+    /// Frames at 30 fps.
+    #[arg(long, default_value_t = SamplingSettings::default().frames)]
+    pub frames: usize,
+    /// Sampling steps.
+    #[arg(long, default_value_t = SamplingSettings::default().steps)]
+    pub steps: usize,
+    /// Classifier-free guidance scale.
+    #[arg(long, default_value_t = SamplingSettings::default().guidance)]
+    pub guidance: f32,
+    /// The paper's eta: 0 = DDPM-like, 1 = deterministic DDIM.
+    #[arg(long, default_value_t = SamplingSettings::default().eta)]
+    pub eta: f32,
+}
+
+impl SamplingArgs {
+    /// The sampler's settings.
+    pub fn settings(&self) -> SamplingSettings {
+        SamplingSettings {
+            frames: self.frames,
+            steps: self.steps,
+            guidance: self.guidance,
+            eta: self.eta,
+        }
+    }
+}
+
+/// The physics projection's settings (`project`, `project-clips`, `convert --physics`, `sample`,
+/// `eval`, `screenshot`).
+#[derive(Debug, Args)]
+pub struct ProjectionArgs {
+    /// Residual force budget on the root, as a fraction of the body weight (the upward push is
+    /// capped lower, see `sim::physics::projection`).
+    #[arg(long, default_value_t = ProjectionSettings::default().residual_budget)]
+    pub residual_budget: f32,
+    /// Physics steps per frame.
+    #[arg(long, default_value_t = ProjectionSettings::default().substeps)]
+    pub substeps: usize,
+    /// Segments the projection simulates in parallel, one thread each (1: one simulation of the
+    /// whole motion; see `sim::physics::project`).
+    #[arg(long, default_value_t = ProjectionSettings::default().segments)]
+    pub segments: usize,
+    /// Imitate the motion as it is, without planting its stance feet (`sim::physics::planting`).
+    #[arg(long)]
+    pub no_foot_planting: bool,
+}
+
+impl ProjectionArgs {
+    /// The projection's settings.
+    pub fn settings(&self) -> ProjectionSettings {
+        ProjectionSettings {
+            residual_budget: self.residual_budget,
+            substeps: self.substeps,
+            segments: self.segments,
+            foot_planting: !self.no_foot_planting,
+        }
+    }
+}

@@ -1,0 +1,222 @@
+//! `physdiff eval`: the paper's experiments on this project's model and data: the run (real
+//! windows, every method's samples, through `physdiff::evaluation` and its cache) here, the
+//! report (tables, findings, per-class table, figures) in [`report`].
+
+mod report;
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use physdiff::assets::Assets;
+use physdiff::evaluation::{
+    EvalContext, EvalSettings, Item, Method, all_methods, class_windows, heldout_windows,
+    method_rows, row, run_eval, sample_metrics, window_sample,
+};
+use physdiff::model::{EvaluatorInfo, ModelInfo, library_dirs};
+use sampler::ProjectionSchedule;
+use sampler::evaluator::OnnxEvaluator;
+use sha2::{Digest, Sha256};
+use sim::dataset::{DatasetOptions, build_dataset};
+
+use crate::args::{ProjectionArgs, SamplingArgs};
+
+/// Bumped when what a cached outcome means changes.
+/// 2: the projection plants feet and caps the upward residual at 0.3 mg (2026-12-14).
+const EVAL_VERSION: u32 = 2;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A small version (none, end4space1, post1; 2 seeds per class) in a few minutes.
+    #[arg(long)]
+    quick: bool,
+    /// Seeds per action class (default 8, 2 with --quick).
+    #[arg(long)]
+    seeds: Option<usize>,
+    /// Methods (projection schedules), comma-separated; default: the full list.
+    #[arg(long, value_delimiter = ',')]
+    methods: Vec<String>,
+    #[command(flatten)]
+    sampling: SamplingArgs,
+    #[command(flatten)]
+    projection: ProjectionArgs,
+    /// Worker threads (each runs its own sessions on one core).
+    #[arg(long, default_value_t = 2)]
+    workers: usize,
+    /// Where the report (report.md, results.json) goes.
+    #[arg(long, default_value = "eval-out")]
+    out: PathBuf,
+    /// Cache of per-sample outcomes (an interrupted run resumes from it).
+    #[arg(long, default_value = ".physdiff-cache/eval")]
+    cache: PathBuf,
+}
+
+fn file_hash(h: &mut Sha256, path: &std::path::Path) -> Result<()> {
+    let bytes = std::fs::read(path).with_context(|| format!("{}", path.display()))?;
+    h.update(&bytes);
+    Ok(())
+}
+
+pub fn run(a: Args) -> Result<()> {
+    // The output folder first: an unwritable one is an error before the run, not after it.
+    std::fs::create_dir_all(&a.out).with_context(|| format!("{}", a.out.display()))?;
+    let assets = Assets::load()?;
+    let h = &assets.humanoid;
+    let models = assets.dir.join("models");
+    let model = ModelInfo::load(&models.join("denoiser.json"))?;
+    let info = EvaluatorInfo::load(&models.join("evaluator.json"))?;
+    if info.feature_mean != model.feature_mean || info.classes != model.classes {
+        bail!("the evaluator and the denoiser were trained on different data sets");
+    }
+    let methods: Vec<Method> = if !a.methods.is_empty() {
+        let mut v = Vec::new();
+        for m in &a.methods {
+            let s: ProjectionSchedule = m.parse()?;
+            v.push(Method::of(s));
+        }
+        if !v.iter().any(|m| m.schedule == ProjectionSchedule::None) {
+            v.insert(0, Method::of(ProjectionSchedule::None));
+        }
+        v
+    } else if a.quick {
+        ["none", "end4space1", "post1"]
+            .iter()
+            .filter_map(|s| s.parse().ok().map(Method::of))
+            .collect()
+    } else {
+        all_methods()
+    };
+    let settings = EvalSettings {
+        sampling: a.sampling.settings(),
+        seeds: a.seeds.unwrap_or(if a.quick { 2 } else { 8 }),
+        base_seed: 0,
+        projection: a.projection.settings(),
+        reference_per_class: 24,
+    };
+    settings.sampling.check(&model)?;
+    let library = sampler::onnx::find_onnxruntime(&library_dirs(&assets.dir))?;
+    let space = model.feature_space();
+    let ctx = EvalContext {
+        humanoid: h,
+        library: library.clone(),
+        denoiser: models.join("denoiser.onnx"),
+        null_class: model.null_class_id,
+        evaluator: models.join("evaluator.onnx"),
+        space: space.clone(),
+        dim: model.feature_dim,
+    };
+    // The cache key: code version, both models, the settings.
+    let mut hasher = Sha256::new();
+    hasher.update(EVAL_VERSION.to_le_bytes());
+    file_hash(&mut hasher, &ctx.denoiser)?;
+    file_hash(&mut hasher, &ctx.evaluator)?;
+    hasher.update(serde_json::to_vec(&settings)?);
+    let key: String = hasher
+        .finalize()
+        .iter()
+        .take(8)
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    let cache = a.cache.join(&key);
+
+    // Real data: the held-out windows (accuracy), the FID reference set, the real-data row.
+    let catalogue = assets.catalogue()?;
+    let data = build_dataset(&catalogue, h, &DatasetOptions::default())?;
+    let mut evaluator = OnnxEvaluator::load(&library, &ctx.evaluator, a.workers.max(1))?;
+    let held = heldout_windows(&data, &info.split);
+    let held_samples: Vec<_> = held
+        .iter()
+        .map(|w| window_sample(&data, &space, w))
+        .collect();
+    let mut held_correct = 0;
+    for (w, s) in held.iter().zip(&held_samples) {
+        let j = evaluator.judge(std::slice::from_ref(s))?;
+        if j.first().map(|j| j.class()) == Some(data.sequences[w.sequence].class_id) {
+            held_correct += 1;
+        }
+    }
+    let heldout_accuracy = held_correct as f64 / held.len().max(1) as f64;
+    eprintln!(
+        "evaluator: held-out accuracy {:.1} % ({held_correct}/{} windows)",
+        100.0 * heldout_accuracy,
+        held.len()
+    );
+    let judge_windows = |ev: &mut OnnxEvaluator, phase: f64| -> Result<Vec<_>> {
+        let ws = class_windows(
+            &data,
+            settings.sampling.frames,
+            settings.reference_per_class,
+            phase,
+        );
+        let mut out = Vec::new();
+        for w in &ws {
+            let s = window_sample(&data, &space, w);
+            let j = ev.judge(std::slice::from_ref(&s))?;
+            let m = sample_metrics(h, &space, &s)?;
+            if let Some(j) = j.into_iter().next() {
+                out.push((data.sequences[w.sequence].class_id, j, m));
+            }
+        }
+        Ok(out)
+    };
+    let reference: Vec<Vec<f32>> = judge_windows(&mut evaluator, 0.0)?
+        .into_iter()
+        .map(|(_, j, _)| j.embed)
+        .collect();
+    let real = judge_windows(&mut evaluator, 0.5)?;
+    let real_items: Vec<_> = real
+        .iter()
+        .map(|(c, j, m)| Item {
+            class: *c,
+            predicted: j.class(),
+            embed: &j.embed,
+            metrics: *m,
+            projections: 0,
+            resets: 0,
+        })
+        .collect();
+    let real_row = row("real", &real_items, &reference);
+
+    let jobs = model.classes.len() * settings.seeds;
+    eprintln!(
+        "eval: {} methods x {} classes x {} seeds on {} workers (cache {})",
+        methods.len(),
+        model.classes.len(),
+        settings.seeds,
+        a.workers,
+        cache.display()
+    );
+    let start = std::time::Instant::now();
+    let progress = |done: usize, total: usize| {
+        let secs = start.elapsed().as_secs_f64();
+        eprint!(
+            "\r  {done}/{total} jobs, {secs:.0} s elapsed, about {:.0} s left   ",
+            secs / done as f64 * (total - done) as f64
+        );
+        let _ = std::io::stderr().flush();
+    };
+    let outcomes = run_eval(
+        &ctx,
+        model.classes.len(),
+        &settings,
+        &methods,
+        &cache,
+        a.workers,
+        &progress,
+    )?;
+    eprintln!();
+    debug_assert_eq!(outcomes.len(), jobs * methods.len());
+    let rows = method_rows(&methods, &outcomes, &reference);
+    report::write_report(
+        &a.out,
+        &settings,
+        &model.classes,
+        heldout_accuracy,
+        held.len(),
+        &real_row,
+        &rows,
+        &outcomes,
+        &real.iter().map(|(c, _, m)| (*c, *m)).collect::<Vec<_>>(),
+    )?;
+    Ok(())
+}

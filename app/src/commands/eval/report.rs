@@ -1,0 +1,383 @@
+//! The report of `physdiff eval`: `report.md` (Table 2 and 4 analogues, the data of Figures 5 and
+//! 6, every method, what the numbers say, per class), `results.json` and the figures.
+
+use std::path::Path;
+
+use anyhow::Result;
+use physdiff::evaluation::{
+    EvalSettings, FIGURE5_COUNTS, FIGURE6_COUNTS, Method, Outcome, Row, end_method, table4_methods,
+};
+
+fn pct(x: f64) -> String {
+    format!("{:.1}", 100.0 * x)
+}
+
+fn table_row(r: &Row) -> String {
+    format!(
+        "| {} | {:.2} | {:.2} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2} |",
+        r.method,
+        r.fid,
+        r.diversity,
+        pct(r.accuracy),
+        r.metrics.penetrate_mm,
+        r.metrics.float_mm,
+        r.metrics.skate_mm,
+        r.metrics.phys_err_mm,
+        r.projections,
+        r.resets
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+pub(super) fn write_report(
+    out: &Path,
+    s: &EvalSettings,
+    classes: &[String],
+    heldout: f64,
+    held_windows: usize,
+    real: &Row,
+    rows: &[Row],
+    outcomes: &[Outcome],
+    real_by_class: &[(usize, sim::physics::PhysicsMetrics)],
+) -> Result<()> {
+    let mut md = String::new();
+    md.push_str("# physdiff eval\n\n");
+    md.push_str(&format!(
+        "{} seeds per class x {} classes, {} frames, {} steps, guidance {}, eta {}, residual budget {}.\n",
+        s.seeds,
+        classes.len(),
+        s.sampling.frames,
+        s.sampling.steps,
+        s.sampling.guidance,
+        s.sampling.eta,
+        s.projection.residual_budget
+    ));
+    md.push_str(&format!(
+        "Evaluator held-out accuracy: {} % ({held_windows} windows). FID reference: {} real windows per class.\n\n",
+        pct(heldout),
+        s.reference_per_class
+    ));
+    let header = "| method | FID | diversity | accuracy % | penetrate | float | skate | phys-err | projections | resets |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    // The paper's tables: Table 2 (the real data, MDM = none, PhysDiff = end4space1), Table 4 (the
+    // schedules), the data of Figures 5 and 6; then every row.
+    let names = |ms: Vec<Method>| -> Vec<String> { ms.into_iter().map(|m| m.name).collect() };
+    let mut table2 = vec!["real".to_string()];
+    table2.extend(names(vec![end_method(0), end_method(4)]));
+    let figure6: Vec<String> = FIGURE6_COUNTS
+        .iter()
+        .flat_map(|&n| [end_method(n).name, format!("post{n}")])
+        .collect();
+    let groups: [(&str, Vec<String>); 4] = [
+        (
+            "Table 2 analogue: real data, the kinematic model (MDM) and PhysDiff",
+            table2,
+        ),
+        (
+            "Table 4 analogue: projection schedules (4 projections each)",
+            names(table4_methods()),
+        ),
+        (
+            "Figure 5 data: projections at the end of sampling",
+            names(FIGURE5_COUNTS.map(end_method).to_vec()),
+        ),
+        ("Figure 6 data: post-processing vs inside the loop", figure6),
+    ];
+    for (title, names) in &groups {
+        let found: Vec<&Row> = names
+            .iter()
+            .filter_map(|n| {
+                if *n == "real" {
+                    Some(real)
+                } else {
+                    find(rows, n)
+                }
+            })
+            .collect();
+        if found.len() < 2 {
+            continue;
+        }
+        md.push_str(&format!("### {title}\n\n{header}"));
+        for r in found {
+            md.push_str(&table_row(r));
+            md.push('\n');
+        }
+        md.push('\n');
+    }
+    md.push_str(&format!("### Every method\n\n{header}"));
+    md.push_str(&table_row(real));
+    md.push('\n');
+    for r in rows {
+        md.push_str(&table_row(r));
+        md.push('\n');
+    }
+    md.push_str("\nPhysics metrics in mm (skate: mm per frame at 30 fps). Stability: phys-err of the even / odd seeds:\n\n");
+    for r in rows {
+        md.push_str(&format!(
+            "- {}: {:.2} / {:.2} mm, accuracy {} / {} %\n",
+            r.method,
+            r.phys_err_halves[0],
+            r.phys_err_halves[1],
+            pct(r.accuracy_halves[0]),
+            pct(r.accuracy_halves[1])
+        ));
+    }
+    let results = serde_json::json!({
+        "settings": s,
+        "classes": classes,
+        "heldout_accuracy": heldout,
+        "real": real,
+        "rows": rows,
+        "outcomes": outcomes,
+    });
+    md.push_str(&findings(rows));
+    md.push_str(&per_class(classes, outcomes, real_by_class));
+    let font = std::fs::read(physdiff::assets::assets_dir()?.join("fonts/DejaVuSans.ttf"))?;
+    for (name, charts) in figures(rows) {
+        let path = out.join(name);
+        crate::plot::save_png(&charts, 560, 420, &font, &path)?;
+        md.push_str(&format!("\n![{name}]({name})\n"));
+    }
+    let md_path = out.join("report.md");
+    let json_path = out.join("results.json");
+    sim::formats::write_atomic(
+        &json_path,
+        serde_json::to_string_pretty(&results)?.as_bytes(),
+    )?;
+    sim::formats::write_atomic(&md_path, md.as_bytes())?;
+    print!("{md}");
+    println!("\nwrote {} and {}", md_path.display(), json_path.display());
+    Ok(())
+}
+
+fn find<'a>(rows: &'a [Row], name: &str) -> Option<&'a Row> {
+    rows.iter().find(|r| r.method == name)
+}
+
+/// Figure 5 (projections at the end, 0..50) and Figure 6 (inside vs after sampling) analogues,
+/// where the rows for them were run.
+fn figures(rows: &[Row]) -> Vec<(&'static str, Vec<crate::plot::Chart>)> {
+    use crate::plot::{Chart, Series};
+    let mut out = Vec::new();
+    let counts: Vec<(f64, &Row)> = FIGURE5_COUNTS
+        .iter()
+        .filter_map(|&n| find(rows, &end_method(n).name).map(|r| (n as f64, r)))
+        .collect();
+    let blue = [40, 90, 180];
+    let red = [200, 60, 50];
+    if counts.len() >= 3 {
+        let chart = |title: &str, y: &str, f: &dyn Fn(&Row) -> f64| Chart {
+            title: title.into(),
+            x_label: "projection steps (at the end of sampling)".into(),
+            y_label: y.into(),
+            series: vec![Series {
+                label: "PhysDiff".into(),
+                points: counts.iter().map(|(n, r)| (*n, f(r))).collect(),
+                color: blue,
+            }],
+            log1p_x: true,
+        };
+        out.push((
+            "figure5.png",
+            vec![
+                chart("Phys-Err vs projections", "phys-err (mm)", &|r| {
+                    f64::from(r.metrics.phys_err_mm)
+                }),
+                chart("FID vs projections", "FID", &|r| r.fid),
+                chart("Accuracy vs projections", "accuracy (%)", &|r| {
+                    100.0 * r.accuracy
+                }),
+            ],
+        ));
+    }
+    let inside: Vec<(f64, &Row)> = FIGURE6_COUNTS
+        .iter()
+        .filter_map(|&n| find(rows, &end_method(n).name).map(|r| (n as f64, r)))
+        .collect();
+    let post: Vec<(f64, &Row)> = FIGURE6_COUNTS
+        .iter()
+        .filter_map(|&n| find(rows, &format!("post{n}")).map(|r| (n as f64, r)))
+        .collect();
+    if !inside.is_empty() && !post.is_empty() {
+        let chart = |title: &str, y: &str, f: &dyn Fn(&Row) -> f64| Chart {
+            title: title.into(),
+            x_label: "projection steps".into(),
+            y_label: y.into(),
+            series: vec![
+                Series {
+                    label: "inside (endNspace1)".into(),
+                    points: inside.iter().map(|(n, r)| (*n, f(r))).collect(),
+                    color: blue,
+                },
+                Series {
+                    label: "after (postN)".into(),
+                    points: post.iter().map(|(n, r)| (*n, f(r))).collect(),
+                    color: red,
+                },
+            ],
+            log1p_x: false,
+        };
+        out.push((
+            "figure6.png",
+            vec![
+                chart(
+                    "Phys-Err: inside vs post-processing",
+                    "phys-err (mm)",
+                    &|r| f64::from(r.metrics.phys_err_mm),
+                ),
+                chart("FID: inside vs post-processing", "FID", &|r| r.fid),
+            ],
+        ));
+    }
+    out
+}
+
+/// The paper's claims, checked against this run's own numbers.
+fn findings(rows: &[Row]) -> String {
+    let mut md = String::from("\n## What these numbers say\n\n");
+    let (Some(none), Some(pd)) = (find(rows, "none"), find(rows, "end4space1")) else {
+        md.push_str("(needs the rows none and end4space1)\n");
+        return md;
+    };
+    let reduction = 100.0
+        * (1.0 - f64::from(pd.metrics.phys_err_mm) / f64::from(none.metrics.phys_err_mm).max(1e-9));
+    md.push_str(&format!(
+        "- Phys-err: end4space1 {:.2} mm vs none {:.2} mm: {:.0} % {} (paper: 78-94 % lower).\n",
+        pd.metrics.phys_err_mm,
+        none.metrics.phys_err_mm,
+        reduction.abs(),
+        if reduction >= 0.0 { "lower" } else { "higher" }
+    ));
+    md.push_str(&format!(
+        "- FID: {:.2} -> {:.2} ({}); accuracy {} % -> {} % (paper: FID equal or better).\n",
+        none.fid,
+        pd.fid,
+        if pd.fid <= none.fid {
+            "better"
+        } else {
+            "worse"
+        },
+        pct(none.accuracy),
+        pct(pd.accuracy)
+    ));
+    let table4 = table4_methods();
+    let mut t4: Vec<&Row> = table4.iter().filter_map(|m| find(rows, &m.name)).collect();
+    if t4.len() == table4.len() {
+        t4.sort_by(|a, b| a.metrics.phys_err_mm.total_cmp(&b.metrics.phys_err_mm));
+        let order: Vec<&str> = t4.iter().map(|r| r.method.as_str()).collect();
+        md.push_str(&format!(
+            "- Table 4, by phys-err (best first): {}. The paper's best is end4space1 on both phys-err and FID; here it ranks {} of 6 on phys-err and {} of 6 on FID.\n",
+            order.join(", "),
+            order.iter().position(|n| *n == "end4space1").map_or(0, |p| p + 1),
+            {
+                let mut f: Vec<&Row> = t4.clone();
+                f.sort_by(|a, b| a.fid.total_cmp(&b.fid));
+                f.iter().position(|r| r.method == "end4space1").map_or(0, |p| p + 1)
+            }
+        ));
+    }
+    let pairs: Vec<(f32, f32, f64, f64)> = FIGURE6_COUNTS
+        .iter()
+        .filter_map(|&n| {
+            let i = find(rows, &end_method(n).name)?;
+            let p = find(rows, &format!("post{n}"))?;
+            Some((i.metrics.phys_err_mm, p.metrics.phys_err_mm, i.fid, p.fid))
+        })
+        .collect();
+    if !pairs.is_empty() {
+        let worse = pairs.iter().filter(|(i, p, _, _)| p > i).count();
+        let worse_fid = pairs.iter().filter(|(_, _, i, p)| p > i).count();
+        md.push_str(&format!(
+            "- Post-processing vs inside, for 1..{} projections: post-processing has the higher phys-err in {worse} of {} and the higher FID in {worse_fid} of {} (paper: post-processing is worse).\n",
+            pairs.len(),
+            pairs.len(),
+            pairs.len()
+        ));
+    }
+    let counts: Vec<&Row> = [
+        "none",
+        "end1space1",
+        "end2space1",
+        "end4space1",
+        "end8space1",
+        "end25space1",
+        "all",
+    ]
+    .iter()
+    .filter_map(|n| find(rows, n))
+    .collect();
+    if counts.len() >= 4 {
+        let monotone = counts
+            .windows(2)
+            .all(|w| w[1].metrics.phys_err_mm <= w[0].metrics.phys_err_mm + 0.05);
+        md.push_str(&format!(
+            "- More projections {} lower phys-err ({}).\n",
+            if monotone { "always" } else { "do not always" },
+            counts
+                .iter()
+                .map(|r| format!("{} {:.2}", r.method, r.metrics.phys_err_mm))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    md
+}
+
+/// Per class: the real data's float (airborne frames count as float), and phys-err of `none` and
+/// `end4space1`; then the reduction over the classes whose real motion stays on the ground.
+fn per_class(
+    classes: &[String],
+    outcomes: &[Outcome],
+    real: &[(usize, sim::physics::PhysicsMetrics)],
+) -> String {
+    use physdiff::evaluation::mean_metrics;
+    let of = |method: &str, c: usize| {
+        let v: Vec<_> = outcomes
+            .iter()
+            .filter(|o| o.method == method && o.class == c)
+            .map(|o| o.metrics)
+            .collect();
+        let resets = outcomes
+            .iter()
+            .filter(|o| o.method == method && o.class == c)
+            .map(|o| o.resets as f64)
+            .sum::<f64>()
+            / v.len().max(1) as f64;
+        (mean_metrics(&v), resets, !v.is_empty())
+    };
+    let mut md = String::from(
+        "\n## Per class: none vs end4space1\n\n| class | real float | none: penetrate / float / skate = phys-err | end4space1: penetrate / float / skate = phys-err | change | resets per sample |\n|---|---|---|---|---|---|\n",
+    );
+    let (mut g_none, mut g_pd) = (Vec::new(), Vec::new());
+    let mut ground = Vec::new();
+    for (c, name) in classes.iter().enumerate() {
+        let (n, _, ok_n) = of("none", c);
+        let (p, resets, ok_p) = of("end4space1", c);
+        if !ok_n || !ok_p {
+            continue;
+        }
+        let rf: Vec<_> = real.iter().filter(|r| r.0 == c).map(|r| r.1).collect();
+        let real_float = mean_metrics(&rf).float_mm;
+        let change = 100.0 * (p.phys_err_mm / n.phys_err_mm.max(1e-6) - 1.0);
+        md.push_str(&format!(
+            "| {name} | {real_float:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {change:+.0} % | {resets:.1} |\n",
+            n.penetrate_mm, n.float_mm, n.skate_mm, n.phys_err_mm,
+            p.penetrate_mm, p.float_mm, p.skate_mm, p.phys_err_mm
+        ));
+        if real_float < 15.0 {
+            g_none.push(n);
+            g_pd.push(p);
+            ground.push(name.as_str());
+        }
+    }
+    if !ground.is_empty() {
+        let (n, p) = (mean_metrics(&g_none), mean_metrics(&g_pd));
+        md.push_str(&format!(
+            "\nClasses whose real motion stays on the ground (real float under 15 mm: {}): phys-err {:.2} -> {:.2} mm, {:.0} % lower. Flight (jumps, flips) counts as float in PhysDiff's metric, so the classes with flight keep a float that is no artifact.\n",
+            ground.join(", "),
+            n.phys_err_mm,
+            p.phys_err_mm,
+            100.0 * (1.0 - p.phys_err_mm / n.phys_err_mm.max(1e-6))
+        ));
+    }
+    md
+}

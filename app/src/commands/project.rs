@@ -1,0 +1,98 @@
+//! `physdiff project`: a motion projected onto physics (a simulated humanoid imitates it); writes
+//! what it really did and prints the report.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use physdiff::assets::Assets;
+use sim::formats::{read_motion, write_motion};
+use sim::physics::physics_metrics;
+
+use crate::args::ProjectionArgs;
+use crate::report::metrics_line;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Input motion (.json, .bvh or DeepMimic .txt).
+    #[arg(long = "in")]
+    input: PathBuf,
+    /// Output motion: .json, .bvh, or .glb (with the input motion beside it, 1 m to its right).
+    #[arg(long)]
+    out: PathBuf,
+    #[command(flatten)]
+    projection: ProjectionArgs,
+    /// Print the report and metrics as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    sim::formats::output_format(&a.out)?;
+    let assets = Assets::load()?;
+    let h = &assets.humanoid;
+    let m = read_motion(&a.input, h)?.motion;
+    let settings = a.projection.settings();
+    let start = std::time::Instant::now();
+    let (projected, report) =
+        sim::physics::project(h, &m, &mut settings.policy(), &settings.config())?;
+    let secs = start.elapsed().as_secs_f64();
+    write_motion(h, &a.out, "physics", &projected, &[("kinematic", &m)])?;
+    let before = physics_metrics(h, &m);
+    let after = physics_metrics(h, &projected);
+    if a.json {
+        let v = serde_json::json!({
+            "before": before, "after": after,
+            "mean_tracking_error_mm": report.mean_tracking_error_mm,
+            "resets": report.resets, "reset_frames": report.reset_frames,
+            "residual_force_mean_mg": report.residual_force_mean,
+            "residual_force_max_mg": report.residual_force_max,
+            "residual_up_max_mg": report.residual_up_max,
+            "residual_torque_mean_nm": report.residual_torque_mean,
+            "physics_steps": report.physics_steps, "seconds": secs,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    let contact_frames = report.contacts.iter().filter(|c| **c > 0).count();
+    println!(
+        "projected {} frames ({:.2} s of motion) in {:.3} s: {:.0}x real time, {} physics steps",
+        m.frames.len(),
+        m.duration(),
+        secs,
+        m.duration() as f64 / secs.max(1e-9),
+        report.physics_steps
+    );
+    println!(
+        "tracking error   mean {:.1} mm, max {:.1} mm",
+        report.mean_tracking_error_mm,
+        report
+            .tracking_error_mm
+            .iter()
+            .copied()
+            .fold(0.0f32, f32::max)
+    );
+    println!(
+        "resets           {} {:?}",
+        report.resets, report.reset_frames
+    );
+    println!(
+        "residual force   mean {:.3} mg, max {:.3} mg, max upward {:.3} mg (budget {} mg)",
+        report.residual_force_mean,
+        report.residual_force_max,
+        report.residual_up_max,
+        settings.residual_budget
+    );
+    println!(
+        "residual torque  mean {:.1} N m",
+        report.residual_torque_mean
+    );
+    println!(
+        "ground contact   in {} of {} frames",
+        contact_frames,
+        report.contacts.len()
+    );
+    println!("before           {}", metrics_line(&before));
+    println!("after            {}", metrics_line(&after));
+    println!("wrote {}", a.out.display());
+    Ok(())
+}

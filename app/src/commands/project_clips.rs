@@ -1,0 +1,122 @@
+//! `physdiff project-clips`: every bundled clip projected, metrics before and after, tracking,
+//! resets and the residual, as a table; with the projection's tuning knobs.
+
+use anyhow::Result;
+use physdiff::assets::Assets;
+use sim::formats::deepmimic::read_deepmimic;
+use sim::motion::MotionMeta;
+use sim::physics::{ProjectionConfig, SimSettings, physics_metrics};
+
+use crate::args::ProjectionArgs;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Cyclic clips are looped to this length (s); 0 projects one pass.
+    #[arg(long, default_value_t = 4.0)]
+    loop_seconds: f32,
+    #[command(flatten)]
+    projection: ProjectionArgs,
+    /// Solver iterations per physics step.
+    #[arg(long, default_value_t = SimSettings::default().solver_iterations)]
+    solver_iterations: usize,
+    /// Scale of the joint PD gains.
+    #[arg(long, default_value_t = SimSettings::default().gain_scale)]
+    gain_scale: f32,
+    /// Friction coefficient of the ground and the bodies.
+    #[arg(long, default_value_t = SimSettings::default().friction)]
+    friction: f32,
+    /// Torque budget lever arm (m): torque budget = budget m g arm.
+    #[arg(long, default_value_t = ProjectionConfig::default().torque_arm)]
+    torque_arm: f32,
+    /// Cap of the upward residual force (fraction of the body weight, at most 0.9).
+    #[arg(long, default_value_t = ProjectionConfig::default().up_fraction)]
+    up_fraction: f32,
+    /// Cap of the horizontal residual force (fraction of the body weight).
+    #[arg(long, default_value_t = ProjectionConfig::default().horizontal_fraction)]
+    horizontal_fraction: f32,
+    /// Only clips whose name contains this.
+    #[arg(long)]
+    only: Option<String>,
+    /// Print JSON rows instead of a markdown table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let assets = Assets::load()?;
+    let h = &assets.humanoid;
+    let cat = assets.catalogue()?;
+    let settings = a.projection.settings();
+    let mut cfg = settings.config();
+    cfg.torque_arm = a.torque_arm;
+    cfg.up_fraction = a.up_fraction;
+    cfg.horizontal_fraction = a.horizontal_fraction;
+    cfg.sim.solver_iterations = a.solver_iterations;
+    cfg.sim.gain_scale = a.gain_scale;
+    cfg.sim.friction = a.friction;
+    let policy = settings.policy();
+    if !a.json {
+        println!(
+            "| clip | s | penetrate | float | skate | phys-err | -> penetrate | float | skate | phys-err | tracking mm | resets | residual mg | x real time |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    }
+    let (mut err_sum, mut count, mut total_resets) = (0.0, 0, 0);
+    for c in cat
+        .clips
+        .iter()
+        .filter(|c| a.only.as_ref().is_none_or(|o| c.name.contains(o.as_str())))
+    {
+        let src = read_deepmimic(&cat.source_path(c), h)?;
+        let meta = MotionMeta {
+            name: Some(c.name.clone()),
+            class: Some(c.class.clone()),
+            source: None,
+        };
+        let m = if src.looping && a.loop_seconds > 0.0 {
+            src.looped(cat.fps, a.loop_seconds, c.carry_yaw, 0.3, meta)
+        } else {
+            src.to_motion(cat.fps, meta)
+        };
+        let start = std::time::Instant::now();
+        let (p, r) = sim::physics::project(h, &m, &mut policy.clone(), &cfg)?;
+        let secs = start.elapsed().as_secs_f64();
+        let (b, f) = (physics_metrics(h, &m), physics_metrics(h, &p));
+        err_sum += r.mean_tracking_error_mm;
+        count += 1;
+        total_resets += r.resets;
+        if a.json {
+            println!(
+                "{}",
+                serde_json::json!({"clip": c.name, "seconds": m.duration(), "before": b, "after": f, "tracking_mm": r.mean_tracking_error_mm, "resets": r.resets, "residual_mean_mg": r.residual_force_mean, "realtime": m.duration() as f64 / secs})
+            );
+        } else {
+            println!(
+                "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {} | {:.2} | {:.0} |",
+                c.name,
+                m.duration(),
+                b.penetrate_mm,
+                b.float_mm,
+                b.skate_mm,
+                b.phys_err_mm,
+                f.penetrate_mm,
+                f.float_mm,
+                f.skate_mm,
+                f.phys_err_mm,
+                r.mean_tracking_error_mm,
+                r.resets,
+                r.residual_force_mean,
+                m.duration() as f64 / secs
+            );
+        }
+    }
+    if !a.json {
+        println!(
+            "\nmean tracking error {:.1} mm over {} clips, {} resets",
+            err_sum / count.max(1) as f32,
+            count,
+            total_resets
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,471 @@
+//! The 3D renderer: the humanoid's collision shapes (one mesh each, placed per frame by forward
+//! kinematics) and a ground plane with a grid, in wgpu. The same renderer draws into eframe's
+//! render pass (a paint callback per view) and into an offscreen texture (headless screenshots).
+
+pub mod offscreen;
+pub mod scene;
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3};
+use sim::Humanoid;
+use sim::fk::forward_kinematics;
+use sim::mesh::TriMesh;
+use sim::motion::Pose;
+use wgpu::util::DeviceExt;
+
+/// Depth format of every pipeline (eframe's `depth_buffer = 32`).
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+struct Vertex {
+    pos: [f32; 3],
+    normal: [f32; 3],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+struct Instance {
+    model: [[f32; 4]; 4],
+    color: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+struct Uniforms {
+    view_proj: [[f32; 4]; 4],
+    eye: [f32; 4],
+    light: [f32; 4],
+}
+
+/// An orbit camera around a target point.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Camera {
+    /// What it looks at (m).
+    pub target: Vec3,
+    /// Angle about +Y (rad).
+    pub yaw: f32,
+    /// Angle above the horizon (rad).
+    pub pitch: f32,
+    /// Distance from the target (m).
+    pub distance: f32,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Self {
+            target: Vec3::new(0.0, 0.8, 0.0),
+            yaw: 0.9,
+            pitch: 0.25,
+            distance: 3.6,
+        }
+    }
+}
+
+impl Camera {
+    /// Where the camera is.
+    pub fn eye(&self) -> Vec3 {
+        let dir = Vec3::new(
+            self.pitch.cos() * self.yaw.sin(),
+            self.pitch.sin(),
+            self.pitch.cos() * self.yaw.cos(),
+        );
+        self.target + dir * self.distance
+    }
+
+    /// `clip_from_world = perspective(45 deg, aspect) * look_at(eye, target, +Y)`.
+    pub fn clip_from_world(&self, aspect: f32) -> Mat4 {
+        glam::camera::rh::proj::directx::perspective(
+            45f32.to_radians(),
+            aspect.max(0.1),
+            0.05,
+            200.0,
+        ) * glam::camera::rh::view::look_at_mat4(self.eye(), self.target, Vec3::Y)
+    }
+}
+
+/// What to draw in one view: shape instances (mesh index, `world_from_shape`, colour).
+#[derive(Debug, Clone, Default)]
+pub struct DrawList {
+    items: Vec<(usize, Mat4, [f32; 4])>,
+}
+
+/// The colour of a joint's shapes: left blue, right red, centre warm grey (as in the asset).
+pub fn body_colour(name: &str) -> [f32; 3] {
+    if name.starts_with("left_") {
+        [0.30, 0.45, 0.80]
+    } else if name.starts_with("right_") {
+        [0.80, 0.35, 0.30]
+    } else {
+        [0.75, 0.72, 0.66]
+    }
+}
+
+impl DrawList {
+    /// The ground: a 60 m square centred under `centre`.
+    pub fn ground(&mut self, mesh: usize, centre: Vec3) {
+        let c = Vec3::new(centre.x.round(), 0.0, centre.z.round());
+        self.items.push((
+            mesh,
+            Mat4::from_scale_rotation_translation(Vec3::splat(30.0), glam::Quat::IDENTITY, c),
+            [0.86, 0.87, 0.89, 2.0],
+        ));
+    }
+
+    /// Every shape of the humanoid in `pose`; `alpha` < 1 draws a ghost.
+    pub fn character(&mut self, h: &Humanoid, pose: &Pose, alpha: f32, tint: Option<[f32; 3]>) {
+        let world_from_body = forward_kinematics(h, pose);
+        let mut mesh = 0;
+        for (j, joint) in h.joints().iter().enumerate() {
+            let c = tint.unwrap_or_else(|| body_colour(&joint.name));
+            for s in &joint.body.shapes {
+                let w = world_from_body[j] * s.body_from_shape;
+                self.items.push((
+                    mesh,
+                    Mat4::from_rotation_translation(w.rotation, w.translation),
+                    [c[0], c[1], c[2], alpha],
+                ));
+                mesh += 1;
+            }
+        }
+    }
+
+    /// A thin vertical bar from `from` down to `to` (the gap under a floating body).
+    pub fn bar(&mut self, mesh: usize, from: Vec3, to: Vec3, rgb: [f32; 3]) {
+        let len = (from - to).length().max(1e-4);
+        let mid = (from + to) / 2.0;
+        self.items.push((
+            mesh,
+            Mat4::from_scale_rotation_translation(
+                Vec3::new(0.012, len / 2.0, 0.012),
+                glam::Quat::IDENTITY,
+                mid,
+            ),
+            [rgb[0], rgb[1], rgb[2], 1.0],
+        ));
+    }
+
+    /// A small flat marker on the ground at `at` (a contact or a sliding foot).
+    pub fn marker(&mut self, mesh: usize, at: Vec3, size: f32, rgb: [f32; 3]) {
+        self.items.push((
+            mesh,
+            Mat4::from_scale_rotation_translation(
+                Vec3::new(size, 0.004, size),
+                glam::Quat::IDENTITY,
+                Vec3::new(at.x, 0.002, at.z),
+            ),
+            [rgb[0], rgb[1], rgb[2], 1.0],
+        ));
+    }
+}
+
+/// One view's GPU state.
+struct ViewGpu {
+    uniforms: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    instances: wgpu::Buffer,
+    capacity: usize,
+    /// (mesh, instance index) of what to draw: the ground first, then opaque shapes, ghosts.
+    draws: Vec<(usize, u32)>,
+    /// How many of `draws` are ground (drawn without depth writes).
+    ground_draws: usize,
+}
+
+/// Mesh indices the scene needs. The renderer uploads one mesh per shape of the humanoid, in
+/// joint order, then the ground quad, then the unit box.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Meshes {
+    /// The ground quad.
+    pub ground: usize,
+    /// The unit box.
+    pub unit_box: usize,
+}
+
+impl Meshes {
+    /// The layout for `h`'s shapes.
+    pub fn of(h: &Humanoid) -> Self {
+        let shapes: usize = h.joints().iter().map(|j| j.body.shapes.len()).sum();
+        Self {
+            ground: shapes,
+            unit_box: shapes + 1,
+        }
+    }
+}
+
+/// Mesh ranges in the shared vertex and index buffers.
+#[derive(Debug, Clone, Copy)]
+struct MeshRange {
+    first_index: u32,
+    count: u32,
+    base_vertex: i32,
+}
+
+/// The renderer: pipeline, meshes, per-view buffers.
+pub struct Renderer {
+    pipeline: wgpu::RenderPipeline,
+    ground_pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    meshes: Vec<MeshRange>,
+    views: Vec<ViewGpu>,
+}
+
+impl std::fmt::Debug for Renderer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Renderer")
+            .field("meshes", &self.meshes.len())
+            .field("views", &self.views.len())
+            .finish()
+    }
+}
+
+impl Renderer {
+    /// Builds the pipeline for `color_format` (depth [`DEPTH_FORMAT`]) and uploads the meshes of
+    /// every shape of `h`, then a ground quad and a unit box (the layout of
+    /// [`Meshes::of`]).
+    pub fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat, h: &Humanoid) -> Self {
+        let mut meshes = Vec::new();
+        let mut verts: Vec<Vertex> = Vec::new();
+        let mut idx: Vec<u32> = Vec::new();
+        let mut add = |m: &TriMesh, meshes: &mut Vec<MeshRange>| {
+            meshes.push(MeshRange {
+                first_index: idx.len() as u32,
+                count: m.indices.len() as u32,
+                base_vertex: verts.len() as i32,
+            });
+            verts.extend(m.positions.iter().zip(&m.normals).map(|(p, n)| Vertex {
+                pos: *p,
+                normal: *n,
+            }));
+            idx.extend_from_slice(&m.indices);
+        };
+        for j in h.joints() {
+            for s in &j.body.shapes {
+                add(&TriMesh::of(&s.geometry), &mut meshes);
+            }
+        }
+        let ground = TriMesh {
+            positions: vec![
+                [-1.0, 0.0, -1.0],
+                [1.0, 0.0, -1.0],
+                [1.0, 0.0, 1.0],
+                [-1.0, 0.0, 1.0],
+            ],
+            normals: vec![[0.0, 1.0, 0.0]; 4],
+            indices: vec![0, 2, 1, 0, 3, 2],
+        };
+        debug_assert_eq!(meshes.len(), Meshes::of(h).ground);
+        add(&ground, &mut meshes);
+        add(
+            &TriMesh::of(&sim::humanoid::Geometry::Cuboid {
+                half_extents: Vec3::ONE,
+            }),
+            &mut meshes,
+        );
+        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("physdiff vertices"),
+            contents: bytemuck::cast_slice(&verts),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("physdiff indices"),
+            contents: bytemuck::cast_slice(&idx),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("physdiff shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("physdiff uniforms"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("physdiff pipeline layout"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let vertex_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+        let instance_attrs = wgpu::vertex_attr_array![
+            2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4
+        ];
+        let make = |depth_write: bool| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("physdiff pipeline"),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[
+                        Some(wgpu::VertexBufferLayout {
+                            array_stride: std::mem::size_of::<Vertex>() as u64,
+                            step_mode: wgpu::VertexStepMode::Vertex,
+                            attributes: &vertex_attrs,
+                        }),
+                        Some(wgpu::VertexBufferLayout {
+                            array_stride: std::mem::size_of::<Instance>() as u64,
+                            step_mode: wgpu::VertexStepMode::Instance,
+                            attributes: &instance_attrs,
+                        }),
+                    ],
+                },
+                primitive: wgpu::PrimitiveState {
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(depth_write),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: color_format,
+                        blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let pipeline = make(true);
+        let ground_pipeline = make(false);
+        Self {
+            pipeline,
+            ground_pipeline,
+            layout,
+            vertices,
+            indices,
+            meshes,
+            views: Vec::new(),
+        }
+    }
+
+    /// Uploads view `view`'s camera and draw list (`aspect` = width / height of its viewport).
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        view: usize,
+        camera: &Camera,
+        aspect: f32,
+        list: &DrawList,
+    ) {
+        while self.views.len() <= view {
+            let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("physdiff view uniforms"),
+                size: std::mem::size_of::<Uniforms>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("physdiff view"),
+                layout: &self.layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniforms.as_entire_binding(),
+                }],
+            });
+            self.views.push(ViewGpu {
+                uniforms,
+                bind_group,
+                instances: instance_buffer(device, 64),
+                capacity: 64,
+                draws: Vec::new(),
+                ground_draws: 0,
+            });
+        }
+        let eye = camera.eye();
+        let u = Uniforms {
+            view_proj: camera.clip_from_world(aspect).to_cols_array_2d(),
+            eye: [eye.x, eye.y, eye.z, 1.0],
+            light: [0.4, 1.0, 0.6, 0.0],
+        };
+        let v = &mut self.views[view];
+        queue.write_buffer(&v.uniforms, 0, bytemuck::bytes_of(&u));
+        // The ground first, without writing depth, so that parts under it are drawn over it
+        // (tinted red by the shader); then the opaque shapes, then ghosts.
+        let mut order: Vec<usize> = (0..list.items.len()).collect();
+        order.sort_by_key(|&i| {
+            let a = list.items[i].2[3];
+            if a > 1.5 {
+                0u8
+            } else if a < 0.99 {
+                2
+            } else {
+                1
+            }
+        });
+        v.ground_draws = order.iter().filter(|&&i| list.items[i].2[3] > 1.5).count();
+        let instances: Vec<Instance> = order
+            .iter()
+            .map(|&i| Instance {
+                model: list.items[i].1.to_cols_array_2d(),
+                color: list.items[i].2,
+            })
+            .collect();
+        if instances.len() > v.capacity {
+            v.capacity = instances.len().next_power_of_two();
+            v.instances = instance_buffer(device, v.capacity);
+        }
+        queue.write_buffer(&v.instances, 0, bytemuck::cast_slice(&instances));
+        v.draws = order
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| (list.items[i].0, k as u32))
+            .filter(|(m, _)| *m < self.meshes.len())
+            .collect();
+    }
+
+    /// Draws view `view` into `pass` (its viewport already set).
+    pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>, view: usize) {
+        let Some(v) = self.views.get(view) else {
+            return;
+        };
+        pass.set_bind_group(0, &v.bind_group, &[]);
+        pass.set_vertex_buffer(0, self.vertices.slice(..));
+        pass.set_vertex_buffer(1, v.instances.slice(..));
+        pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+        for (k, &(mesh, instance)) in v.draws.iter().enumerate() {
+            if k == 0 {
+                pass.set_pipeline(&self.ground_pipeline);
+            }
+            if k == v.ground_draws {
+                pass.set_pipeline(&self.pipeline);
+            }
+            let m = self.meshes[mesh];
+            pass.draw_indexed(
+                m.first_index..m.first_index + m.count,
+                m.base_vertex,
+                instance..instance + 1,
+            );
+        }
+    }
+}
+
+fn instance_buffer(device: &wgpu::Device, n: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("physdiff instances"),
+        size: (n * std::mem::size_of::<Instance>()) as u64,
+        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}

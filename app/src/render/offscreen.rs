@@ -1,0 +1,207 @@
+//! Offscreen rendering: views drawn side by side into a texture, read back, labelled and written
+//! as PNG. Used by the viewer's screenshot button and by `physdiff screenshot` (no display needed:
+//! wgpu picks Mesa's CPU Vulkan, lavapipe, when there is no GPU).
+
+use std::path::Path;
+
+use anyhow::{Context, Result, anyhow};
+use sim::Humanoid;
+
+use super::{Camera, DEPTH_FORMAT, DrawList, Renderer};
+
+/// The texture format screenshots are rendered in.
+pub const SHOT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+/// One view of a screenshot: camera, what to draw, its label.
+#[derive(Debug, Clone)]
+pub struct ShotView {
+    /// The camera.
+    pub camera: Camera,
+    /// What to draw.
+    pub list: DrawList,
+    /// Written in its top-left corner.
+    pub label: String,
+}
+
+/// A device of its own for headless rendering (no window).
+pub fn headless_device() -> Result<(wgpu::Device, wgpu::Queue)> {
+    let instance =
+        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        power_preference: wgpu::PowerPreference::default(),
+        force_fallback_adapter: false,
+        compatible_surface: None,
+        apply_limit_buckets: false,
+    }))
+    .map_err(|e| anyhow!("no graphics adapter (install mesa-vulkan-drivers for a CPU one): {e}"))?;
+    let (device, queue) =
+        pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
+            .map_err(|e| anyhow!("graphics device: {e}"))?;
+    Ok((device, queue))
+}
+
+/// Renders `views` side by side into a `width` x `height` RGBA image (8 bits, sRGB).
+pub fn render_views(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    h: &Humanoid,
+    views: &[ShotView],
+    width: u32,
+    height: u32,
+) -> Result<Vec<u8>> {
+    let n = views.len().max(1) as u32;
+    let size = wgpu::Extent3d {
+        width,
+        height,
+        depth_or_array_layers: 1,
+    };
+    let color = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("physdiff shot"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: SHOT_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let depth = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("physdiff shot depth"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: DEPTH_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let color_view = color.create_view(&Default::default());
+    let depth_view = depth.create_view(&Default::default());
+    let mut renderer = Renderer::new(device, SHOT_FORMAT, h);
+    let w = width / n;
+    for (i, v) in views.iter().enumerate() {
+        renderer.prepare(
+            device,
+            queue,
+            i,
+            &v.camera,
+            w as f32 / height as f32,
+            &v.list,
+        );
+    }
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("physdiff shot pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &color_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: 0.93,
+                        g: 0.94,
+                        b: 0.96,
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        for i in 0..views.len() {
+            pass.set_viewport(
+                (i as u32 * w) as f32,
+                0.0,
+                w as f32,
+                height as f32,
+                0.0,
+                1.0,
+            );
+            renderer.paint(&mut pass, i);
+        }
+    }
+    let row = (width * 4).div_ceil(256) * 256;
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("physdiff shot read-back"),
+        size: u64::from(row * height),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture: &color,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(row),
+                rows_per_image: Some(height),
+            },
+        },
+        size,
+    );
+    queue.submit([encoder.finish()]);
+    let slice = buffer.slice(..);
+    slice.map_async(wgpu::MapMode::Read, |_| {});
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| anyhow!("graphics device: {e}"))?;
+    let data = slice
+        .get_mapped_range()
+        .map_err(|e| anyhow!("reading the image back: {e}"))?;
+    let mut rgba = Vec::with_capacity((width * height * 4) as usize);
+    for y in 0..height {
+        let start = (y * row) as usize;
+        rgba.extend_from_slice(&data[start..start + (width * 4) as usize]);
+    }
+    drop(data);
+    buffer.unmap();
+    Ok(rgba)
+}
+
+/// Writes `rgba` as PNG with each view's label drawn in its corner, atomically.
+pub fn save_png(
+    rgba: Vec<u8>,
+    width: u32,
+    height: u32,
+    labels: &[String],
+    font: &[u8],
+    path: &Path,
+) -> Result<()> {
+    let size =
+        tiny_skia::IntSize::from_wh(width, height).ok_or_else(|| anyhow!("bad image size"))?;
+    let mut pixmap =
+        tiny_skia::Pixmap::from_vec(rgba, size).ok_or_else(|| anyhow!("bad image buffer"))?;
+    let n = labels.len().max(1) as u32;
+    for (i, l) in labels.iter().enumerate() {
+        crate::plot::draw_text(
+            &mut pixmap,
+            font,
+            l,
+            (i as u32 * (width / n)) as f32 + 12.0,
+            26.0,
+            18.0,
+            [30, 30, 30],
+        )?;
+    }
+    let bytes = pixmap
+        .encode_png()
+        .map_err(|e| anyhow!("PNG encoding: {e}"))?;
+    sim::formats::write_atomic(path, &bytes).with_context(|| format!("{}", path.display()))?;
+    Ok(())
+}

@@ -1,0 +1,16 @@
+//! The viewer's panels, one file each, each drawn by its own `*_ui` function on the state it
+//! shows and changes.
+//!
+//! - [`settings`]: the sampling settings, run controls and status; a motion without diffusion;
+//! - [`metrics`]: the physics metrics of both views and the plots;
+//! - [`strip`]: the step strip (show a step, toggle its projection, presets);
+//! - [`timeline`]: playback, camera, screenshot and export;
+//! - [`view3d`]: one 3D view (its camera controls and its paint callback);
+//! - [`help`]: keys and ideas.
+
+pub mod help;
+pub mod metrics;
+pub mod settings;
+pub mod strip;
+pub mod timeline;
+pub mod view3d;

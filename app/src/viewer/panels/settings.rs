@@ -1,0 +1,149 @@
+//! The settings panel: what to sample (action, seed, length, steps, guidance, eta, residual
+//! budget), the run controls and the status; and any motion shown without diffusion.
+
+use std::path::PathBuf;
+
+use eframe::egui;
+use physdiff::session::SessionSettings;
+
+use crate::viewer::run_state::RunState;
+
+/// The sampling settings and the run controls; a changed setting starts a new run.
+pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunState) {
+    ui.heading("physdiff");
+    ui.label("PhysDiff: diffusion with a physics projection inside the loop.");
+    ui.separator();
+    let classes = run.classes().to_vec();
+    let mut rerun = false;
+    egui::Grid::new("settings").num_columns(2).show(ui, |ui| {
+        ui.label("action");
+        egui::ComboBox::from_id_salt("action")
+            .selected_text(&s.action)
+            .show_ui(ui, |ui| {
+                for c in &classes {
+                    rerun |= ui.selectable_value(&mut s.action, c.clone(), c).changed();
+                }
+            });
+        ui.end_row();
+        ui.label("seed");
+        rerun |= ui.add(egui::DragValue::new(&mut s.seed)).changed();
+        ui.end_row();
+        let (p, r) = (&mut s.sampling, &mut s.projection);
+        rerun |= slider_row_ui(
+            ui,
+            "frames",
+            "length at 30 fps (the model's range: 30-120)",
+            egui::Slider::new(&mut p.frames, 30..=120),
+        );
+        rerun |= slider_row_ui(
+            ui,
+            "steps",
+            "sampling steps S (the noise schedule respaced)",
+            egui::Slider::new(&mut p.steps, 5..=100),
+        );
+        rerun |= slider_row_ui(
+            ui,
+            "guidance",
+            "classifier-free guidance scale w",
+            egui::Slider::new(&mut p.guidance, 0.0..=5.0),
+        );
+        rerun |= slider_row_ui(
+            ui,
+            "eta",
+            "the paper's eta: 0 = DDPM-like (fresh noise), 1 = deterministic DDIM",
+            egui::Slider::new(&mut p.eta, 0.0..=1.0),
+        );
+        rerun |= slider_row_ui(
+            ui,
+            "residual budget",
+            "largest residual force on the root, in body weights (upward at most 0.3)",
+            egui::Slider::new(&mut r.residual_budget, 0.0..=2.0),
+        );
+    });
+    let busy = run.busy();
+    if rerun && !busy {
+        run.history = None;
+        run.start_run(s, None);
+    }
+    ui.horizontal(|ui| {
+        if ui.add_enabled(!busy, egui::Button::new("Run")).clicked() {
+            run.history = None;
+            run.start_run(s, None);
+        }
+        if ui
+            .add_enabled(!busy, egui::Button::new("New seed"))
+            .clicked()
+        {
+            s.seed += 1;
+            run.history = None;
+            run.start_run(s, None);
+        }
+        if ui
+            .add_enabled(busy, egui::Button::new("Pause"))
+            .on_hover_text("cancel the run in progress")
+            .clicked()
+        {
+            run.cancel();
+        }
+        if ui
+            .button("Step")
+            .on_hover_text("show the next sampling step")
+            .clicked()
+        {
+            let n = run.mask.len();
+            run.show_step((run.selected + 1).min(n), &s.projection);
+        }
+    });
+    if let Some((done, total)) = run.progress() {
+        ui.add(
+            egui::ProgressBar::new(done as f32 / total.max(1) as f32)
+                .text(format!("{done} / {total} steps")),
+        );
+    }
+    ui.label(&run.status);
+    if let Some(secs) = run.last_recompute {
+        ui.label(format!("last run or recompute: {secs:.2} s"));
+    }
+}
+
+/// A bundled clip or a file shown beside its projection, without diffusion.
+pub fn motion_source_ui(
+    ui: &mut egui::Ui,
+    s: &SessionSettings,
+    run: &mut RunState,
+    file_path: &mut String,
+) {
+    ui.label("Any motion, without diffusion:");
+    let mut pick = None;
+    egui::ComboBox::from_id_salt("clip")
+        .selected_text(run.clip.as_ref().map_or("bundled clip", |c| c.0.as_str()))
+        .show_ui(ui, |ui| {
+            for c in &run.clip_names {
+                if ui.selectable_label(false, c).clicked() {
+                    pick = Some(c.clone());
+                }
+            }
+        });
+    if let Some(name) = pick {
+        run.show_clip(&name, &s.projection);
+    }
+    ui.horizontal(|ui| {
+        ui.text_edit_singleline(file_path)
+            .on_hover_text(".json, .bvh or DeepMimic .txt; or drop a file on the window");
+        if ui.button("Open").clicked() {
+            run.open_file(&PathBuf::from(file_path.trim()), &s.projection);
+        }
+    });
+    if run.clip.is_some() && ui.button("Back to diffusion").clicked() {
+        run.back_to_diffusion(&s.projection);
+    }
+}
+
+/// One row of a settings grid: a label with its hover text and a slider; `true` when a drag of
+/// the slider ended (the moment to recompute).
+fn slider_row_ui(ui: &mut egui::Ui, label: &str, hover: &str, slider: egui::Slider) -> bool {
+    ui.label(label).on_hover_text(hover);
+    let done = ui.add(slider).drag_stopped();
+    ui.end_row();
+    done
+}

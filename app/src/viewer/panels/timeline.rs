@@ -1,0 +1,101 @@
+//! The timeline: play and pause, the frame, speed, loop, camera follow, the ghost, "frame all",
+//! the screenshot and the exports.
+
+use eframe::egui;
+
+use crate::viewer::playback::Playback;
+use crate::viewer::run_state::RunState;
+use crate::viewer::settings::Settings;
+
+/// What the timeline asks of the window.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct TimelineRequests {
+    /// Take a screenshot.
+    pub screenshot: bool,
+    /// Open or close the help.
+    pub toggle_help: bool,
+}
+
+/// The timeline row.
+pub fn timeline_ui(
+    ui: &mut egui::Ui,
+    settings: &mut Settings,
+    run: &mut RunState,
+    playback: &mut Playback,
+) -> TimelineRequests {
+    let mut requests = TimelineRequests::default();
+    let len = run.frames_len();
+    ui.horizontal(|ui| {
+        if ui
+            .button(if playback.playing { "Pause" } else { "Play" })
+            .on_hover_text("space")
+            .clicked()
+        {
+            playback.playing = !playback.playing;
+        }
+        let mut f = playback.index();
+        if ui
+            .add(egui::Slider::new(&mut f, 0..=len - 1).text("frame"))
+            .changed()
+        {
+            playback.frame = f as f32;
+            playback.playing = false;
+        }
+        ui.label(format!("{:.2} s", playback.frame / 30.0));
+        ui.label("speed");
+        egui::ComboBox::from_id_salt("speed")
+            .selected_text(format!("{}x", settings.speed))
+            .show_ui(ui, |ui| {
+                for s in [0.25f32, 0.5, 1.0, 2.0] {
+                    ui.selectable_value(&mut settings.speed, s, format!("{s}x"));
+                }
+            });
+        ui.checkbox(&mut settings.looping, "loop");
+        ui.checkbox(&mut settings.follow, "follow");
+        ui.checkbox(&mut settings.ghost, "ghost of x~");
+        if ui.button("Frame all").clicked() {
+            frame_all(settings, run);
+        }
+        requests.screenshot = ui
+            .button("Screenshot")
+            .on_hover_text("P: a PNG of both views, rendered offscreen")
+            .clicked();
+        for ext in ["glb", "bvh"] {
+            if ui
+                .button(format!("Export .{ext}"))
+                .on_hover_text(if ext == "glb" {
+                    "glTF animation: the physics motion and the kinematic one 1 m to its right"
+                } else {
+                    "BVH of the physics motion (the kinematic one if there is none)"
+                })
+                .clicked()
+            {
+                run.export(ext, &settings.session);
+            }
+        }
+        ui.add(egui::DragValue::new(&mut settings.shot_size[0]).range(64..=4096));
+        ui.label("x");
+        ui.add(egui::DragValue::new(&mut settings.shot_size[1]).range(64..=4096));
+        requests.toggle_help = ui.button("?").clicked();
+        ui.label(format!("{:.0} fps", playback.fps_estimate));
+    });
+    requests
+}
+
+/// Points the camera at the middle of the shown motion's root path, far enough to see all of it.
+fn frame_all(settings: &mut Settings, run: &RunState) {
+    let Some(m) = &run.views.kinematic else {
+        return;
+    };
+    let (mut lo, mut hi) = (
+        glam::Vec3::splat(f32::INFINITY),
+        glam::Vec3::splat(f32::NEG_INFINITY),
+    );
+    for p in &m.frames {
+        lo = lo.min(p.root_pos);
+        hi = hi.max(p.root_pos);
+    }
+    settings.follow = false;
+    settings.camera.target = (lo + hi) / 2.0;
+    settings.camera.distance = ((hi - lo).length() * 1.4).max(3.0);
+}

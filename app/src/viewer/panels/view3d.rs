@@ -1,0 +1,160 @@
+//! One 3D view: orbit, pan and zoom with the mouse, the shown motion at the current frame drawn
+//! by the renderer in eframe's render pass (a paint callback), and its label.
+
+use eframe::egui;
+use eframe::egui_wgpu;
+
+use crate::render::scene::scene;
+use crate::render::{Camera, DrawList, Meshes, Renderer};
+use crate::viewer::run_state::RunState;
+use crate::viewer::settings::Settings;
+
+/// Which view.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum View {
+    /// The kinematic motion x~ (or a motion file).
+    Kinematic,
+    /// Its physics projection x^.
+    Physics,
+}
+
+/// View `view` in `rect`; `meshes` is `None` without a renderer.
+pub fn view_ui(
+    ui: &mut egui::Ui,
+    view: View,
+    rect: egui::Rect,
+    settings: &mut Settings,
+    run: &RunState,
+    meshes: Option<Meshes>,
+    frame: usize,
+) {
+    let id = view as usize;
+    let response = ui.interact(
+        rect,
+        egui::Id::unique(("physdiff-view", id)),
+        egui::Sense::click_and_drag(),
+    );
+    camera_controls(ui, &response, settings);
+    let views = &run.views;
+    let physics = view == View::Physics;
+    let motion = if physics {
+        &views.physics
+    } else {
+        &views.kinematic
+    };
+    let (Some(meshes), Some(a)) = (meshes, run.assets.as_ref()) else {
+        ui.painter().text(
+            rect.center(),
+            egui::Align2::CENTER_CENTER,
+            run.error.clone().unwrap_or_default(),
+            egui::FontId::proportional(14.0),
+            egui::Color32::RED,
+        );
+        return;
+    };
+    if let Some(m) = motion {
+        let ghost = (physics && settings.ghost)
+            .then_some(views.kinematic.as_ref())
+            .flatten();
+        let cb = ViewCallback {
+            view: id,
+            camera: settings.camera,
+            aspect: rect.width() / rect.height().max(1.0),
+            list: scene(&a.humanoid, meshes, m, frame, ghost, physics),
+        };
+        ui.painter()
+            .add(egui_wgpu::Callback::new_paint_callback(rect, cb));
+    }
+    let label = match (view, &run.clip, views.preview) {
+        (View::Kinematic, Some((name, _)), _) => format!("the motion: {name}"),
+        (View::Kinematic, None, _) => "kinematic x~ (the denoiser's estimate)".to_string(),
+        (View::Physics, _, true) => {
+            "physics x^: PREVIEW, not fed back (this step is not projected)".to_string()
+        }
+        (View::Physics, _, false) => "physics x^ (the projection)".to_string(),
+    };
+    ui.painter().text(
+        rect.left_top() + egui::vec2(8.0, 6.0),
+        egui::Align2::LEFT_TOP,
+        label,
+        egui::FontId::proportional(15.0),
+        egui::Color32::from_gray(20),
+    );
+    if motion.is_none() {
+        ui.painter().text(
+            rect.center(),
+            egui::Align2::CENTER_CENTER,
+            if run.busy() || run.projecting() {
+                "computing..."
+            } else {
+                "nothing to show"
+            },
+            egui::FontId::proportional(16.0),
+            egui::Color32::from_gray(60),
+        );
+    }
+}
+
+/// Drag: orbit; right or middle drag: pan (stops following); scroll: zoom.
+fn camera_controls(ui: &egui::Ui, response: &egui::Response, settings: &mut Settings) {
+    let cam = &mut settings.camera;
+    if response.dragged_by(egui::PointerButton::Primary) {
+        let d = response.drag_delta();
+        cam.yaw -= d.x * 0.01;
+        cam.pitch = (cam.pitch + d.y * 0.01).clamp(-0.2, 1.5);
+    }
+    if response.dragged_by(egui::PointerButton::Secondary)
+        || response.dragged_by(egui::PointerButton::Middle)
+    {
+        let d = response.drag_delta();
+        let right = glam::Vec3::new(cam.yaw.cos(), 0.0, -cam.yaw.sin());
+        cam.target += (-right * d.x + glam::Vec3::Y * d.y) * 0.004 * cam.distance;
+        settings.follow = false;
+    }
+    if response.hovered() {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        cam.distance = (cam.distance * (1.0 - scroll * 0.002)).clamp(0.5, 50.0);
+    }
+}
+
+/// The paint callback of one 3D view.
+struct ViewCallback {
+    view: usize,
+    camera: Camera,
+    aspect: f32,
+    list: DrawList,
+}
+
+impl egui_wgpu::CallbackTrait for ViewCallback {
+    fn prepare(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        _screen: &egui_wgpu::ScreenDescriptor,
+        _encoder: &mut wgpu::CommandEncoder,
+        resources: &mut egui_wgpu::CallbackResources,
+    ) -> Vec<wgpu::CommandBuffer> {
+        if let Some(r) = resources.get_mut::<Renderer>() {
+            r.prepare(
+                device,
+                queue,
+                self.view,
+                &self.camera,
+                self.aspect,
+                &self.list,
+            );
+        }
+        Vec::new()
+    }
+
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        pass: &mut wgpu::RenderPass<'static>,
+        resources: &egui_wgpu::CallbackResources,
+    ) {
+        if let Some(r) = resources.get::<Renderer>() {
+            r.paint(pass, self.view);
+        }
+    }
+}

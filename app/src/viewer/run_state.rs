@@ -1,0 +1,500 @@
+//! The viewer's run state, without any egui: the model, the sampling job and its history, the
+//! schedule's step toggles, the step being shown, and the work off the UI thread (the sampler's
+//! worker, preview projections, projections of opened motions, the per-step metrics).
+
+use std::path::Path;
+use std::time::Instant;
+
+use physdiff::assets::Assets;
+use physdiff::model::ModelInfo;
+use physdiff::pipeline::SimProjection;
+use physdiff::session::{ProjectionSettings, Session, SessionSettings, decode_sample};
+use sampler::onnx::OnnxDenoiser;
+use sampler::worker::{Job, Request, spawn};
+use sampler::{History, ProjectionSchedule, Sample};
+use sim::Motion;
+use sim::physics::physics_metrics;
+
+use super::task::{Task, poll};
+use super::views::{Shown, Views, lows_of};
+
+/// A projection computed off the UI thread: the projected motion and its resets.
+type ProjectionTask = Task<Result<(Motion, usize), String>>;
+
+/// Phys-err of x~ (and of x^ where projected) per sampling step.
+pub type StepErrors = Vec<(f32, Option<f32>)>;
+
+/// Everything about the run that the panels show and change.
+#[derive(Debug, Default)]
+pub struct RunState {
+    /// The assets (the humanoid, the clips), if they loaded.
+    pub assets: Option<Assets>,
+    model: Option<ModelInfo>,
+    denoiser: Option<OnnxDenoiser>,
+    job: Option<Job<OnnxDenoiser, SimProjection>>,
+    job_started: Option<Instant>,
+    /// The history of the last finished run.
+    pub history: Option<History>,
+    /// Projection per sampling step (sampling order).
+    pub mask: Vec<bool>,
+    /// Post-processing projections.
+    pub post: usize,
+    /// Selected step (sampling order); `steps` = the final result.
+    pub selected: usize,
+    /// What the two views show.
+    pub views: Views,
+    /// Phys-err of x~ and x^ per step, for the plot.
+    pub step_errors: StepErrors,
+    step_errors_task: Option<Task<StepErrors>>,
+    /// A clip or file shown instead of diffusion, and its name.
+    pub clip: Option<(String, Motion)>,
+    /// The bundled clips' names.
+    pub clip_names: Vec<String>,
+    /// The projection of step `.0` (a preview) or of the opened motion (`None`).
+    projecting: Option<(Option<usize>, ProjectionTask)>,
+    /// Set when a new motion is shown, so that playback starts from its first frame.
+    rewind: bool,
+    /// One line about the last thing that happened.
+    pub status: String,
+    /// What keeps the viewer from working (no assets, no model, no renderer).
+    pub error: Option<String>,
+    /// Seconds of the last run or recompute.
+    pub last_recompute: Option<f64>,
+}
+
+impl RunState {
+    /// The assets and the model loaded (errors are kept in [`RunState::error`]), nothing started;
+    /// the step toggles follow `settings`' schedule.
+    pub fn new(settings: &SessionSettings) -> Self {
+        let mut run = Self::default();
+        match Assets::load() {
+            Ok(a) => {
+                match physdiff::model::load_denoiser(&a.dir, &a.humanoid, 2) {
+                    Ok((model, denoiser)) => {
+                        run.model = Some(model);
+                        run.denoiser = Some(denoiser);
+                    }
+                    Err(e) => run.error = Some(format!("{e:#}")),
+                }
+                run.clip_names = a
+                    .catalogue()
+                    .map(|c| c.clips.iter().map(|c| c.name.clone()).collect())
+                    .unwrap_or_default();
+                run.assets = Some(a);
+            }
+            Err(e) => run.error = Some(format!("{e:#}")),
+        }
+        let steps = settings.sampling.steps.max(1);
+        run.set_schedule(&settings.schedule, steps);
+        run.selected = steps;
+        run
+    }
+
+    /// The model's action classes.
+    pub fn classes(&self) -> &[String] {
+        self.model.as_ref().map_or(&[], |m| &m.classes)
+    }
+
+    /// The step toggles of `schedule` over `steps` steps.
+    pub fn set_schedule(&mut self, schedule: &ProjectionSchedule, steps: usize) {
+        self.mask = schedule.mask(steps);
+        self.post = schedule.post();
+    }
+
+    /// The schedule that the step toggles describe (by its preset name when it is one).
+    pub fn schedule(&self) -> ProjectionSchedule {
+        let n = self.mask.len();
+        for text in ["none", "end4space1", "uniform4", "start3end1", "all"] {
+            if let Ok(p) = text.parse::<ProjectionSchedule>()
+                && p.mask(n) == self.mask
+                && self.post == 0
+            {
+                return p;
+            }
+        }
+        let steps: std::collections::BTreeSet<usize> = self
+            .mask
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| **p)
+            .map(|(k, _)| n - 1 - k)
+            .collect();
+        if self.post > 0 && steps.is_empty() {
+            ProjectionSchedule::Post(self.post)
+        } else if steps.is_empty() {
+            ProjectionSchedule::None
+        } else {
+            ProjectionSchedule::Steps(steps)
+        }
+    }
+
+    /// Whether a run or a recompute is in progress.
+    pub fn busy(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// Whether a projection for a view is being computed.
+    pub fn projecting(&self) -> bool {
+        self.projecting.is_some()
+    }
+
+    /// Steps done and steps in all of the run in progress.
+    pub fn progress(&self) -> Option<(usize, usize)> {
+        self.job.as_ref().map(|j| j.progress())
+    }
+
+    /// Cancels the run in progress.
+    pub fn cancel(&self) {
+        if let Some(j) = &self.job {
+            j.cancel();
+        }
+    }
+
+    /// `true` once after a new motion was shown (playback goes back to its first frame).
+    pub fn take_rewind(&mut self) -> bool {
+        std::mem::take(&mut self.rewind)
+    }
+
+    /// Starts a run of `settings` from scratch (`resume = None`) or from step `k` of the current
+    /// history, on the sampler's worker thread. The length is clamped to the model's range.
+    pub fn start_run(&mut self, settings: &mut SessionSettings, resume: Option<usize>) {
+        if self.job.is_some() {
+            return;
+        }
+        if self.mask.len() != settings.sampling.steps {
+            self.set_schedule(&settings.schedule.clone(), settings.sampling.steps);
+        }
+        let (Some(model), Some(assets)) = (self.model.as_ref(), self.assets.as_ref()) else {
+            return;
+        };
+        let [lo, hi] = model.length_range;
+        settings.sampling.frames = settings.sampling.frames.clamp(lo, hi);
+        let run = SessionSettings {
+            schedule: self.schedule(),
+            ..settings.clone()
+        };
+        let session = match Session::new(model, &assets.humanoid, run) {
+            Ok(s) => s,
+            Err(e) => {
+                self.status = e.to_string();
+                return;
+            }
+        };
+        let Some(denoiser) = self.denoiser.take() else {
+            return;
+        };
+        let steps = settings.sampling.steps;
+        let resume = match (resume, self.history.clone()) {
+            (Some(k), Some(h)) if h.steps.len() == steps => Some((h, k)),
+            _ => None,
+        };
+        self.status = match &resume {
+            Some((_, k)) => format!(
+                "recomputing from step {k} (t = {})",
+                steps - 1 - k.min(&(steps - 1))
+            ),
+            None => "sampling".into(),
+        };
+        if !(self.clip.is_some() && resume.is_none() && self.history.is_none()) {
+            self.clip = None;
+        }
+        let request = Request {
+            sampler: session.sampler,
+            class: Some(session.class),
+            frames: session.settings.sampling.frames,
+            dim: session.dim,
+            schedule: session.settings.schedule,
+            resume,
+        };
+        self.job = Some(spawn(request, denoiser, session.projection));
+        self.job_started = Some(Instant::now());
+    }
+
+    /// Picks up whatever finished off the UI thread: the run (then its step is shown), the
+    /// per-step metrics and a projection for a view. `projection` is what a preview uses.
+    pub fn poll(&mut self, projection: &ProjectionSettings) {
+        self.poll_job(projection);
+        if let Some(done) = poll(&mut self.step_errors_task) {
+            self.step_errors = done.unwrap_or_default();
+        }
+        self.poll_projection();
+    }
+
+    fn poll_job(&mut self, projection: &ProjectionSettings) {
+        if !self.job.as_ref().is_some_and(|j| j.is_finished()) {
+            return;
+        }
+        let Some(job) = self.job.take() else { return };
+        let Some((result, denoiser, _)) = job.join() else {
+            self.status = "the sampling thread stopped unexpectedly".into();
+            self.error = Some("the sampler thread panicked; restart the viewer".into());
+            return;
+        };
+        self.denoiser = Some(denoiser);
+        let secs = self
+            .job_started
+            .map(|t| t.elapsed().as_secs_f64())
+            .unwrap_or(0.0);
+        match result {
+            Ok(h) => {
+                self.status = format!("done in {secs:.2} s ({})", h.schedule);
+                self.last_recompute = Some(secs);
+                self.step_errors_task = self.step_errors_of(&h);
+                self.history = Some(h);
+                if self.clip.is_none() {
+                    self.show_step(self.selected, projection);
+                }
+            }
+            Err(sampler::SampleError::Cancelled) => self.status = "paused (cancelled)".into(),
+            Err(e) => self.status = format!("error: {e}"),
+        }
+    }
+
+    /// Shows a finished projection if what it was for is still shown.
+    fn poll_projection(&mut self) {
+        if !self
+            .projecting
+            .as_ref()
+            .is_some_and(|(_, t)| t.is_finished())
+        {
+            return;
+        }
+        let Some((step, task)) = self.projecting.take() else {
+            return;
+        };
+        let current = match step {
+            Some(k) => k == self.selected && self.clip.is_none(),
+            None => self.clip.is_some(),
+        };
+        let Some(a) = self.assets.as_ref() else {
+            return;
+        };
+        match task.join() {
+            Ok(Ok((p, resets))) if current => self.views.set_physics(&a.humanoid, p, Some(resets)),
+            Ok(Ok(_)) => {}
+            Ok(Err(e)) => self.status = format!("projection: {e}"),
+            Err(()) => self.status = "the projection stopped unexpectedly".into(),
+        }
+    }
+
+    /// The phys-err of every step's x~ and x^, computed on its own thread.
+    fn step_errors_of(&self, history: &History) -> Option<Task<StepErrors>> {
+        let (a, m) = (self.assets.as_ref()?, self.model.as_ref()?);
+        let (h, space, steps) = (a.humanoid.clone(), m.feature_space(), history.steps.clone());
+        Some(Task::spawn(move || {
+            let err = |s: &Sample| {
+                decode_sample(&h, &space, s)
+                    .ok()
+                    .map(|m| physics_metrics(&h, &m).phys_err_mm)
+            };
+            steps
+                .iter()
+                .map(|st| {
+                    let k = err(&st.denoised).unwrap_or(f32::NAN);
+                    (k, st.projected.as_ref().and_then(err))
+                })
+                .collect()
+        }))
+    }
+
+    fn decode(&self, s: &Sample) -> Option<Motion> {
+        let (a, m) = (self.assets.as_ref()?, self.model.as_ref()?);
+        decode_sample(&a.humanoid, &m.feature_space(), s).ok()
+    }
+
+    /// Projects `m` off the UI thread, for step `step` (a preview) or for the opened motion.
+    fn project_in_background(&mut self, step: Option<usize>, m: Motion, p: &ProjectionSettings) {
+        let Some(a) = self.assets.as_ref() else {
+            return;
+        };
+        let (h, mut policy, config) = (a.humanoid.clone(), p.policy(), p.config());
+        let task = Task::spawn(move || {
+            sim::physics::project(&h, &m, &mut policy, &config)
+                .map(|(p, r)| (p, r.resets))
+                .map_err(|e| e.to_string())
+        });
+        self.projecting = Some((step, task));
+    }
+
+    /// Shows step `k` (sampling order; `steps` = the final result) in the two views. A step that
+    /// the schedule does not project gets a preview projection (not fed back), computed off the
+    /// UI thread with `projection`.
+    pub fn show_step(&mut self, k: usize, projection: &ProjectionSettings) {
+        self.selected = k;
+        let (Some(h), Some(a)) = (self.history.as_ref(), self.assets.as_ref()) else {
+            return;
+        };
+        let n = h.steps.len();
+        let (kin, phys, title) = if k >= n && h.schedule.post() > 0 {
+            let title = format!(
+                "final motion: {} post-processing projections",
+                h.schedule.post()
+            );
+            (
+                self.decode(&h.kinematic_result),
+                self.decode(&h.result),
+                title,
+            )
+        } else {
+            // The final motion is the last step's x^ when that step is projected, else its x~.
+            let Some(st) = h.steps.get(k.min(n.saturating_sub(1))) else {
+                return;
+            };
+            let title = if k >= n {
+                format!("final motion ({})", h.schedule)
+            } else {
+                format!(
+                    "step {} of {n}: t = {}, sigma = {:.3}",
+                    k + 1,
+                    n - 1 - k,
+                    st.sigma
+                )
+            };
+            let phys = st.projected.as_ref().and_then(|p| self.decode(p));
+            (self.decode(&st.denoised), phys, title)
+        };
+        let humanoid = &a.humanoid;
+        self.views = Views {
+            kin_shown: kin
+                .as_ref()
+                .map(|m| Shown::kinematic(humanoid, m))
+                .unwrap_or_default(),
+            phys_shown: phys
+                .as_ref()
+                .map(|p| Shown::projected(humanoid, p, kin.as_ref(), None))
+                .unwrap_or_default(),
+            lows: [
+                lows_of(humanoid, kin.as_ref()),
+                lows_of(humanoid, phys.as_ref()),
+            ],
+            preview: phys.is_none() && kin.is_some(),
+            kinematic: kin,
+            physics: phys,
+            title,
+        };
+        self.projecting = None;
+        if self.views.preview
+            && let Some(km) = self.views.kinematic.clone()
+        {
+            self.project_in_background(Some(k), km, projection);
+        }
+    }
+
+    /// Shows a motion (a clip or a file) and, once computed off the UI thread, its projection.
+    pub fn show_motion(&mut self, name: &str, m: Motion, projection: &ProjectionSettings) {
+        let Some(a) = self.assets.as_ref() else {
+            return;
+        };
+        self.views = Views {
+            kin_shown: Shown::kinematic(&a.humanoid, &m),
+            lows: [lows_of(&a.humanoid, Some(&m)), Vec::new()],
+            kinematic: Some(m.clone()),
+            title: format!("{name} (no diffusion)"),
+            ..Default::default()
+        };
+        self.clip = Some((name.into(), m.clone()));
+        self.rewind = true;
+        self.project_in_background(None, m, projection);
+    }
+
+    /// Shows the bundled clip `name`.
+    pub fn show_clip(&mut self, name: &str, projection: &ProjectionSettings) {
+        let Some(a) = self.assets.as_ref() else {
+            return;
+        };
+        let loaded = a.catalogue().map_err(|e| e.to_string()).and_then(|cat| {
+            let c = cat.get(name).ok_or_else(|| format!("no clip {name}"))?;
+            cat.load_motion(c, &a.humanoid).map_err(|e| e.to_string())
+        });
+        match loaded {
+            Ok(m) => self.show_motion(name, m, projection),
+            Err(e) => self.status = e,
+        }
+    }
+
+    /// Shows the motion file `p` (.json, .bvh, DeepMimic .txt).
+    pub fn open_file(&mut self, p: &Path, projection: &ProjectionSettings) {
+        let Some(a) = self.assets.as_ref() else {
+            return;
+        };
+        match sim::formats::read_motion(p, &a.humanoid) {
+            Ok(l) => {
+                let name = p
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                self.show_motion(&name, l.motion, projection);
+            }
+            Err(e) => self.status = format!("cannot open: {e}"),
+        }
+    }
+
+    /// Back from a shown motion to the diffusion run.
+    pub fn back_to_diffusion(&mut self, projection: &ProjectionSettings) {
+        self.clip = None;
+        self.show_step(self.selected, projection);
+    }
+
+    /// Toggles projection at step `k` and recomputes from there.
+    pub fn toggle_step(&mut self, settings: &mut SessionSettings, k: usize) {
+        if k < self.mask.len() && !self.busy() {
+            self.mask[k] = !self.mask[k];
+            settings.schedule = self.schedule();
+            self.start_run(settings, Some(k));
+        }
+    }
+
+    /// Applies the schedule `text` and recomputes from the first step it changes.
+    pub fn preset(&mut self, settings: &mut SessionSettings, text: &str) {
+        let Ok(schedule) = text.parse::<ProjectionSchedule>() else {
+            return;
+        };
+        let steps = settings.sampling.steps;
+        let (old_mask, old_post) = (self.mask.clone(), self.post);
+        self.set_schedule(&schedule, steps);
+        settings.schedule = schedule;
+        let first = (0..steps).find(|&k| old_mask.get(k) != self.mask.get(k));
+        let k = match first {
+            Some(k) => Some(k),
+            None if old_post != self.post => Some(steps),
+            None => return,
+        };
+        self.start_run(settings, k);
+    }
+
+    /// Frames of the shown motion (at least 1).
+    pub fn frames_len(&self) -> usize {
+        self.views
+            .kinematic
+            .as_ref()
+            .map_or(1, |m| m.frames.len().max(1))
+    }
+
+    /// Writes the shown motions to `physdiff-<name>.<ext>` in the working directory (`name`: the
+    /// clip's, else `<action>-seed<S>`).
+    pub fn export(&mut self, ext: &str, settings: &SessionSettings) {
+        let Some(a) = &self.assets else { return };
+        let name = match &self.clip {
+            Some((name, _)) => name.replace('.', "_"),
+            None => format!("{}-seed{}", settings.action, settings.seed),
+        };
+        let path = std::env::current_dir()
+            .unwrap_or_default()
+            .join(format!("physdiff-{name}.{ext}"));
+        let h = &a.humanoid;
+        let result = match (&self.views.physics, &self.views.kinematic) {
+            (Some(p), Some(k)) => {
+                sim::formats::write_motion(h, &path, "physics", p, &[("kinematic", k)])
+            }
+            (None, Some(k)) => sim::formats::write_motion(h, &path, "kinematic", k, &[]),
+            _ => {
+                self.status = "nothing to export yet".into();
+                return;
+            }
+        };
+        self.status = match result {
+            Ok(()) => format!("exported {}", path.display()),
+            Err(e) => format!("export failed: {e}"),
+        };
+    }
+}

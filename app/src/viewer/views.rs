@@ -1,0 +1,93 @@
+//! What the two 3D views show: the kinematic motion x~ (or a file), its physics projection x^, and
+//! the numbers the panels print about them.
+
+use sim::physics::metrics::lowest_heights;
+use sim::physics::projection::pose_distance;
+use sim::physics::{PhysicsMetrics, physics_metrics};
+use sim::{Humanoid, Motion};
+
+/// Metrics of one motion shown in the panel.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Shown {
+    /// Physics metrics.
+    pub metrics: PhysicsMetrics,
+    /// Mean distance to the kinematic motion (mm), for a projection.
+    pub tracking_mm: Option<f32>,
+    /// Resets of the projection.
+    pub resets: Option<usize>,
+}
+
+impl Shown {
+    /// The metrics of a kinematic motion.
+    pub fn kinematic(h: &Humanoid, m: &Motion) -> Self {
+        Self {
+            metrics: physics_metrics(h, m),
+            ..Default::default()
+        }
+    }
+
+    /// The metrics of `projected`, the projection of `kinematic` (if known) with `resets`.
+    pub fn projected(
+        h: &Humanoid,
+        projected: &Motion,
+        kinematic: Option<&Motion>,
+        resets: Option<usize>,
+    ) -> Self {
+        Self {
+            metrics: physics_metrics(h, projected),
+            tracking_mm: kinematic.map(|k| mean_distance(h, projected, k)),
+            resets,
+        }
+    }
+}
+
+/// What the two views show.
+#[derive(Debug, Default)]
+pub struct Views {
+    /// Left: x~ of the selected step, or a motion file.
+    pub kinematic: Option<Motion>,
+    /// Right: x^ of the selected step, or the projection of the file.
+    pub physics: Option<Motion>,
+    /// The physics view is a preview: this step is not projected in the schedule.
+    pub preview: bool,
+    /// Metrics of the left view.
+    pub kin_shown: Shown,
+    /// Metrics of the right view.
+    pub phys_shown: Shown,
+    /// What is shown.
+    pub title: String,
+    /// Lowest-point height (mm) per frame of each view, for the plot.
+    pub lows: [Vec<[f64; 2]>; 2],
+}
+
+impl Views {
+    /// Sets the physics view to `p` (with its metrics and lowest points).
+    pub fn set_physics(&mut self, h: &Humanoid, p: Motion, resets: Option<usize>) {
+        self.phys_shown = Shown::projected(h, &p, self.kinematic.as_ref(), resets);
+        self.lows[1] = lows_of(h, Some(&p));
+        self.physics = Some(p);
+    }
+}
+
+/// The lowest point's height (mm) per frame of `m`, as plot points.
+pub fn lows_of(h: &Humanoid, m: Option<&Motion>) -> Vec<[f64; 2]> {
+    m.map(|m| {
+        lowest_heights(h, m)
+            .iter()
+            .enumerate()
+            .map(|(i, y)| [i as f64, f64::from(*y) * 1000.0])
+            .collect()
+    })
+    .unwrap_or_default()
+}
+
+/// Mean distance (mm) between the bodies of two motions.
+pub fn mean_distance(h: &Humanoid, a: &Motion, b: &Motion) -> f32 {
+    let n = a.frames.len().min(b.frames.len()).max(1);
+    a.frames
+        .iter()
+        .zip(&b.frames)
+        .map(|(p, q)| pose_distance(h, p, q) * 1000.0)
+        .sum::<f32>()
+        / n as f32
+}

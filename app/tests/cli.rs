@@ -1,0 +1,517 @@
+//! The `physdiff` binary: help everywhere, and bad input gives one clear line and a non-zero exit.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+#[path = "../../sim/tests/common/mod.rs"]
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn physdiff(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_physdiff"))
+        .args(args)
+        .env("PHYSDIFF_ASSETS", common::repo().join("assets"))
+        .output()
+        .expect("physdiff runs")
+}
+
+/// Runs `args`, expects failure with exactly one line on stderr containing `needle`.
+fn fails_with(args: &[&str], needle: &str) {
+    let out = physdiff(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded");
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("backtrace"),
+        "{args:?} panicked: {stderr}"
+    );
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "{args:?}: expected one line, got:\n{stderr}"
+    );
+    assert!(
+        stderr.contains(needle),
+        "{args:?}: {stderr:?} does not mention {needle:?}"
+    );
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("write");
+    p.display().to_string()
+}
+
+#[test]
+fn help_works_for_every_subcommand() {
+    for sub in [
+        None,
+        Some("clips"),
+        Some("info"),
+        Some("convert"),
+        Some("dataset"),
+        Some("make-humanoid"),
+        Some("import-clips"),
+    ] {
+        let args: Vec<&str> = sub.into_iter().chain(["--help"]).collect();
+        let out = physdiff(&args);
+        assert!(out.status.success(), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stdout).contains("Usage"),
+            "{args:?}"
+        );
+    }
+}
+
+#[test]
+fn clips_lists_all_twenty() {
+    let out = physdiff(&["clips", "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let clips = v.as_array().expect("array");
+    assert_eq!(clips.len(), 20);
+    let secs: f64 = clips
+        .iter()
+        .map(|c| c["seconds"].as_f64().unwrap_or(0.0))
+        .sum();
+    assert!((39.0..40.0).contains(&secs), "{secs} s of motion");
+}
+
+#[test]
+fn info_reads_both_formats() {
+    for f in ["assets/clips/deepmimic/roll.txt", "assets/clips/roll.json"] {
+        let out = physdiff(&[
+            "info",
+            &common::repo().join(f).display().to_string(),
+            "--json",
+        ]);
+        assert!(out.status.success(), "{f}");
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        assert_eq!(v["fps"].as_f64(), Some(30.0));
+        assert!(
+            (v["seconds"].as_f64().unwrap_or(0.0) - 2.0).abs() < 0.02,
+            "{f}: {v}"
+        );
+    }
+}
+
+#[test]
+fn bad_motion_files_give_one_line() {
+    let dir = common::temp_dir("cli-bad");
+    let walk = std::fs::read_to_string(common::deepmimic("walk")).expect("walk");
+    let truncated = write(&dir, "truncated.txt", &walk[..walk.len() / 2]);
+    let not_json = write(&dir, "not_json.txt", "this is not a motion\n");
+    // One number fewer in frame 3.
+    let mut v: serde_json::Value = serde_json::from_str(&walk).expect("json");
+    v["Frames"][3].as_array_mut().expect("row").pop();
+    let columns = write(&dir, "columns.txt", &v.to_string());
+    let nan = write(&dir, "nan.txt", &walk.replacen("0.8475320000", "NaN", 1));
+    let inf = write(&dir, "inf.txt", &walk.replacen("0.8475320000", "1e999", 1));
+    let zero_q = write(&dir, "zero_q.txt", &{
+        let mut v: serde_json::Value = serde_json::from_str(&walk).expect("json");
+        for k in 4..8 {
+            v["Frames"][2][k] = serde_json::json!(0.0);
+        }
+        v.to_string()
+    });
+    fails_with(&["info", "/nonexistent/walk.txt"], "/nonexistent/walk.txt");
+    fails_with(&["info", &truncated], "invalid JSON");
+    fails_with(&["info", &not_json], "invalid JSON");
+    fails_with(&["info", &columns], "frame 3 has 43 columns, expected 44");
+    fails_with(&["info", &nan], "nan.txt");
+    fails_with(&["info", &inf], "inf.txt");
+    fails_with(&["info", &zero_q], "zero quaternion");
+    fails_with(
+        &["info", &write(&dir, "motion.bvh", "HIERARCHY")],
+        "no MOTION section",
+    );
+    fails_with(
+        &["info", &write(&dir, "motion.fbx", "")],
+        "unknown motion file type",
+    );
+
+    // The project's JSON format.
+    let json =
+        std::fs::read_to_string(common::repo().join("assets/clips/walk.json")).expect("walk.json");
+    fails_with(
+        &[
+            "info",
+            &write(
+                &dir,
+                "unknown_joint.json",
+                &json.replacen("\"right_knee\"", "\"right_knees\"", 1),
+            ),
+        ],
+        "unknown joint \"right_knees\"",
+    );
+    fails_with(
+        &[
+            "info",
+            &write(
+                &dir,
+                "big.json",
+                &json.replacen("\"fps\":30.0", "\"fps\":1e999", 1),
+            ),
+        ],
+        "big.json",
+    );
+    fails_with(
+        &[
+            "info",
+            &write(
+                &dir,
+                "version.json",
+                &json.replacen("\"version\":1", "\"version\":7", 1),
+            ),
+        ],
+        "version 7",
+    );
+    fails_with(&["info", &write(&dir, "empty.json", "")], "empty.json");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_outputs_leave_no_partial_file() {
+    let dir = common::temp_dir("cli-out");
+    let walk = common::deepmimic("walk").display().to_string();
+    fails_with(
+        &[
+            "convert",
+            "--in",
+            &walk,
+            "--out",
+            "/nonexistent/dir/walk.json",
+        ],
+        "/nonexistent/dir/walk.json",
+    );
+    let bad_ext = dir.join("walk.xyz").display().to_string();
+    fails_with(
+        &["convert", "--in", &walk, "--out", &bad_ext],
+        "unknown output format",
+    );
+    let as_file = write(&dir, "a_file", "x");
+    fails_with(&["dataset", "--out", &as_file], "a_file");
+    // Before any sampling: the report folder cannot be made.
+    fails_with(
+        &["eval", "--quick", "--out", &format!("{as_file}/report")],
+        "a_file",
+    );
+    fails_with(
+        &[
+            "make-humanoid",
+            "--urdf",
+            &write(&dir, "bad.urdf", "<robot><link"),
+            "--out",
+            &dir.join("h.glb").display().to_string(),
+        ],
+        "not valid XML",
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert_eq!(left.len(), 2, "only the two inputs remain: {left:?}");
+    // And a good conversion writes a file that reads back.
+    let out_path = dir.join("walk.json");
+    let out = physdiff(&[
+        "convert",
+        "--in",
+        &walk,
+        "--out",
+        &out_path.display().to_string(),
+        "--class",
+        "walk",
+    ]);
+    assert!(out.status.success());
+    let back = physdiff(&["info", &out_path.display().to_string(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&back.stdout).expect("JSON");
+    assert_eq!(v["class"], "walk");
+    assert_eq!(v["frames"], 39);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn metrics_and_project_work_and_refuse_bad_input() {
+    let walk = common::repo()
+        .join("assets/clips/walk.json")
+        .display()
+        .to_string();
+    let out = physdiff(&["metrics", "--in", &walk, "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    for key in ["penetrate_mm", "float_mm", "skate_mm", "phys_err_mm"] {
+        assert!(v[key].as_f64().is_some_and(f64::is_finite), "{key} in {v}");
+    }
+    let dir = common::temp_dir("cli-project");
+    let projected = dir.join("walk_projected.json").display().to_string();
+    let out = physdiff(&["project", "--in", &walk, "--out", &projected, "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert!(v["after"]["phys_err_mm"].as_f64().is_some() && v["resets"].as_u64().is_some());
+    assert!(
+        physdiff(&["info", &projected]).status.success(),
+        "the projected motion reads back"
+    );
+    fails_with(
+        &[
+            "project",
+            "--in",
+            &walk,
+            "--out",
+            &projected,
+            "--residual-budget=-1",
+        ],
+        "residual budget",
+    );
+    fails_with(
+        &[
+            "project",
+            "--in",
+            &walk,
+            "--out",
+            &projected,
+            "--substeps",
+            "0",
+        ],
+        "substeps",
+    );
+    fails_with(
+        &[
+            "project",
+            "--in",
+            &walk,
+            "--out",
+            &projected,
+            "--segments",
+            "0",
+        ],
+        "segments",
+    );
+    fails_with(
+        &["project", "--in", "/nonexistent.json", "--out", &projected],
+        "/nonexistent.json",
+    );
+    fails_with(
+        &["metrics", "--in", &write(&dir, "bad.json", "{}")],
+        "bad.json",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sample_is_deterministic_and_refuses_bad_input() {
+    let dir = common::temp_dir("cli-sample");
+    let a = dir.join("a.json").display().to_string();
+    let b = dir.join("b.json").display().to_string();
+    let args = |out: &str| -> Vec<String> {
+        [
+            "sample",
+            "--action",
+            "walk",
+            "--frames",
+            "60",
+            "--steps",
+            "10",
+            "--seed",
+            "3",
+            "--schedule",
+            "end2space1",
+            "--out",
+            out,
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    for out in [&a, &b] {
+        let argv: Vec<String> = args(out);
+        let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
+        let r = physdiff(&argv);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        assert!(String::from_utf8_lossy(&r.stdout).contains("phys-err"));
+    }
+    assert_eq!(
+        std::fs::read(&a).unwrap(),
+        std::fs::read(&b).unwrap(),
+        "same seed, same motion, bit for bit"
+    );
+    let v: serde_json::Value =
+        serde_json::from_slice(&physdiff(&["info", &a, "--json"]).stdout).unwrap();
+    assert_eq!(v["frames"], 60);
+    fails_with(
+        &["sample", "--action", "fly", "--out", &a],
+        "valid: backflip",
+    );
+    fails_with(
+        &["sample", "--frames", "5000", "--out", &a],
+        "outside the model's range",
+    );
+    fails_with(
+        &["sample", "--schedule", "sometimes", "--out", &a],
+        "unknown projection schedule",
+    );
+    fails_with(&["sample", "--eta", "2", "--out", &a], "eta");
+    // No ONNX Runtime library where it is said to be: one line that says how to provide it.
+    let out = Command::new(env!("CARGO_BIN_EXE_physdiff"))
+        .args(["sample", "--out", &a])
+        .env("PHYSDIFF_ASSETS", common::repo().join("assets"))
+        .env("ORT_DYLIB_PATH", "/nonexistent/libonnxruntime.so.1.31.1")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success()
+            && stderr.trim_end().lines().count() == 1
+            && stderr.contains("ORT_DYLIB_PATH"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn export_writes_glb_and_bvh_that_read_back() {
+    let dir = common::temp_dir("cli-export");
+    let walk = common::repo()
+        .join("assets/clips/walk.json")
+        .display()
+        .to_string();
+    let glb = dir.join("walk.glb").display().to_string();
+    let bvh = dir.join("walk.bvh").display().to_string();
+    let r = physdiff(&["export", "--in", &walk, "--out", &glb, "--physics"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let doc = gltf::Gltf::open(&glb).unwrap();
+    assert_eq!(doc.animations().count(), 1);
+    assert_eq!(
+        doc.scenes().next().unwrap().nodes().count(),
+        2,
+        "physics and kinematic"
+    );
+    let r = physdiff(&["export", "--in", &walk, "--out", &bvh]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let v: serde_json::Value =
+        serde_json::from_slice(&physdiff(&["info", &bvh, "--json"]).stdout).unwrap();
+    assert_eq!(v["frames"], 39);
+    assert_eq!(v["fps"], 30.0);
+    fails_with(
+        &[
+            "export",
+            "--in",
+            &walk,
+            "--out",
+            &dir.join("walk.fbx").display().to_string(),
+        ],
+        "expected .json, .glb or .bvh",
+    );
+    fails_with(
+        &[
+            "project",
+            "--in",
+            &walk,
+            "--out",
+            "/nonexistent/dir/walk.glb",
+        ],
+        "/nonexistent/dir/walk.glb",
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert_eq!(left.len(), 2, "{left:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Pixels of a PNG as RGBA.
+fn png_pixels(path: &str) -> (u32, u32, Vec<u8>) {
+    let p = tiny_skia::Pixmap::load_png(path).expect("a PNG");
+    (p.width(), p.height(), p.data().to_vec())
+}
+
+#[test]
+fn headless_screenshot_shows_the_character_and_the_projection() {
+    let dir = common::temp_dir("cli-shot");
+    // The walk sunk by 5 cm: the left view (the input) has parts under the ground, tinted red;
+    // the physics projection stands on the ground.
+    let h = common::humanoid();
+    let mut sunk = common::clip("walk");
+    for f in &mut sunk.frames {
+        f.root_pos.y -= 0.05;
+    }
+    let input = dir.join("sunk.json");
+    sunk.save_json(&h, &input).unwrap();
+    let out = dir.join("shot.png").display().to_string();
+    let r = physdiff(&[
+        "screenshot",
+        "--in",
+        &input.display().to_string(),
+        "--frame",
+        "10",
+        "--size",
+        "640x320",
+        "--out",
+        &out,
+    ]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    if !r.status.success() && stderr.contains("no graphics adapter") {
+        assert!(
+            std::env::var_os("PHYSDIFF_REQUIRE_TOOLS").is_none(),
+            "no Vulkan adapter: apt-get install mesa-vulkan-drivers libvulkan1"
+        );
+        eprintln!("skipped: no graphics adapter");
+        return;
+    }
+    assert!(r.status.success(), "{stderr}");
+    let (w, hgt, px) = png_pixels(&out);
+    assert_eq!((w, hgt), (640, 320));
+    let count = |x0: u32, x1: u32, pred: &dyn Fn(u8, u8, u8) -> bool| {
+        let mut n = 0;
+        for y in 0..hgt {
+            for x in x0..x1 {
+                let i = ((y * w + x) * 4) as usize;
+                if pred(px[i], px[i + 1], px[i + 2]) {
+                    n += 1;
+                }
+            }
+        }
+        n
+    };
+    // The character: its blue (left side) shapes, in both views.
+    let blue = |r: u8, g: u8, b: u8| {
+        b > 120 && u16::from(b) > u16::from(r) + 40 && u16::from(b) > u16::from(g) + 20
+    };
+    let (blue_l, blue_r) = (count(0, w / 2, &blue), count(w / 2, w, &blue));
+    assert!(
+        blue_l > 200 && blue_r > 200,
+        "character pixels {blue_l} / {blue_r}"
+    );
+    // Under the ground: saturated red, only where the input penetrates.
+    let under = |r: u8, g: u8, b: u8| r > 200 && g < 115 && b < 115;
+    let (red_l, red_r) = (count(0, w / 2, &under), count(w / 2, w, &under));
+    assert!(
+        red_l > 50 && red_l > 5 * red_r.max(1),
+        "under-ground pixels {red_l} vs {red_r}"
+    );
+    fails_with(
+        &[
+            "screenshot",
+            "--in",
+            &input.display().to_string(),
+            "--out",
+            &dir.join("x.jpg").display().to_string(),
+        ],
+        "PNG",
+    );
+    fails_with(
+        &[
+            "screenshot",
+            "--in",
+            &input.display().to_string(),
+            "--size",
+            "10",
+            "--out",
+            &out,
+        ],
+        "WIDTHxHEIGHT",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

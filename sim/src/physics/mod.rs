@@ -1,0 +1,21 @@
+//! The physics projection `P_pi` of PhysDiff (Sec. 3.2) and the physics metrics (Sec. 4).
+//!
+//! - [`character`]: the simulated humanoid in rapier3d (a multibody from the [`crate::Humanoid`]
+//!   asset, implicit PD joints, the residual actuator on the root);
+//! - [`policy`]: the imitation policy `pi` ([`Policy`]) and the tracking controller
+//!   ([`TrackingPolicy`]);
+//! - [`planting`]: the tracking controller's foot planting (two-bone leg IK on stance feet);
+//! - [`projection`]: [`project`], the policy driving the character to imitate a motion, with its
+//!   residual budget, resets and parallel segments, and what it did ([`ProjectionReport`]);
+//! - [`metrics`]: penetrate, float, skate and phys-err ([`physics_metrics`]), from kinematics alone.
+
+pub mod character;
+pub mod metrics;
+pub mod planting;
+pub mod policy;
+pub mod projection;
+
+pub use character::{SimCharacter, SimSettings};
+pub use metrics::{PhysicsMetrics, physics_metrics};
+pub use policy::{Action, Observation, Policy, TrackingPolicy};
+pub use projection::{ProjectionConfig, ProjectionReport, project};

@@ -1,0 +1,489 @@
+//! Foot planting: the reference pose with its stance feet held where they landed, by two-bone leg
+//! inverse kinematics. The tracking policy imitates this pose instead of the raw reference, so a
+//! reference whose planted feet slide does not drag the simulated feet along the ground.
+//!
+//! Per leg (a `*_hip` spherical, `*_knee` revolute and `*_ankle` spherical chain), frame by frame:
+//! - the foot is in **stance** while the reference foot's lowest point is below
+//!   [`PlantSettings::contact_height`] and its slip (smoothed, [`PlantSettings::smoothing`]) is
+//!   slower than [`PlantSettings::contact_speed`]; it leaves stance above
+//!   [`PlantSettings::release_height`] or [`PlantSettings::release_speed`] (height alone is not
+//!   enough: DeepMimic's walk skims the ground at 2-3 m/s before its heel strikes);
+//! - in stance the foot's slip is cancelled: `delta_t = delta_{t-1} - s_t`, where `s_t` is the
+//!   horizontal displacement of the reference foot's lowest point carried as a material point of
+//!   the foot from `t-1` to `t` (the same displacement as the skate metric,
+//!   [`crate::physics::metrics`]), so the planted foot `T(delta_t) * world_from_foot_ref` does not slide;
+//!   `|delta_t|` is capped at [`PlantSettings::max_correction`] (5 cm), beyond which the foot
+//!   slides with the reference: an uncapped correction also planted the feet of generated motions
+//!   that slide a lot, and moved their legs so far from the data that the FID of `physdiff eval`
+//!   rose from 1.80 to 2.53 (capped: 1.75, phys-err 21.2 instead of 19.5 mm; `--methods
+//!   none,end4space1`, 2026-12-14);
+//! - a swing foot skimming the ground faster than [`PlantSettings::contact_speed`] is lifted to
+//!   [`PlantSettings::clearance`], so that it does not land while still swinging, and a planted
+//!   foot the leg cannot reach any more is lifted and brought back through the air;
+//! - out of stance `delta` decays by [`PlantSettings::release_decay`] per frame, so that the
+//!   swing leg returns smoothly to the reference;
+//! - the leg is solved for the ankle at `ankle_ref + delta` and the reference foot's world
+//!   rotation ([`solve_leg`]), from the reference pelvis.
+//!
+//! This is kinematic foot-skate clean-up (Kovar et al. 2002) used as the policy's target: the
+//! simulation still decides what happens, and the root residual still pulls the pelvis toward
+//! the reference.
+
+use glam::{Quat, Vec3};
+
+use crate::fk::{body_lowest_points, forward_kinematics};
+use crate::humanoid::{Humanoid, Iso3, JointKind};
+use crate::motion::{JointValue, Pose};
+
+/// A leg: joint indices and their slots in [`Pose::joints`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Leg {
+    /// Hip (spherical) joint index.
+    pub hip: usize,
+    /// Knee (revolute) joint index.
+    pub knee: usize,
+    /// Ankle (spherical) joint index.
+    pub ankle: usize,
+    /// Slots of hip, knee and ankle in [`Pose::joints`].
+    pub slots: [usize; 3],
+}
+
+/// The legs of a humanoid: every `X_hip` / `X_knee` / `X_ankle` chain (`X` any prefix) with a
+/// spherical hip, a revolute knee and a spherical ankle, each the parent of the next.
+pub fn legs(h: &Humanoid) -> Vec<Leg> {
+    let joints = h.joints();
+    let slot = |j: usize| h.motion_joints().iter().position(|&m| m == j);
+    joints
+        .iter()
+        .enumerate()
+        .filter_map(|(ankle, a)| {
+            let prefix = a.name.strip_suffix("ankle")?;
+            let knee = a.parent?;
+            let hip = joints[knee].parent?;
+            let names_match = joints[knee].name == format!("{prefix}knee")
+                && joints[hip].name == format!("{prefix}hip");
+            let kinds_match = matches!(joints[hip].kind, JointKind::Spherical)
+                && matches!(joints[knee].kind, JointKind::Revolute { .. })
+                && matches!(a.kind, JointKind::Spherical);
+            if !(names_match && kinds_match) {
+                return None;
+            }
+            Some(Leg {
+                hip,
+                knee,
+                ankle,
+                slots: [slot(hip)?, slot(knee)?, slot(ankle)?],
+            })
+        })
+        .collect()
+}
+
+/// Two-bone inverse kinematics of one leg.
+///
+/// With `v1` the knee's offset in the hip frame, `v2` the ankle's offset in the knee frame and
+/// `R(theta)` the knee's rotation about its axis `n` (`v2` perpendicular to `n`), the ankle sits at
+/// `|v1 + R(theta) v2|^2 = |v1|^2 + |v2|^2 + 2 (a cos theta + b sin theta)` from the hip, with
+/// `a = v1 . v2`, `b = v1 . (n x v2)`. The knee angle solves that for the distance `d` to the
+/// target (clamped to what the leg reaches; of the two solutions, the one within the knee's limits
+/// nearest the current angle). The hip then turns by the smallest rotation that points the leg at
+/// the target (so the knee's plane stays as close to the current one as possible), and the ankle
+/// takes whatever rotation gives the foot the world rotation `foot_rot`.
+///
+/// `world_from_pelvis` places the hip's parent; `hip`, `knee` and `ankle` are the current values.
+/// Returns the new `(hip, knee, ankle)`, or `None` when the leg's geometry does not allow it (a
+/// knee axis not perpendicular to the shank, zero-length bones, non-finite input).
+#[allow(clippy::too_many_arguments)]
+pub fn solve_leg(
+    h: &Humanoid,
+    leg: &Leg,
+    world_from_pelvis: &Iso3,
+    hip: Quat,
+    knee: f32,
+    ankle_target: Vec3,
+    foot_rot: Quat,
+) -> Option<(Quat, f32, Quat)> {
+    let joints = h.joints();
+    let JointKind::Revolute { axis, lower, upper } = joints[leg.knee].kind else {
+        return None;
+    };
+    let v1 = joints[leg.knee].offset;
+    let v2 = joints[leg.ankle].offset;
+    let (l1, l2) = (v1.length(), v2.length());
+    if l1 < 1e-4 || l2 < 1e-4 || v2.dot(axis).abs() > 1e-3 * l2 {
+        return None;
+    }
+    let hip_pos = world_from_pelvis.transform_point(joints[leg.hip].offset);
+    let to_target = ankle_target - hip_pos;
+    let reach = l1 + l2 - 1e-6;
+    let shortest = (l1 - l2).abs() * 1.001 + 1e-4;
+    let d = to_target.length().clamp(shortest, reach);
+    let (a, b) = (v1.dot(v2), v1.dot(axis.cross(v2)));
+    let rho = (a * a + b * b).sqrt();
+    let c = ((d * d - l1 * l1 - l2 * l2) / 2.0 / rho.max(1e-9)).clamp(-1.0, 1.0);
+    let phi = b.atan2(a);
+    let spread = c.acos();
+    let candidates = [phi + spread, phi - spread].map(crate::motion::wrap_angle);
+    let nearer = |x: &f32, y: &f32| (x - knee).abs().total_cmp(&(y - knee).abs());
+    let new_knee = candidates
+        .into_iter()
+        .filter(|x| (lower - 1e-3..=upper + 1e-3).contains(x))
+        .min_by(nearer)
+        .unwrap_or_else(|| {
+            // Neither within the limits: the nearer one, clamped.
+            let best = candidates.into_iter().min_by(nearer).unwrap_or(knee);
+            best.clamp(lower, upper)
+        });
+    let knee_rot = Quat::from_axis_angle(axis, new_knee);
+    let leg_vector = world_from_pelvis.rotation * hip * (v1 + knee_rot * v2);
+    let (from, to) = (
+        leg_vector.normalize_or_zero(),
+        to_target.normalize_or_zero(),
+    );
+    let turn = if from == Vec3::ZERO || to == Vec3::ZERO {
+        Quat::IDENTITY
+    } else {
+        Quat::from_rotation_arc(from, to)
+    };
+    let pelvis = world_from_pelvis.rotation;
+    let new_hip = (pelvis.inverse() * turn * pelvis * hip).normalize();
+    let world_from_shank = pelvis * new_hip * knee_rot;
+    let new_ankle = (world_from_shank.inverse() * foot_rot).normalize();
+    let ok = new_hip.is_finite() && new_knee.is_finite() && new_ankle.is_finite();
+    ok.then_some((new_hip, new_knee, new_ankle))
+}
+
+/// Thresholds of foot planting (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantSettings {
+    /// A reference foot whose lowest point is below this height (m) enters stance.
+    pub contact_height: f32,
+    /// ... and when its lowest point moves slower than this (m/s, horizontally).
+    pub contact_speed: f32,
+    /// A foot in stance leaves it when its lowest point rises above this height (m).
+    pub release_height: f32,
+    /// ... or moves faster than this (m/s).
+    pub release_speed: f32,
+    /// Out of stance, the correction shrinks by this factor per frame.
+    pub release_decay: f32,
+    /// A swing foot (not in stance, faster than `contact_speed`) is lifted so that its lowest
+    /// point is at least this high (m).
+    pub clearance: f32,
+    /// Weight of the past in the smoothed slip speed that decides stance.
+    pub smoothing: f32,
+    /// The largest stance correction (m): beyond it the foot slides with the reference.
+    pub max_correction: f32,
+    /// A stance foot whose planted place is farther than this (m) beyond the leg's reach steps.
+    pub overreach: f32,
+    /// A step ends when the correction is smaller than this (m).
+    pub step_done: f32,
+}
+
+impl Default for PlantSettings {
+    fn default() -> Self {
+        Self {
+            contact_height: 0.02,
+            contact_speed: 1.0,
+            release_height: 0.03,
+            release_speed: 1.5,
+            release_decay: 0.7,
+            overreach: 0.01,
+            step_done: 0.01,
+            max_correction: 0.05,
+            smoothing: 0.5,
+            clearance: 0.05,
+        }
+    }
+}
+
+/// One leg's planting state.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct LegState {
+    stance: bool,
+    /// Exponentially smoothed slip per frame (m).
+    smoothed: Vec3,
+    /// Released from stance because the leg could not reach: lifted until `delta` is small.
+    stepping: bool,
+    /// Horizontal correction added to the reference ankle (m).
+    delta: Vec3,
+    /// The reference foot's `world_from_foot` and lowest point in the previous frame.
+    previous: Option<(Iso3, Vec3)>,
+}
+
+/// Turns a sequence of reference poses into poses whose stance feet do not slide (see the module
+/// docs). Stateful: feed it the frames in order; [`FootPlanter::reset`] forgets the past.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FootPlanter {
+    settings: PlantSettings,
+    fps: f32,
+    legs: Vec<Leg>,
+    state: Vec<LegState>,
+}
+
+impl FootPlanter {
+    /// A planter for the legs of `h` ([`legs`]; none found: poses pass through unchanged).
+    pub fn new(h: &Humanoid, settings: PlantSettings, fps: f32) -> Self {
+        let legs = legs(h);
+        let state = vec![LegState::default(); legs.len()];
+        Self {
+            settings,
+            fps,
+            legs,
+            state,
+        }
+    }
+
+    /// Forgets every stance and correction.
+    pub fn reset(&mut self) {
+        self.state.iter_mut().for_each(|s| *s = LegState::default());
+    }
+
+    /// Whether each leg ([`legs`] order) was in stance at the last [`FootPlanter::plant`].
+    pub fn stance(&self) -> Vec<bool> {
+        self.state.iter().map(|s| s.stance).collect()
+    }
+
+    /// The next reference pose with its legs re-solved so that stance feet stay put.
+    pub fn plant(&mut self, h: &Humanoid, reference: &Pose) -> Pose {
+        let world_from_body = forward_kinematics(h, reference);
+        let lows = body_lowest_points(h, &world_from_body);
+        let mut out = reference.clone();
+        let world_from_pelvis = world_from_body[0];
+        for (leg, state) in self.legs.iter().zip(self.state.iter_mut()) {
+            let foot = world_from_body[leg.ankle];
+            let Some(low) = lows[leg.ankle] else {
+                continue;
+            };
+            let was = state.stance;
+            // The reference foot's slip since the previous frame (material lowest point).
+            let slip = state.previous.map_or(Vec3::ZERO, |(prev_foot, prev_low)| {
+                let material = prev_foot.inverse().transform_point(prev_low);
+                let s = foot.transform_point(material) - prev_low;
+                Vec3::new(s.x, 0.0, s.z)
+            });
+            // Decided on a smoothed slip, so that jitter alone does not end a stance.
+            state.smoothed =
+                state.smoothed * self.settings.smoothing + slip * (1.0 - self.settings.smoothing);
+            let speed = state.smoothed.length() * self.fps;
+            let stepping = state.stepping && state.delta.length() > self.settings.step_done;
+            state.stepping = stepping;
+            state.stance = !stepping
+                && if was {
+                    low.y < self.settings.release_height && speed < self.settings.release_speed
+                } else {
+                    low.y < self.settings.contact_height && speed < self.settings.contact_speed
+                };
+            if state.stance {
+                if was {
+                    state.delta -= slip;
+                    // A correction larger than this lets the foot slide with the reference.
+                    state.delta = state.delta.clamp_length_max(self.settings.max_correction);
+                }
+                // Out of the leg's reach: step, i.e. lift the foot and bring it back to the
+                // reference through the air.
+                let hip = world_from_pelvis.transform_point(h.joints()[leg.hip].offset);
+                let reach =
+                    h.joints()[leg.knee].offset.length() + h.joints()[leg.ankle].offset.length();
+                if (foot.translation + state.delta - hip).length() > reach + self.settings.overreach
+                {
+                    state.stance = false;
+                    state.stepping = true;
+                }
+            }
+            if !state.stance {
+                state.delta *= self.settings.release_decay;
+            }
+            state.previous = Some((foot, low));
+            if state.delta.length_squared() < 1e-8 {
+                state.delta = Vec3::ZERO;
+            }
+            // A swing foot skimming the ground fast, or stepping, is lifted to the clearance
+            // height.
+            let lift = if state.stepping || (!state.stance && speed >= self.settings.contact_speed)
+            {
+                (self.settings.clearance - low.y).max(0.0)
+            } else {
+                0.0
+            };
+            let correction = state.delta + Vec3::Y * lift;
+            if correction == Vec3::ZERO {
+                continue;
+            }
+            let [hs, ks, as_] = leg.slots;
+            let (JointValue::Rot(hip), JointValue::Angle(knee)) = (out.joints[hs], out.joints[ks])
+            else {
+                continue;
+            };
+            if let Some((hip, knee, ankle)) = solve_leg(
+                h,
+                leg,
+                &world_from_pelvis,
+                hip,
+                knee,
+                foot.translation + correction,
+                foot.rotation,
+            ) {
+                out.joints[hs] = JointValue::Rot(hip);
+                out.joints[ks] = JointValue::Angle(knee);
+                out.joints[as_] = JointValue::Rot(ankle);
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formats::asset::load_humanoid;
+    use crate::formats::deepmimic::read_deepmimic;
+    use crate::motion::Motion;
+    use crate::physics::metrics::physics_metrics;
+
+    fn root() -> std::path::PathBuf {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    }
+
+    fn humanoid() -> Humanoid {
+        load_humanoid(&root().join("assets/humanoid.glb")).expect("the humanoid asset")
+    }
+
+    fn walk(h: &Humanoid) -> Motion {
+        let path = root().join("assets/clips/deepmimic/walk.txt");
+        read_deepmimic(&path, h).expect("walk clip").looped(
+            30.0,
+            4.0,
+            false,
+            0.3,
+            Default::default(),
+        )
+    }
+
+    #[test]
+    fn finds_both_legs() {
+        let h = humanoid();
+        let legs = legs(&h);
+        assert_eq!(legs.len(), 2);
+        for l in legs {
+            assert!(h.joints()[l.ankle].name.ends_with("ankle"));
+        }
+    }
+
+    #[test]
+    fn ik_gives_back_the_reference_leg_and_reaches_a_moved_ankle() {
+        let h = humanoid();
+        let m = walk(&h);
+        for pose in m.frames.iter().step_by(7) {
+            let wfb = forward_kinematics(&h, pose);
+            for leg in legs(&h) {
+                let [hs, ks, as_] = leg.slots;
+                let (JointValue::Rot(hip), JointValue::Angle(knee), JointValue::Rot(ankle)) =
+                    (pose.joints[hs], pose.joints[ks], pose.joints[as_])
+                else {
+                    panic!("leg joint kinds");
+                };
+                let foot = wfb[leg.ankle];
+                // Onto its own ankle: the same leg.
+                let (h2, k2, a2) = solve_leg(
+                    &h,
+                    &leg,
+                    &wfb[0],
+                    hip,
+                    knee,
+                    foot.translation,
+                    foot.rotation,
+                )
+                .expect("solvable");
+                assert!(
+                    h2.angle_between(hip) < 2e-3,
+                    "hip {} knee {knee} k2 {k2}",
+                    h2.angle_between(hip)
+                );
+                assert!((k2 - knee).abs() < 2e-3, "knee {k2} vs {knee}");
+                assert!(
+                    a2.angle_between(ankle) < 3e-3,
+                    "ankle {}",
+                    a2.angle_between(ankle)
+                );
+                // Onto a moved ankle: reached, foot rotation kept.
+                let target = foot.translation + Vec3::new(0.06, 0.03, -0.04);
+                let (h3, k3, a3) = solve_leg(&h, &leg, &wfb[0], hip, knee, target, foot.rotation)
+                    .expect("solvable");
+                let mut moved = pose.clone();
+                moved.joints[hs] = JointValue::Rot(h3);
+                moved.joints[ks] = JointValue::Angle(k3);
+                moved.joints[as_] = JointValue::Rot(a3);
+                let w2 = forward_kinematics(&h, &moved);
+                let reached = (w2[leg.ankle].translation - target).length();
+                if (target - wfb[leg.hip].translation).length() < 0.8 {
+                    assert!(reached < 1e-3, "ankle missed by {reached} m");
+                }
+                assert!(w2[leg.ankle].rotation.angle_between(foot.rotation) < 3e-3);
+            }
+        }
+    }
+
+    /// The walk lowered so that its median lowest point is on the ground (it floats ~5 mm).
+    fn grounded(h: &Humanoid, m: &Motion) -> Motion {
+        let mut low = crate::physics::metrics::lowest_heights(h, m);
+        low.sort_by(f32::total_cmp);
+        let mut out = m.clone();
+        let dy = low[low.len() / 2];
+        out.frames.iter_mut().for_each(|f| f.root_pos.y -= dy);
+        out
+    }
+
+    fn planted(h: &Humanoid, m: &Motion) -> Motion {
+        let mut planter = FootPlanter::new(h, PlantSettings::default(), m.fps);
+        let mut out = m.clone();
+        for f in &mut out.frames {
+            *f = planter.plant(h, f);
+        }
+        out
+    }
+
+    #[test]
+    fn planted_feet_of_a_swaying_walk_do_not_slide() {
+        let h = humanoid();
+        let m = grounded(&h, &walk(&h));
+        let mut swaying = m.clone();
+        for (t, f) in swaying.frames.iter_mut().enumerate() {
+            f.root_pos.x += 0.03 * (std::f32::consts::TAU * 1.5 * t as f32 / m.fps).sin();
+        }
+        let before = physics_metrics(&h, &swaying).skate_mm;
+        let after = physics_metrics(&h, &planted(&h, &swaying)).skate_mm;
+        assert!(
+            before > 3.0 && after < 0.2 * before,
+            "skate {before} -> {after}"
+        );
+    }
+
+    #[test]
+    fn a_clean_walk_is_barely_changed() {
+        let h = humanoid();
+        let m = grounded(&h, &walk(&h));
+        let p = planted(&h, &m);
+        let mean = m
+            .frames
+            .iter()
+            .zip(&p.frames)
+            .map(|(a, b)| crate::physics::projection::pose_distance(&h, a, b))
+            .sum::<f32>()
+            / m.frames.len() as f32;
+        assert!(mean < 0.01, "mean joint displacement {mean} m");
+        let (before, after) = (physics_metrics(&h, &m), physics_metrics(&h, &p));
+        assert!(after.skate_mm <= before.skate_mm, "{before:?} -> {after:?}");
+    }
+
+    #[test]
+    fn reset_forgets_the_stance() {
+        let h = humanoid();
+        let m = walk(&h);
+        let mut planter = FootPlanter::new(&h, PlantSettings::default(), m.fps);
+        let first = planter.plant(&h, &m.frames[0]);
+        for f in &m.frames[1..20] {
+            planter.plant(&h, f);
+        }
+        planter.reset();
+        assert_eq!(planter.plant(&h, &m.frames[0]), first);
+    }
+}

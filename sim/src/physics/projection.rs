@@ -1,0 +1,499 @@
+//! The physics-based motion projection `P(x)` of PhysDiff (Sec. 3.2): a simulated humanoid tries to
+//! imitate a motion, and what it actually does is the projected motion.
+//!
+//! An imitation [`Policy`] maps the state (simulated pose and root velocity, the next reference pose
+//! and its velocity) to an [`Action`]: PD targets for every joint and a target for the root, which
+//! a residual actuator on the root turns into a wrench (as in the paper and RFC-implicit), in
+//! [`SimCharacter::drive_root`]. The projection owns the budget `b` (a fraction of the body weight
+//! `m g`), whatever a policy asks for: horizontal residual force at most `b m g`, residual torque at
+//! most `b m g * torque_arm` (2 m by default), and the vertical force clipped hard to
+//! `[-b m g, min(b, up_fraction, 0.9) m g]` (defaults: budget 1.0, up_fraction 0.3), so that the vertical push never reaches the body's weight and a
+//! floating reference is pulled down by gravity, not held up.
+//!
+//! The projection starts from the reference's first frame, lowered or lifted so that its lowest
+//! point touches the ground, with finite-difference velocities; it steps the simulation
+//! `substeps` times per frame and records the simulated pose every frame, read back from rapier.
+//! When the character falls (root more than 0.5 m away horizontally from the policy's root target, root orientation more than
+//! 1.2 rad off, or the head 0.35 m below the reference's) or the simulation blows up, it is reset to
+//! the reference pose of that frame on the ground, and the reset is counted.
+
+use serde::Serialize;
+
+use super::character::{
+    PoseVelocity, RootGains, RootLimits, SimCharacter, SimSettings, finite_difference_velocity,
+    rotation_error,
+};
+use super::policy::{Observation, Policy};
+use crate::error::{Result, SimError};
+use crate::fk::{forward_kinematics, lowest_point_of_pose};
+use crate::humanoid::Humanoid;
+use crate::motion::{JointValue, Motion, MotionMeta, Pose};
+
+/// Gravity (m/s^2).
+pub const GRAVITY: f32 = 9.81;
+/// The upward residual force never exceeds this fraction of the body's weight, whatever the
+/// configuration says.
+pub const MAX_VERTICAL_FRACTION: f32 = 0.9;
+
+/// The root actuator's gains for a body of `mass` kg: horizontal `k_p = m w^2`, `k_d = 2 m w` at
+/// `w = 20 rad/s` (implicit, so stiff is stable); vertical `k_p = m w_y^2`, `k_d = m w_y` at
+/// `w_y = 30 rad/s` (explicit, half-critically damped); rotation 6000 N m/rad and 600 N m s/rad.
+/// Chosen by measurement on the walk family (`physdiff project-clips`): vertical `w_y` 20 -> 30
+/// took the mean tracking error from 27 to 23 mm, rotation 3000 -> 6000 from 23 to 19 mm.
+pub fn root_gains(mass: f32) -> RootGains {
+    let (w, wy) = (20.0, 30.0);
+    RootGains {
+        kp_linear: mass * w * w,
+        kd_linear: 2.0 * mass * w,
+        kp_vertical: mass * wy * wy,
+        kd_vertical: mass * wy,
+        kp_angular: 6000.0,
+        kd_angular: 600.0,
+    }
+}
+
+/// Settings of a projection.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProjectionConfig {
+    /// The residual budget as a fraction of the body's weight `m g` (see the module docs).
+    pub residual_budget: f32,
+    /// Lever arm (m) that turns the force budget into the torque budget.
+    pub torque_arm: f32,
+    /// Cap of the upward residual force, as a fraction of `m g` (itself capped at
+    /// [`MAX_VERTICAL_FRACTION`]). 0.3 by measurement, with foot planting: at 0.7 the upward
+    /// push unloaded the feet so much that friction could not hold them (the four walk clips of
+    /// `tests/projection.rs`, one segment: skate after projection 1.18 mm per frame clean and 2.33
+    /// swaying at 0.7, 0.59 and 0.84 at 0.3, 0.51 and 0.90 at 0.15; tracking error 19, 22, 23 mm).
+    /// Without planting, 0.7 was the best (at 0.9 a reference raised by 10 cm still floated 13 mm,
+    /// at 0.5 the walk tracked 20 -> 26 mm).
+    pub up_fraction: f32,
+    /// Cap of the horizontal residual force, as a fraction of `m g` (1.0: the budget alone decides;
+    /// 0.5 raised the walk family's tracking error from 17 to 20 mm and did not stop a sliding
+    /// reference from dragging the feet).
+    pub horizontal_fraction: f32,
+    /// The simulated character.
+    pub sim: SimSettings,
+    /// Reset when the root is this far from the reference horizontally (m).
+    pub reset_distance: f32,
+    /// Reset when the root orientation is this far off (rad).
+    pub reset_angle: f32,
+    /// Reset when the head is this much lower than the reference's (m).
+    pub reset_head_drop: f32,
+    /// Split the motion into this many segments simulated in parallel, one thread each (1: the
+    /// whole motion in one simulation, as in the paper). See [`project`]. 2 by default, for the
+    /// two cores of a small laptop: over the 20 clips (4 s each) the mean tracking error was 35.8
+    /// mm in one segment and in two, phys-err the same within 0.5 mm per clip, and a 4 s
+    /// projection 33.4 -> 20.0 ms (`physdiff project-clips --segments 1|2`, the projection bench).
+    pub segments: usize,
+    /// Frames a segment after the first starts early, to settle from its starting pose before the
+    /// frames it delivers.
+    pub segment_warmup: usize,
+    /// Frames over which a segment's output crossfades into the next one's.
+    pub segment_blend: usize,
+}
+
+impl Default for ProjectionConfig {
+    fn default() -> Self {
+        Self {
+            residual_budget: 1.0,
+            torque_arm: 2.0,
+            up_fraction: 0.3,
+            horizontal_fraction: 1.0,
+            sim: SimSettings::default(),
+            reset_distance: 0.5,
+            reset_angle: 1.2,
+            reset_head_drop: 0.35,
+            segments: 2,
+            segment_warmup: 10,
+            segment_blend: 4,
+        }
+    }
+}
+
+/// What a projection did.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct ProjectionReport {
+    /// Per frame: mean distance between simulated and reference joint positions (mm).
+    pub tracking_error_mm: Vec<f32>,
+    /// Mean of `tracking_error_mm`.
+    pub mean_tracking_error_mm: f32,
+    /// Mean residual force applied, as a fraction of `m g` (measured after each physics step).
+    pub residual_force_mean: f32,
+    /// Largest residual force (fraction of `m g`).
+    pub residual_force_max: f32,
+    /// Largest upward residual force (fraction of `m g`); always below 0.9.
+    pub residual_up_max: f32,
+    /// Mean residual torque (N m).
+    pub residual_torque_mean: f32,
+    /// Per frame: number of the character's colliders touching the ground.
+    pub contacts: Vec<u16>,
+    /// Frames at which the character was reset.
+    pub reset_frames: Vec<usize>,
+    /// Number of resets.
+    pub resets: usize,
+    /// Physics steps taken.
+    pub physics_steps: usize,
+    /// Segments the motion was simulated in (see [`ProjectionConfig::segments`]).
+    pub segments: usize,
+}
+
+/// The reference pose moved vertically so that its lowest point touches the ground.
+pub fn grounded(h: &Humanoid, pose: &Pose) -> Pose {
+    let mut p = pose.clone();
+    if let Some((low, _)) = lowest_point_of_pose(h, &forward_kinematics(h, pose)) {
+        p.root_pos.y -= low.y;
+    }
+    p
+}
+
+fn head_height(h: &Humanoid, pose: &Pose) -> f32 {
+    let wfb = forward_kinematics(h, pose);
+    let head = h.joint_index("neck").unwrap_or(wfb.len() - 1);
+    wfb[head].translation.y
+}
+
+/// Mean distance (m) between the joint positions of two poses.
+pub fn pose_distance(h: &Humanoid, a: &Pose, b: &Pose) -> f32 {
+    let pa = forward_kinematics(h, a);
+    let pb = forward_kinematics(h, b);
+    pa.iter()
+        .zip(&pb)
+        .map(|(x, y)| (x.translation - y.translation).length())
+        .sum::<f32>()
+        / pa.len().max(1) as f32
+}
+
+/// The residual actuator's limits for budget `b` (see the module docs).
+pub fn root_limits(
+    mass: f32,
+    budget: f32,
+    torque_arm: f32,
+    up_fraction: f32,
+    horizontal_fraction: f32,
+) -> RootLimits {
+    let mg = mass * GRAVITY;
+    let b = budget.max(0.0);
+    RootLimits {
+        horizontal: b.min(horizontal_fraction.max(0.0)) * mg,
+        up: b.min(up_fraction.max(0.0)).min(MAX_VERTICAL_FRACTION) * mg,
+        down: b * mg,
+        torque: b * mg * torque_arm.max(0.0),
+    }
+}
+
+/// Projects `reference` onto what the simulated humanoid can do while `policy` imitates it.
+///
+/// With `cfg.segments = k > 1` (and a policy that can [`Policy::fork`]) the motion is cut at
+/// `k - 1` frames `s_j` that give every segment as many frames to simulate, and the segments
+/// are simulated at the same time, one thread each: segment `j` starts `segment_warmup` frames
+/// before `s_j` from the grounded reference pose there (as the first segment starts at frame 0)
+/// and runs `segment_blend` frames past `s_{j+1}`; frames before `s_j` come from segment
+/// `j - 1`, and over `s_j .. s_j + blend` the output
+/// crossfades from segment `j - 1` to segment `j` (`Pose::lerp`, weight `(t - s_j + 1) / (blend +
+/// 1)`). Each segment is a simulation of its own, so the result is deterministic whatever the
+/// threads do; the price is one restart per cut, hidden by the warm-up and the crossfade. Motions
+/// too short for the cuts (under `k (warmup + blend + 30)` frames) run in one segment.
+///
+/// Fails (one line) on a motion that does not fit the humanoid or holds NaN/Inf, or when the
+/// simulated pose stops being finite even after a reset.
+pub fn project(
+    h: &Humanoid,
+    reference: &Motion,
+    policy: &mut dyn Policy,
+    cfg: &ProjectionConfig,
+) -> Result<(Motion, ProjectionReport)> {
+    reference.validate(h)?;
+    if !(cfg.residual_budget.is_finite() && cfg.residual_budget >= 0.0) {
+        return Err(SimError::Invalid(format!(
+            "residual budget must be a non-negative number, got {}",
+            cfg.residual_budget
+        )));
+    }
+    if cfg.segments == 0 {
+        return Err(SimError::Invalid(
+            "segments must be at least 1 (1: one simulation of the whole motion)".into(),
+        ));
+    }
+    let frames = &reference.frames;
+    let n = frames.len();
+    let fps = reference.fps;
+    let velocities: Vec<PoseVelocity> = (0..n)
+        .map(|t| finite_difference_velocity(frames, t, fps))
+        .collect();
+    let k = cfg.segments;
+    let (warmup, blend) = (cfg.segment_warmup, cfg.segment_blend);
+    let forks: Option<Vec<Box<dyn Policy + Send>>> = if k > 1 && n >= k * (warmup + blend + 30) {
+        (1..k).map(|_| policy.fork()).collect()
+    } else {
+        None
+    };
+    let (out, report) = match forks {
+        None => simulate(h, frames, &velocities, 0, fps, policy, cfg)?,
+        Some(mut forks) => {
+            // Cuts that give every segment the same number of frames `(n + (k - 1)(W + B)) / k`:
+            // `c_j = W + j (n - W - B) / k`.
+            let cuts: Vec<usize> = (0..=k)
+                .map(|j| match j {
+                    0 => 0,
+                    j if j == k => n,
+                    j => warmup + j * (n - warmup - blend) / k,
+                })
+                .collect();
+            let ranges: Vec<(usize, usize)> = (0..k)
+                .map(|j| {
+                    let start = if j == 0 { 0 } else { cuts[j] - warmup };
+                    let end = if j + 1 == k { n } else { cuts[j + 1] + blend };
+                    (start, end)
+                })
+                .collect();
+            let results: Vec<Result<(Vec<Pose>, ProjectionReport)>> = std::thread::scope(|scope| {
+                let handles: Vec<_> = forks
+                    .iter_mut()
+                    .zip(&ranges[1..])
+                    .map(|(fork, &(a, b))| {
+                        let velocities = &velocities;
+                        scope.spawn(move || {
+                            simulate(
+                                h,
+                                &frames[a..b],
+                                &velocities[a..b],
+                                a,
+                                fps,
+                                fork.as_mut(),
+                                cfg,
+                            )
+                        })
+                    })
+                    .collect();
+                let (a, b) = ranges[0];
+                let mut results = vec![simulate(
+                    h,
+                    &frames[a..b],
+                    &velocities[a..b],
+                    a,
+                    fps,
+                    policy,
+                    cfg,
+                )];
+                for handle in handles {
+                    results.push(handle.join().unwrap_or_else(|_| {
+                        Err(SimError::Invalid(
+                            "projection: a segment's thread panicked".into(),
+                        ))
+                    }));
+                }
+                results
+            });
+            let segments = results.into_iter().collect::<Result<Vec<_>>>()?;
+            stitch(h, frames, &cuts, &ranges, blend, segments)
+        }
+    };
+    let mut motion = Motion {
+        fps,
+        looping: false,
+        frames: out,
+        meta: MotionMeta {
+            name: reference
+                .meta
+                .name
+                .as_ref()
+                .map(|n| format!("{n}_projected")),
+            class: reference.meta.class.clone(),
+            source: Some(format!(
+                "physdiff projection (budget {} mg)",
+                cfg.residual_budget
+            )),
+        },
+    };
+    motion.make_sign_continuous();
+    Ok((motion, report))
+}
+
+/// Joins the segments of a parallel projection (see [`project`]): every output frame from the
+/// segment that owns it, crossfaded over the `blend` frames after each cut; the report's per-frame
+/// figures are those of the output frames, its means over every physics step of every segment.
+fn stitch(
+    h: &Humanoid,
+    frames: &[Pose],
+    cuts: &[usize],
+    ranges: &[(usize, usize)],
+    blend: usize,
+    segments: Vec<(Vec<Pose>, ProjectionReport)>,
+) -> (Vec<Pose>, ProjectionReport) {
+    let n = frames.len();
+    let k = segments.len();
+    let mut out = Vec::with_capacity(n);
+    let mut report = ProjectionReport {
+        segments: k,
+        ..Default::default()
+    };
+    let (mut force_sum, mut torque_sum, mut steps) = (0.0f64, 0.0f64, 0usize);
+    for (j, (poses, r)) in segments.iter().enumerate() {
+        let (start, _) = ranges[j];
+        let own_end = cuts[j + 1];
+        for t in cuts[j]..own_end {
+            let mine = &poses[t - start];
+            // A crossfaded frame is new and measured again; the others keep their segment's error.
+            let (pose, error) = match j.checked_sub(1) {
+                Some(p) if t < cuts[j] + blend => {
+                    let (pstart, _) = ranges[p];
+                    let w = (t - cuts[j] + 1) as f32 / (blend + 1) as f32;
+                    let pose = segments[p].0[t - pstart].lerp(mine, w);
+                    let error = pose_distance(h, &pose, &frames[t]) * 1000.0;
+                    (pose, error)
+                }
+                _ => (mine.clone(), r.tracking_error_mm[t - start]),
+            };
+            report.tracking_error_mm.push(error);
+            report.contacts.push(r.contacts[t - start]);
+            out.push(pose);
+        }
+        report.reset_frames.extend(
+            r.reset_frames
+                .iter()
+                .copied()
+                .filter(|&f| f >= cuts[j] && f < own_end),
+        );
+        let w = r.physics_steps as f64;
+        force_sum += r.residual_force_mean as f64 * w;
+        torque_sum += r.residual_torque_mean as f64 * w;
+        steps += r.physics_steps;
+        report.residual_force_max = report.residual_force_max.max(r.residual_force_max);
+        report.residual_up_max = report.residual_up_max.max(r.residual_up_max);
+    }
+    report.physics_steps = steps;
+    report.resets = report.reset_frames.len();
+    report.mean_tracking_error_mm = report.tracking_error_mm.iter().sum::<f32>() / n.max(1) as f32;
+    if steps > 0 {
+        report.residual_force_mean = (force_sum / steps as f64) as f32;
+        report.residual_torque_mean = (torque_sum / steps as f64) as f32;
+    }
+    (out, report)
+}
+
+/// One simulation tracking `frames` (with their `velocities`) from the grounded first frame;
+/// `offset` is the index of `frames[0]` in the whole motion (for the reset frames reported).
+fn simulate(
+    h: &Humanoid,
+    frames: &[Pose],
+    velocities: &[PoseVelocity],
+    offset: usize,
+    fps: f32,
+    policy: &mut dyn Policy,
+    cfg: &ProjectionConfig,
+) -> Result<(Vec<Pose>, ProjectionReport)> {
+    let n = frames.len();
+    let mut sim = SimCharacter::new(h, cfg.sim.clone())?;
+    let mass = sim.mass();
+    let root_com_local = h.joints()[0].body.com;
+    let gains = root_gains(mass);
+    let limits = root_limits(
+        mass,
+        cfg.residual_budget,
+        cfg.torque_arm,
+        cfg.up_fraction,
+        cfg.horizontal_fraction,
+    );
+    sim.set_state(&grounded(h, &frames[0]), &velocities[0])?;
+    policy.reset();
+    let mut out = Vec::with_capacity(n);
+    let mut report = ProjectionReport {
+        segments: 1,
+        ..Default::default()
+    };
+    let first = sim.pose();
+    report
+        .tracking_error_mm
+        .push(pose_distance(h, &first, &frames[0]) * 1000.0);
+    report.contacts.push(0);
+    out.push(first);
+    let dt = 1.0 / (fps * cfg.sim.substeps as f32);
+    let (mut force_sum, mut torque_sum, mut wrench_count) = (0.0f64, 0.0f64, 0usize);
+    for t in 1..n {
+        let target = &frames[t];
+        let reference_com = target.root_pos + target.root_rot * root_com_local;
+        let mut last_target = reference_com;
+        for s in 0..cfg.sim.substeps {
+            let pose = sim.pose();
+            let (root_linear, root_angular) = sim.root_velocity();
+            let obs = Observation {
+                humanoid: h,
+                frame: t,
+                substep: s,
+                pose: &pose,
+                root_com: sim.root_com(),
+                root_linear,
+                root_angular,
+                reference: target,
+                reference_velocity: &velocities[t],
+                reference_com,
+                mass,
+                fps,
+            };
+            let action = policy.act(&obs);
+            if action.targets.len() != pose.joints.len()
+                || action.target_rates.len() != pose.joints.len()
+            {
+                return Err(SimError::Invalid(
+                    "policy returned the wrong number of joint targets".into(),
+                ));
+            }
+            sim.drive_joints(&action.targets, &action.target_rates);
+            sim.drive_root(&action.root, &gains, &limits);
+            last_target = action.root.com;
+            sim.step(dt);
+            let (force, torque) = sim.applied_root_residual();
+            let mg = mass * GRAVITY;
+            force_sum += (force.length() / mg) as f64;
+            torque_sum += torque.length() as f64;
+            wrench_count += 1;
+            report.residual_force_max = report.residual_force_max.max(force.length() / mg);
+            report.residual_up_max = report.residual_up_max.max(force.y / mg);
+            report.physics_steps += 1;
+        }
+        let mut pose = sim.pose();
+        let fallen = sim.blown_up()
+            || !pose.root_pos.is_finite()
+            || glam::Vec2::new(
+                sim.root_com().x - last_target.x,
+                sim.root_com().z - last_target.z,
+            )
+            .length()
+                > cfg.reset_distance
+            || rotation_error(target.root_rot, pose.root_rot).length() > cfg.reset_angle
+            || head_height(h, &pose) < head_height(h, target) - cfg.reset_head_drop;
+        if fallen {
+            sim = SimCharacter::new(h, cfg.sim.clone())?;
+            sim.set_state(&grounded(h, target), &velocities[t])?;
+            policy.reset();
+            pose = sim.pose();
+            report.reset_frames.push(offset + t);
+        }
+        let finite = pose.root_pos.is_finite()
+            && pose.root_rot.is_finite()
+            && pose.joints.iter().all(|j| match j {
+                JointValue::Rot(q) => q.is_finite(),
+                JointValue::Angle(a) => a.is_finite(),
+            });
+        if !finite {
+            return Err(SimError::Invalid(format!(
+                "projection: the simulation produced NaN at frame {}",
+                offset + t
+            )));
+        }
+        report
+            .tracking_error_mm
+            .push(pose_distance(h, &pose, target) * 1000.0);
+        report
+            .contacts
+            .push(sim.ground_contacts().min(u16::MAX as usize) as u16);
+        out.push(pose);
+    }
+    report.resets = report.reset_frames.len();
+    report.mean_tracking_error_mm = report.tracking_error_mm.iter().sum::<f32>() / n as f32;
+    if wrench_count > 0 {
+        report.residual_force_mean = (force_sum / wrench_count as f64) as f32;
+        report.residual_torque_mean = (torque_sum / wrench_count as f64) as f32;
+    }
+    Ok((out, report))
+}

@@ -1,0 +1,71 @@
+//! Shared helpers of the end-to-end tests.
+#![allow(dead_code)]
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+
+use sim::Humanoid;
+use sim::dataset::Catalogue;
+
+/// The repository's root (the helpers are shared by the tests of sim, of the root package and of app).
+pub fn repo() -> PathBuf {
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    here.ancestors()
+        .find(|d| d.join("assets").is_dir())
+        .map(Path::to_path_buf)
+        .unwrap_or(here)
+}
+
+/// The bundled humanoid.
+pub fn humanoid() -> Humanoid {
+    sim::formats::asset::load_humanoid(&repo().join("assets/humanoid.glb"))
+        .expect("assets/humanoid.glb loads")
+}
+
+/// The bundled clip catalogue.
+pub fn catalogue() -> Catalogue {
+    Catalogue::load(&repo().join("assets/clips/clips.json")).expect("clip catalogue loads")
+}
+
+/// A bundled clip's converted motion, by name.
+pub fn clip(name: &str) -> sim::Motion {
+    let cat = catalogue();
+    cat.load_motion(cat.get(name).expect("clip in the catalogue"), &humanoid())
+        .expect("clip loads")
+}
+
+/// A DeepMimic source clip by file stem.
+pub fn deepmimic(name: &str) -> PathBuf {
+    repo()
+        .join("assets/clips/deepmimic")
+        .join(format!("{name}.txt"))
+}
+
+/// A fresh temporary directory for one test.
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("physdiff-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// The Khronos glTF validator's report on `path` (`tools/gltf/validate.js`), or `None` when the
+/// validator is not installed (an error under `PHYSDIFF_REQUIRE_TOOLS`, as in CI).
+pub fn gltf_validator_report(path: &Path) -> Option<serde_json::Value> {
+    let tools = repo().join("tools/gltf");
+    if !tools.join("node_modules/gltf-validator").is_dir() {
+        assert!(
+            std::env::var_os("PHYSDIFF_REQUIRE_TOOLS").is_none(),
+            "gltf-validator is not installed: npm ci --prefix tools/gltf"
+        );
+        eprintln!("skipped: gltf-validator not installed (npm ci --prefix tools/gltf)");
+        return None;
+    }
+    let out = std::process::Command::new("node")
+        .arg(tools.join("validate.js"))
+        .arg(path)
+        .output()
+        .expect("node runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    Some(serde_json::from_str(stdout.trim()).expect("a validator report"))
+}

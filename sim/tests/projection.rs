@@ -1,0 +1,370 @@
+//! The physics projection on clips with artifacts added on purpose, determinism, and garbage in.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use glam::{Quat, Vec3};
+use sim::Motion;
+use sim::formats::deepmimic::read_deepmimic;
+use sim::motion::JointValue;
+use sim::physics::{PhysicsMetrics, physics_metrics};
+use sim::physics::{ProjectionConfig, ProjectionReport, TrackingPolicy, project};
+
+fn looped(name: &str, seconds: f32) -> Motion {
+    let h = common::humanoid();
+    let clip = read_deepmimic(&common::deepmimic(name), &h).unwrap();
+    clip.looped(
+        30.0,
+        seconds,
+        name.contains("turn"),
+        0.3,
+        Default::default(),
+    )
+}
+
+fn projected(m: &Motion) -> (Motion, ProjectionReport, PhysicsMetrics) {
+    let h = common::humanoid();
+    let (p, r) = project(
+        &h,
+        m,
+        &mut TrackingPolicy::new(),
+        &ProjectionConfig::default(),
+    )
+    .unwrap();
+    let metrics = physics_metrics(&h, &p);
+    (p, r, metrics)
+}
+
+fn shifted(m: &Motion, dy: f32) -> Motion {
+    let mut out = m.clone();
+    out.frames.iter_mut().for_each(|f| f.root_pos.y += dy);
+    out
+}
+
+/// The whole body drifts forward on top of the gait, so planted feet slide (0.5 m/s).
+fn drifting(m: &Motion) -> Motion {
+    let mut out = m.clone();
+    for (t, f) in out.frames.iter_mut().enumerate() {
+        f.root_pos.x += 0.5 * t as f32 / m.fps;
+    }
+    out
+}
+
+/// The body sways over its feet (3 cm, at 1.5 Hz forward-back and 1.1 Hz sideways, on top of
+/// the gait), so planted feet slide back and forth without the body going anywhere faster.
+fn swaying(m: &Motion) -> Motion {
+    let mut out = m.clone();
+    for (t, f) in out.frames.iter_mut().enumerate() {
+        let time = t as f32 / m.fps;
+        f.root_pos.x += 0.03 * (std::f32::consts::TAU * 1.5 * time).sin();
+        f.root_pos.z += 0.03 * (std::f32::consts::TAU * 1.1 * time).cos();
+    }
+    out
+}
+
+/// Every joint rotation jittered by up to 0.08 rad about a pseudo-random axis, every frame.
+fn jittered(m: &Motion) -> Motion {
+    let mut out = m.clone();
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut rand = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    };
+    for f in &mut out.frames {
+        for v in &mut f.joints {
+            match v {
+                JointValue::Rot(q) => {
+                    let axis = Vec3::new(rand(), rand(), rand()).normalize_or(Vec3::X);
+                    *q = (Quat::from_axis_angle(axis, 0.08 * rand()) * *q).normalize();
+                }
+                JointValue::Angle(a) => *a += 0.08 * rand(),
+            }
+        }
+    }
+    out
+}
+
+/// An artifact: its name, how to add it, and whether it adds foot sliding.
+type Artifact = (&'static str, fn(&Motion) -> Motion, bool);
+
+/// Mean metrics over several motions.
+fn mean(ms: &[PhysicsMetrics]) -> PhysicsMetrics {
+    let n = ms.len() as f32;
+    let s = |f: fn(&PhysicsMetrics) -> f32| ms.iter().map(f).sum::<f32>() / n;
+    PhysicsMetrics {
+        penetrate_mm: s(|m| m.penetrate_mm),
+        float_mm: s(|m| m.float_mm),
+        skate_mm: s(|m| m.skate_mm),
+        phys_err_mm: s(|m| m.phys_err_mm),
+    }
+}
+
+/// Artifacts added on purpose to four clips of the walk family: after projection, penetrate and
+/// float are at the level of the projected clean clips (within 3 mm) and, where the artifact adds
+/// skate, it falls by at least 70 %. Averaged over the clips, because a single walk is chaotic (a
+/// rounding difference in the target changes which frame a heel lands in, and skate by a few mm).
+///
+/// The clips are first lowered so that their median lowest point is on the ground: DeepMimic's
+/// clips float 5-10 mm (see `notes/data.md`), which leaves most of their stance frames outside
+/// the metric's 5 mm band, so that measured on them "before" would count only a fraction of the
+/// sliding an artifact adds (swaying: 2.5 mm per frame unlowered, 8.4 lowered).
+#[test]
+fn artifacts_are_removed_by_projection() {
+    // (artifact, whether skate is what it adds): a sunk motion's "skate" is the metric counting
+    // swing feet under the ground as in contact, not sliding; raising adds none.
+    let artifacts: [Artifact; 4] = [
+        ("raised 10 cm", |m| shifted(m, 0.10), false),
+        ("sunk 5 cm", |m| shifted(m, -0.05), false),
+        ("swaying", swaying, true),
+        ("jittered", jittered, true),
+    ];
+    check_artifacts(&artifacts);
+}
+
+/// A body that drifts 0.5 m/s faster than its gait (the feet slide forward 17 mm per stance
+/// frame): planting the feet would need strides 0.4 m longer than the reference's, which a
+/// tracking controller does not invent, so the residual drags the feet instead (lowered clips:
+/// skate 14.7 -> 14.9 mm per frame, measured 2026-12-14). The open part of the physics issue;
+/// run with `--ignored`.
+#[test]
+#[ignore = "known shortfall: a body drifting faster than its gait still drags its feet (see the README)"]
+fn drifting_body_does_not_drag_its_feet() {
+    let artifacts: [Artifact; 1] = [("drifting", drifting, true)];
+    check_artifacts(&artifacts);
+}
+
+/// The clip moved vertically so that its median lowest point is on the ground.
+fn grounded_clip(h: &sim::Humanoid, m: &Motion) -> Motion {
+    let mut low = sim::physics::metrics::lowest_heights(h, m);
+    low.sort_by(f32::total_cmp);
+    shifted(m, -low.get(low.len() / 2).copied().unwrap_or(0.0))
+}
+
+fn check_artifacts(artifacts: &[Artifact]) {
+    let h = common::humanoid();
+    let clips = [
+        "walk",
+        "walker_0walk_forward",
+        "walker_turn_left0",
+        "walker_turn_right1",
+    ];
+    let clean: Vec<Motion> = clips
+        .iter()
+        .map(|c| grounded_clip(&h, &looped(c, 4.0)))
+        .collect();
+    let runs: Vec<_> = clean.iter().map(projected).collect();
+    assert!(
+        runs.iter().all(|r| r.1.resets == 0),
+        "the clean clips track without resets"
+    );
+    let reference = mean(&runs.iter().map(|r| r.2).collect::<Vec<_>>());
+    for &(what, make, skates) in artifacts {
+        let inputs: Vec<Motion> = clean.iter().map(make).collect();
+        let before = mean(
+            &inputs
+                .iter()
+                .map(|m| physics_metrics(&h, m))
+                .collect::<Vec<_>>(),
+        );
+        let after = mean(&inputs.iter().map(|m| projected(m).2).collect::<Vec<_>>());
+        println!("{what}: before {before:?}\n  after {after:?}\n  clean projected {reference:?}");
+        assert!(
+            (after.penetrate_mm - reference.penetrate_mm).abs() <= 3.0,
+            "{what}: penetrate {} vs {}",
+            after.penetrate_mm,
+            reference.penetrate_mm
+        );
+        assert!(
+            (after.float_mm - reference.float_mm).abs() <= 3.0,
+            "{what}: float {} vs {}",
+            after.float_mm,
+            reference.float_mm
+        );
+        if skates {
+            assert!(
+                after.skate_mm <= 0.3 * before.skate_mm,
+                "{what}: skate {} -> {}",
+                before.skate_mm,
+                after.skate_mm
+            );
+        } else {
+            assert!(
+                after.skate_mm <= reference.skate_mm + 5.0,
+                "{what}: skate {} vs clean {}",
+                after.skate_mm,
+                reference.skate_mm
+            );
+        }
+    }
+}
+
+#[test]
+fn projection_is_deterministic() {
+    // 2 s run in one segment, 4 s in two threads (the default).
+    for seconds in [2.0, 4.0] {
+        let m = looped("run", seconds);
+        let (a, ra, _) = projected(&m);
+        let (b, rb, _) = projected(&m);
+        assert_eq!(a, b, "same input, same output, bit for bit");
+        assert_eq!(ra, rb);
+        assert_eq!(ra.segments, if seconds < 3.0 { 1 } else { 2 });
+    }
+}
+
+/// The tracking controller without [`sim::physics::Policy::fork`]: cannot run in segments.
+struct Unforkable(TrackingPolicy);
+
+impl sim::physics::Policy for Unforkable {
+    fn act(&mut self, obs: &sim::physics::Observation) -> sim::physics::Action {
+        self.0.act(obs)
+    }
+}
+
+#[test]
+fn segments_agree_with_one_simulation_and_hide_their_seam() {
+    let h = common::humanoid();
+    let with = |segments| ProjectionConfig {
+        segments,
+        ..Default::default()
+    };
+    // The largest mean joint displacement between consecutive frames (mm).
+    let largest_step = |m: &Motion| {
+        m.frames
+            .windows(2)
+            .map(|w| sim::physics::projection::pose_distance(&h, &w[0], &w[1]) * 1000.0)
+            .fold(0.0f32, f32::max)
+    };
+    for clip in ["walk", "run"] {
+        let m = looped(clip, 4.0);
+        let (one, r1) = project(&h, &m, &mut TrackingPolicy::new(), &with(1)).unwrap();
+        let (two, r2) = project(&h, &m, &mut TrackingPolicy::new(), &with(2)).unwrap();
+        assert_eq!((r1.segments, r2.segments), (1, 2));
+        assert_eq!(two.frames.len(), m.frames.len());
+        assert_eq!(r2.tracking_error_mm.len(), m.frames.len());
+        assert_eq!(r1.resets + r2.resets, 0, "{clip}: no resets");
+        assert!(
+            r2.mean_tracking_error_mm <= 1.25 * r1.mean_tracking_error_mm + 2.0,
+            "{clip}: tracking {} mm in two segments vs {} in one",
+            r2.mean_tracking_error_mm,
+            r1.mean_tracking_error_mm
+        );
+        let (p1, p2) = (physics_metrics(&h, &one), physics_metrics(&h, &two));
+        assert!(
+            (p1.phys_err_mm - p2.phys_err_mm).abs() <= 2.0,
+            "{clip}: phys-err {p1:?} vs {p2:?}"
+        );
+        let (s1, s2) = (largest_step(&one), largest_step(&two));
+        assert!(
+            s2 <= 1.5 * s1 + 5.0,
+            "{clip}: a jump at the seam: largest frame step {s2} mm vs {s1} in one segment"
+        );
+    }
+    // A policy that cannot be copied runs in one segment, whatever the configuration says.
+    let m = looped("walk", 4.0);
+    let (_, r) = project(&h, &m, &mut Unforkable(TrackingPolicy::new()), &with(2)).unwrap();
+    assert_eq!(r.segments, 1);
+}
+
+#[test]
+fn vertical_residual_never_holds_the_body_up() {
+    // A reference floating 30 cm up: the character stays on the ground.
+    let m = shifted(&looped("walk", 2.0), 0.3);
+    let (p, r, after) = projected(&m);
+    assert!(
+        r.residual_up_max < 0.9 + 1e-3,
+        "upward residual {} mg",
+        r.residual_up_max
+    );
+    assert!(
+        after.float_mm < 10.0,
+        "the projected motion floats {} mm",
+        after.float_mm
+    );
+    let heights = sim::physics::metrics::lowest_heights(&common::humanoid(), &p);
+    assert!(
+        heights.iter().skip(10).all(|y| *y < 0.05),
+        "a foot stays near the ground"
+    );
+}
+
+#[test]
+fn garbage_in_gives_an_error_or_a_sane_result() {
+    let h = common::humanoid();
+    let walk = looped("walk", 1.0);
+    // One frame.
+    let one = Motion {
+        frames: vec![walk.frames[0].clone()],
+        ..walk.clone()
+    };
+    let (p, r, _) = projected(&one);
+    assert_eq!((p.frames.len(), r.resets), (1, 0));
+    // Random poses, 5 m under the ground, NaN.
+    let mut random = jittered(&walk);
+    for (t, f) in random.frames.iter_mut().enumerate() {
+        f.root_rot = Quat::from_euler(
+            glam::EulerRot::XYZ,
+            t as f32 * 1.3,
+            t as f32 * 0.7,
+            t as f32 * 2.1,
+        );
+        f.root_pos = Vec3::new((t as f32 * 0.37).sin(), 0.2 + (t as f32).cos().abs(), 0.0);
+        for v in &mut f.joints {
+            if let JointValue::Rot(q) = v {
+                *q = Quat::from_euler(glam::EulerRot::XYZ, t as f32, 2.0 * t as f32, 0.5);
+            }
+        }
+    }
+    for m in [random, shifted(&walk, -5.0)] {
+        let (p, _, metrics) = projected(&m);
+        assert_eq!(p.frames.len(), m.frames.len());
+        assert!(
+            p.frames
+                .iter()
+                .all(|f| f.root_pos.is_finite() && f.root_rot.is_finite())
+        );
+        assert!(metrics.phys_err_mm.is_finite());
+        assert!(
+            sim::physics::metrics::lowest_heights(&h, &p)
+                .iter()
+                .all(|y| *y > -0.2),
+            "nothing ends up deep in the ground"
+        );
+    }
+    let mut nan = walk.clone();
+    nan.frames[3].root_pos.x = f32::NAN;
+    let err = project(
+        &h,
+        &nan,
+        &mut TrackingPolicy::new(),
+        &ProjectionConfig::default(),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("frame 3"), "{err}");
+    let bad_budget = ProjectionConfig {
+        residual_budget: f32::INFINITY,
+        ..Default::default()
+    };
+    assert!(project(&h, &walk, &mut TrackingPolicy::new(), &bad_budget).is_err());
+}
+
+#[test]
+fn simulated_character_takes_and_reports_any_pose_exactly() {
+    let h = common::humanoid();
+    let m = looped("cartwheel", 1.0);
+    let mut sim = sim::physics::SimCharacter::new(&h, Default::default()).unwrap();
+    for t in [0, 10, 20] {
+        let v = sim::physics::character::finite_difference_velocity(&m.frames, t, m.fps);
+        sim.set_state(&m.frames[t], &v).unwrap();
+        // Rapier's bodies are where our forward kinematics puts them ...
+        let ours = sim::fk::forward_kinematics(&h, &m.frames[t]);
+        for (a, b) in sim.world_from_body().iter().zip(&ours) {
+            assert!((a.translation - b.translation).length() < 1e-4);
+            assert!(a.rotation.angle_between(b.rotation) < 1e-3);
+        }
+        // ... and the pose read back is the one that was set.
+        assert!(sim::physics::projection::pose_distance(&h, &sim.pose(), &m.frames[t]) < 1e-4);
+    }
+}

@@ -1,0 +1,313 @@
+//! One sampling session: the settings of a PhysDiff run with their defaults in one place, and the
+//! one function that turns them into a sampler with its physics projection. The command line
+//! (`sample`, `screenshot`, `eval`), the viewer and the benchmarks all go through it.
+//!
+//! A run is Algorithm 2 of the paper (see [`sampler::Sampler`]): `S` sampling steps respaced from
+//! a cosine schedule of 1000 training steps, classifier-free guidance `w`, the paper's `eta`, and
+//! the projection `x^ = P_pi(x~)` ([`SimProjection`]) at the steps the [`ProjectionSchedule`]
+//! names.
+
+use serde::{Deserialize, Serialize};
+
+use sampler::{
+    Denoiser, History, NoiseSchedule, Progress, ProjectionSchedule, Sample, SampleError, Sampler,
+};
+use sim::codec::{Placement, decode};
+use sim::physics::{ProjectionConfig, SimSettings, TrackingPolicy};
+use sim::{Humanoid, Motion};
+
+use crate::model::ModelInfo;
+use crate::pipeline::{FeatureSpace, SimProjection};
+
+/// Training timesteps of the noise schedule the denoiser was trained with.
+pub const TRAINING_STEPS: usize = 1000;
+
+/// Why a session could not be set up or run.
+#[derive(Debug, thiserror::Error)]
+pub enum SessionError {
+    /// The model has no such action.
+    #[error("unknown action {0:?}; valid: {1}")]
+    Action(String, String),
+    /// The length is outside what the model was trained on.
+    #[error("--frames {0} is outside the model's range {1}-{2}")]
+    Frames(usize, usize, usize),
+    /// Bad sampler settings, or the run failed.
+    #[error(transparent)]
+    Sample(#[from] SampleError),
+    /// Decoding a motion failed.
+    #[error(transparent)]
+    Sim(#[from] sim::SimError),
+}
+
+/// How the sampler runs: length, steps, guidance and eta.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SamplingSettings {
+    /// Frames at 30 fps.
+    pub frames: usize,
+    /// Sampling steps `S`.
+    pub steps: usize,
+    /// Classifier-free guidance scale `w`: `x~ = x~_u + w (x~_c - x~_u)`.
+    pub guidance: f32,
+    /// The paper's eta: 0 = DDPM-like, 1 = deterministic DDIM.
+    pub eta: f32,
+}
+
+impl Default for SamplingSettings {
+    fn default() -> Self {
+        Self {
+            frames: 120,
+            steps: 50,
+            guidance: 2.5,
+            eta: 0.0,
+        }
+    }
+}
+
+impl SamplingSettings {
+    /// The sampler of these settings for `seed`: `steps` steps respaced from the cosine schedule
+    /// of [`TRAINING_STEPS`].
+    pub fn sampler(&self, seed: u64) -> Result<Sampler, SampleError> {
+        let noise = NoiseSchedule::cosine(TRAINING_STEPS)
+            .map_err(|e| SampleError::Settings(e.to_string()))?;
+        Sampler::new(noise, self.steps, self.eta, self.guidance, seed)
+    }
+
+    /// An error unless `model` was trained on motions of `frames` frames.
+    pub fn check(&self, model: &ModelInfo) -> Result<(), SessionError> {
+        let [lo, hi] = model.length_range;
+        if (lo..=hi).contains(&self.frames) {
+            Ok(())
+        } else {
+            Err(SessionError::Frames(self.frames, lo, hi))
+        }
+    }
+}
+
+/// How the physics projection `P_pi` runs: the residual budget, physics substeps, parallel
+/// segments and whether the tracking policy plants the stance feet.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ProjectionSettings {
+    /// Residual force budget on the root, as a fraction of the body weight
+    /// ([`ProjectionConfig::residual_budget`]).
+    pub residual_budget: f32,
+    /// Physics steps per frame ([`SimSettings::substeps`]).
+    pub substeps: usize,
+    /// Segments simulated in parallel ([`ProjectionConfig::segments`]).
+    pub segments: usize,
+    /// Whether the tracking policy plants the reference's stance feet (`sim::physics::planting`).
+    pub foot_planting: bool,
+}
+
+impl Default for ProjectionSettings {
+    /// The defaults of [`ProjectionConfig`] and [`SimSettings`], with foot planting.
+    fn default() -> Self {
+        let config = ProjectionConfig::default();
+        Self {
+            residual_budget: config.residual_budget,
+            substeps: config.sim.substeps,
+            segments: config.segments,
+            foot_planting: true,
+        }
+    }
+}
+
+impl ProjectionSettings {
+    /// The projection's configuration: [`ProjectionConfig::default`] with these settings.
+    pub fn config(&self) -> ProjectionConfig {
+        ProjectionConfig {
+            residual_budget: self.residual_budget,
+            segments: self.segments,
+            sim: SimSettings {
+                substeps: self.substeps,
+                ..Default::default()
+            },
+            ..Default::default()
+        }
+    }
+
+    /// The imitation policy: the tracking controller, with or without foot planting.
+    pub fn policy(&self) -> TrackingPolicy {
+        TrackingPolicy::with_foot_planting(self.foot_planting)
+    }
+
+    /// The projection on the normalised features of `space`, for `humanoid`.
+    pub fn projection(&self, humanoid: &Humanoid, space: &FeatureSpace) -> SimProjection {
+        SimProjection::new(humanoid.clone(), space.clone(), self.config())
+            .with_foot_planting(self.foot_planting)
+    }
+}
+
+/// Everything one sampled motion depends on, besides the trained model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SessionSettings {
+    /// Action class name.
+    pub action: String,
+    /// Random seed.
+    pub seed: u64,
+    /// Where the projection runs.
+    #[serde(with = "schedule_text")]
+    pub schedule: ProjectionSchedule,
+    /// The sampler.
+    #[serde(flatten)]
+    pub sampling: SamplingSettings,
+    /// The projection.
+    #[serde(flatten)]
+    pub projection: ProjectionSettings,
+}
+
+impl Default for SessionSettings {
+    /// A 4 s walk, seed 0, the paper's default schedule `end4space1`.
+    fn default() -> Self {
+        Self {
+            action: "walk".into(),
+            seed: 0,
+            schedule: ProjectionSchedule::EndSpace(4, 1),
+            sampling: SamplingSettings::default(),
+            projection: ProjectionSettings::default(),
+        }
+    }
+}
+
+/// A projection schedule stored as its text (`end4space1`).
+mod schedule_text {
+    use sampler::ProjectionSchedule;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(s: &ProjectionSchedule, out: S) -> Result<S::Ok, S::Error> {
+        out.serialize_str(&s.to_string())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<ProjectionSchedule, D::Error> {
+        String::deserialize(d)?
+            .parse()
+            .map_err(serde::de::Error::custom)
+    }
+}
+
+/// A sampling run ready to go: the sampler and the projection of one [`SessionSettings`],
+/// checked against the model.
+#[derive(Debug, Clone)]
+pub struct Session {
+    /// The settings it was made from.
+    pub settings: SessionSettings,
+    /// The action's class id in the model.
+    pub class: usize,
+    /// Numbers per frame.
+    pub dim: usize,
+    /// The sampler (Algorithm 2).
+    pub sampler: Sampler,
+    /// The physics projection, with the report of every projection it ran.
+    pub projection: SimProjection,
+}
+
+impl Session {
+    /// The session of `settings` for the model `model` on `humanoid`: the action must be one of
+    /// the model's classes and the length within its training range.
+    pub fn new(
+        model: &ModelInfo,
+        humanoid: &Humanoid,
+        settings: SessionSettings,
+    ) -> Result<Self, SessionError> {
+        let class = model.class_id(&settings.action)?;
+        settings.sampling.check(model)?;
+        let sampler = settings.sampling.sampler(settings.seed)?;
+        let projection = settings
+            .projection
+            .projection(humanoid, &model.feature_space());
+        Ok(Self {
+            settings,
+            class,
+            dim: model.feature_dim,
+            sampler,
+            projection,
+        })
+    }
+
+    /// A full run with the session's schedule; `on_progress` may cancel (returns `false`).
+    pub fn run(
+        &mut self,
+        denoiser: &mut dyn Denoiser,
+        on_progress: &mut dyn FnMut(Progress) -> bool,
+    ) -> Result<History, SampleError> {
+        self.sampler.run(
+            denoiser,
+            &mut self.projection,
+            Some(self.class),
+            self.settings.sampling.frames,
+            self.dim,
+            &self.settings.schedule,
+            on_progress,
+        )
+    }
+
+    /// `history` recomputed from sampling step `k` on with `schedule` (equal to a full run with
+    /// it, [`Sampler::resume_from`]).
+    pub fn resume(
+        &mut self,
+        history: &History,
+        k: usize,
+        denoiser: &mut dyn Denoiser,
+        schedule: &ProjectionSchedule,
+    ) -> Result<History, SampleError> {
+        self.sampler.resume_from(
+            history,
+            k,
+            denoiser,
+            &mut self.projection,
+            Some(self.class),
+            schedule,
+            &mut |_| true,
+        )
+    }
+
+    /// A normalised sample as a motion on the humanoid, from the origin.
+    pub fn decode(&self, sample: &Sample) -> Result<Motion, sim::SimError> {
+        decode_sample(&self.projection.humanoid, &self.projection.space, sample)
+    }
+}
+
+/// A normalised sample of `space` decoded into a motion of `h`, from the origin.
+pub fn decode_sample(
+    h: &Humanoid,
+    space: &FeatureSpace,
+    sample: &Sample,
+) -> Result<Motion, sim::SimError> {
+    decode(h, &space.features(sample), Placement::default())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn projection_defaults_are_the_simulators() {
+        let config = ProjectionSettings::default().config();
+        let d = ProjectionConfig::default();
+        assert_eq!(config.residual_budget, d.residual_budget);
+        assert_eq!(config.segments, d.segments);
+        assert_eq!(config.sim, d.sim);
+        assert_eq!(
+            ProjectionSettings::default().policy(),
+            TrackingPolicy::new()
+        );
+    }
+
+    #[test]
+    fn settings_round_trip_as_json() {
+        let mut s = SessionSettings {
+            schedule: "start2end2".parse().unwrap(),
+            ..Default::default()
+        };
+        s.sampling.steps = 20;
+        s.projection.foot_planting = false;
+        let text = serde_json::to_string(&s).unwrap();
+        assert!(text.contains("\"schedule\":\"start2end2\""), "{text}");
+        let back: SessionSettings = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, s);
+        let bad = serde_json::from_str::<SessionSettings>(r#"{"schedule": "sometimes"}"#);
+        assert!(bad.is_err());
+    }
+}
