@@ -1,15 +1,16 @@
 //! The sampler's cost (issue 3's speed figures): 120 frames, 50 steps, classifier-free guidance
 //! (the conditional and unconditional passes in one batch), ONNX Runtime on 2 threads; with no
 //! projection (the MDM baseline) and with the paper's `end4space1` physics projection, simulated
-//! in two segments (the default) and in one.
+//! in two segments (the default) and in one. Every run is a `physdiff::session::Session` of the
+//! default settings (a walk, seed 0) with only the schedule and the segments changed.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use physdiff::assets::Assets;
 use physdiff::model::load_denoiser;
-use physdiff::pipeline::SimProjection;
-use sampler::{NoiseSchedule, ProjectionSchedule, Sampler};
+use physdiff::session::{ProjectionSettings, Session, SessionSettings};
+use sampler::ProjectionSchedule;
 
 fn bench(c: &mut Criterion) {
     let Ok(assets) = Assets::load() else {
@@ -23,14 +24,6 @@ fn bench(c: &mut Criterion) {
             return;
         }
     };
-    let space = model.feature_space();
-    let walk = model.classes.iter().position(|c| c == "walk");
-    let Ok(noise) = NoiseSchedule::cosine(1000) else {
-        return;
-    };
-    let Ok(s) = Sampler::new(noise, 50, 0.0, 2.5, 0) else {
-        return;
-    };
     let mut group = c.benchmark_group("sample_120_frames_50_steps");
     group.sample_size(10);
     // The projection in two segments (the default) and in one (the paper's single simulation).
@@ -43,24 +36,27 @@ fn bench(c: &mut Criterion) {
             1,
         ),
     ] {
-        let config = sim::physics::ProjectionConfig {
-            segments,
+        let settings = SessionSettings {
+            schedule,
+            projection: ProjectionSettings {
+                segments,
+                ..Default::default()
+            },
             ..Default::default()
         };
-        let mut projection = SimProjection::new(assets.humanoid.clone(), space.clone(), config);
+        let mut session = match Session::new(&model, &assets.humanoid, settings) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("{name}: {e}");
+                return;
+            }
+        };
         group.bench_function(name, |b| {
             b.iter(|| {
                 black_box(
-                    s.run(
-                        &mut denoiser,
-                        &mut projection,
-                        walk,
-                        120,
-                        model.feature_dim,
-                        &schedule,
-                        &mut |_| true,
-                    )
-                    .map(|h| h.result.data.len()),
+                    session
+                        .run(&mut denoiser, &mut |_| true)
+                        .map(|h| h.result.data.len()),
                 )
             })
         });

@@ -23,6 +23,7 @@ use sim::codec::Features;
 use sim::dataset::Dataset;
 use sim::physics::{PhysicsMetrics, physics_metrics};
 
+pub use crate::model::Split;
 use crate::pipeline::FeatureSpace;
 use crate::session::{ProjectionSettings, SamplingSettings, decode_sample};
 use crate::stats::{diversity, fid};
@@ -42,39 +43,6 @@ pub enum EvalError {
     /// Bad settings.
     #[error("{0}")]
     Settings(String),
-}
-
-/// How the evaluator's held-out windows are cut (`training/train_evaluator.py`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Split {
-    /// Fraction of every sequence never trained on.
-    pub test_fraction: f32,
-    /// At least this many frames held out.
-    pub min_test_frames: usize,
-    /// Held-out window length (frames; shorter if the held-out range is).
-    pub window: usize,
-    /// Held-out window stride (frames).
-    pub stride: usize,
-    /// Sequences shorter than this are held out in their middle, others at their end.
-    pub short: usize,
-}
-
-impl Split {
-    /// `[start, end)` of the held-out frames of a sequence of `len` frames:
-    /// `test = min(max(min_test, round(len f)), len / 2)` frames, at the end of the sequence, or
-    /// centred in it when `len < short`.
-    pub fn heldout_range(&self, len: usize) -> (usize, usize) {
-        let test = self
-            .min_test_frames
-            .max((len as f32 * self.test_fraction).round() as usize)
-            .min(len / 2);
-        if len < self.short {
-            let start = (len - test) / 2;
-            (start, start + test)
-        } else {
-            (len - test, len)
-        }
-    }
 }
 
 /// A window of the data set: sequence, first frame, frames.

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// What the sampler needs to know about the trained denoiser.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -71,13 +71,8 @@ impl ModelInfo {
 
 impl ModelInfo {
     /// The class id of the action named `action`.
-    pub fn class_id(&self, action: &str) -> Result<usize, crate::session::SessionError> {
-        self.classes
-            .iter()
-            .position(|c| c == action)
-            .ok_or_else(|| {
-                crate::session::SessionError::Action(action.to_string(), self.classes.join(", "))
-            })
+    pub fn class_id(&self, action: &str) -> Option<usize> {
+        self.classes.iter().position(|c| c == action)
     }
 
     /// The normalised feature space the model works in.
@@ -149,7 +144,7 @@ pub struct EvaluatorInfo {
     /// Embedding size.
     pub embed_dim: usize,
     /// The held-out split.
-    pub split: crate::evaluation::Split,
+    pub split: Split,
     /// Held-out accuracy measured by the training script.
     pub heldout_accuracy: f64,
     /// The data set it was trained on.
@@ -170,6 +165,39 @@ impl EvaluatorInfo {
                 path.to_path_buf(),
                 "inconsistent fields".into(),
             ))
+        }
+    }
+}
+
+/// How the evaluator's held-out windows are cut (`training/train_evaluator.py`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Split {
+    /// Fraction of every sequence never trained on.
+    pub test_fraction: f32,
+    /// At least this many frames held out.
+    pub min_test_frames: usize,
+    /// Held-out window length (frames; shorter if the held-out range is).
+    pub window: usize,
+    /// Held-out window stride (frames).
+    pub stride: usize,
+    /// Sequences shorter than this are held out in their middle, others at their end.
+    pub short: usize,
+}
+
+impl Split {
+    /// `[start, end)` of the held-out frames of a sequence of `len` frames:
+    /// `test = min(max(min_test, round(len f)), len / 2)` frames, at the end of the sequence, or
+    /// centred in it when `len < short`.
+    pub fn heldout_range(&self, len: usize) -> (usize, usize) {
+        let test = self
+            .min_test_frames
+            .max((len as f32 * self.test_fraction).round() as usize)
+            .min(len / 2);
+        if len < self.short {
+            let start = (len - test) / 2;
+            (start, start + test)
+        } else {
+            (len - test, len)
         }
     }
 }

@@ -164,7 +164,7 @@ impl Default for SessionSettings {
         Self {
             action: "walk".into(),
             seed: 0,
-            schedule: ProjectionSchedule::EndSpace(4, 1),
+            schedule: ProjectionSchedule::paper_default(),
             sampling: SamplingSettings::default(),
             projection: ProjectionSettings::default(),
         }
@@ -211,7 +211,9 @@ impl Session {
         humanoid: &Humanoid,
         settings: SessionSettings,
     ) -> Result<Self, SessionError> {
-        let class = model.class_id(&settings.action)?;
+        let class = model.class_id(&settings.action).ok_or_else(|| {
+            SessionError::Action(settings.action.clone(), model.classes.join(", "))
+        })?;
         settings.sampling.check(model)?;
         let sampler = settings.sampling.sampler(settings.seed)?;
         let projection = settings

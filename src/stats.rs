@@ -3,125 +3,55 @@
 //! FID (Heusel et al. 2017) between two sets of embeddings with means `mu_a`, `mu_b` and
 //! covariances `S_a`, `S_b`: `FID = |mu_a - mu_b|^2 + Tr(S_a + S_b - 2 (S_a S_b)^(1/2))`. The trace
 //! of the matrix square root is computed as `sum_i sqrt(lambda_i)` over the eigenvalues of the
-//! symmetric matrix `S_a^(1/2) S_b S_a^(1/2)`, which has the same eigenvalues as `S_a S_b`.
+//! symmetric matrix `S_a^(1/2) S_b S_a^(1/2)`, which has the same eigenvalues as `S_a S_b`
+//! (eigen-decompositions by nalgebra's `SymmetricEigen`).
 //! Diversity (as in ACTOR / HumanAct12 evaluations): the mean Euclidean distance between the
 //! embeddings of `pairs` randomly drawn pairs.
 
+use nalgebra::{DMatrix, DVector};
+
 /// Mean and covariance (divided by `n - 1`) of row vectors.
-pub fn mean_cov(rows: &[Vec<f32>]) -> (Vec<f64>, Vec<Vec<f64>>) {
+pub fn mean_cov(rows: &[Vec<f32>]) -> (DVector<f64>, DMatrix<f64>) {
     let n = rows.len();
     let d = rows.first().map_or(0, Vec::len);
-    let mut mu = vec![0.0f64; d];
+    let mut mu = DVector::zeros(d);
     for r in rows {
         for (m, v) in mu.iter_mut().zip(r) {
             *m += f64::from(*v) / n as f64;
         }
     }
-    let mut cov = vec![vec![0.0f64; d]; d];
+    let mut cov = DMatrix::zeros(d, d);
     for r in rows {
         for i in 0..d {
             let di = f64::from(r[i]) - mu[i];
             for j in 0..d {
-                cov[i][j] += di * (f64::from(r[j]) - mu[j]);
+                cov[(i, j)] += di * (f64::from(r[j]) - mu[j]);
             }
         }
     }
-    let denom = (n.max(2) - 1) as f64;
-    for row in &mut cov {
-        for c in row.iter_mut() {
-            *c /= denom;
-        }
-    }
-    (mu, cov)
+    (mu, cov / (n.max(2) - 1) as f64)
 }
 
-/// Eigenvalues and eigenvectors (columns) of a symmetric matrix, by cyclic Jacobi rotations.
-pub fn symmetric_eigen(m: &[Vec<f64>]) -> (Vec<f64>, Vec<Vec<f64>>) {
-    let n = m.len();
-    let mut a: Vec<Vec<f64>> = m.to_vec();
-    let mut v: Vec<Vec<f64>> = (0..n)
-        .map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect())
-        .collect();
-    for _sweep in 0..100 {
-        let off: f64 = (0..n)
-            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
-            .map(|(i, j)| a[i][j] * a[i][j])
-            .sum();
-        let scale: f64 = (0..n).map(|i| a[i][i] * a[i][i]).sum::<f64>().max(1e-300);
-        if off <= 1e-26 * scale {
-            break;
-        }
-        for p in 0..n {
-            for q in p + 1..n {
-                if a[p][q].abs() < 1e-300 {
-                    continue;
-                }
-                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-                let sign = if theta >= 0.0 { 1.0 } else { -1.0 };
-                let t = sign / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for row in a.iter_mut() {
-                    let (akp, akq) = (row[p], row[q]);
-                    row[p] = c * akp - s * akq;
-                    row[q] = s * akp + c * akq;
-                }
-                let (row_p, row_q) = (a[p].clone(), a[q].clone());
-                for (k, (apk, aqk)) in row_p.into_iter().zip(row_q).enumerate() {
-                    a[p][k] = c * apk - s * aqk;
-                    a[q][k] = s * apk + c * aqk;
-                }
-                for row in v.iter_mut() {
-                    let (vkp, vkq) = (row[p], row[q]);
-                    row[p] = c * vkp - s * vkq;
-                    row[q] = s * vkp + c * vkq;
-                }
-            }
-        }
-    }
-    ((0..n).map(|i| a[i][i]).collect(), v)
-}
-
-fn matmul(a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let n = a.len();
-    let m = b.first().map_or(0, Vec::len);
-    (0..n)
-        .map(|i| {
-            (0..m)
-                .map(|j| (0..b.len()).map(|k| a[i][k] * b[k][j]).sum())
-                .collect()
-        })
-        .collect()
-}
-
-/// The symmetric square root `V diag(sqrt(max(lambda, 0))) V^T`.
-fn sqrt_psd(m: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let (w, v) = symmetric_eigen(m);
-    let n = m.len();
-    (0..n)
-        .map(|i| {
-            (0..n)
-                .map(|j| {
-                    (0..n)
-                        .map(|k| v[i][k] * w[k].max(0.0).sqrt() * v[j][k])
-                        .sum()
-                })
-                .collect()
-        })
-        .collect()
+/// The symmetric square root `V diag(sqrt(max(lambda, 0))) V^T` of a symmetric matrix.
+fn sqrt_psd(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let eig = m.clone().symmetric_eigen();
+    let roots = eig.eigenvalues.map(|l| l.max(0.0).sqrt());
+    &eig.eigenvectors * DMatrix::from_diagonal(&roots) * eig.eigenvectors.transpose()
 }
 
 /// Fréchet distance between two sets of embeddings (formula in the module doc).
 pub fn fid(a: &[Vec<f32>], b: &[Vec<f32>]) -> f64 {
     let (mu_a, s_a) = mean_cov(a);
     let (mu_b, s_b) = mean_cov(b);
-    let mean_term: f64 = mu_a.iter().zip(&mu_b).map(|(x, y)| (x - y) * (x - y)).sum();
+    let mean_term = (&mu_a - &mu_b).norm_squared();
     let root_a = sqrt_psd(&s_a);
-    let inner = matmul(&matmul(&root_a, &s_b), &root_a);
-    let (w, _) = symmetric_eigen(&inner);
-    let tr_sqrt: f64 = w.iter().map(|l| l.max(0.0).sqrt()).sum();
-    let tr: f64 = (0..s_a.len()).map(|i| s_a[i][i] + s_b[i][i]).sum();
-    mean_term + tr - 2.0 * tr_sqrt
+    let inner = &root_a * &s_b * &root_a;
+    let tr_sqrt: f64 = inner
+        .symmetric_eigenvalues()
+        .iter()
+        .map(|l| l.max(0.0).sqrt())
+        .sum();
+    mean_term + s_a.trace() + s_b.trace() - 2.0 * tr_sqrt
 }
 
 /// Mean distance between `pairs` pairs of rows drawn with a SplitMix64 stream from `seed`.
@@ -166,20 +96,18 @@ mod tests {
     }
 
     #[test]
-    fn eigen_reconstructs_the_matrix() {
-        let m = vec![
-            vec![4.0, 1.0, 0.5],
-            vec![1.0, 3.0, -0.2],
-            vec![0.5, -0.2, 2.0],
-        ];
-        let (w, v) = symmetric_eigen(&m);
-        for i in 0..3 {
-            for j in 0..3 {
-                let r: f64 = (0..3).map(|k| v[i][k] * w[k] * v[j][k]).sum();
-                assert!((r - m[i][j]).abs() < 1e-10, "{i},{j}: {r} vs {}", m[i][j]);
-            }
-        }
-        assert!((w.iter().sum::<f64>() - 9.0).abs() < 1e-10);
+    fn square_root_squares_to_the_matrix() {
+        let m = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.5, 1.0, 3.0, -0.2, 0.5, -0.2, 2.0]);
+        let r = sqrt_psd(&m);
+        assert!((&r * &r - &m).amax() < 1e-10, "{}", &r * &r);
+        assert!((&r - r.transpose()).amax() < 1e-12, "symmetric");
+    }
+
+    #[test]
+    fn covariance_divides_by_n_minus_one() {
+        let (mu, cov) = mean_cov(&[vec![1.0, 2.0], vec![3.0, 2.0], vec![5.0, 2.0]]);
+        assert_eq!(mu.as_slice(), &[3.0, 2.0]);
+        assert_eq!(cov.as_slice(), &[4.0, 0.0, 0.0, 0.0]);
     }
 
     #[test]

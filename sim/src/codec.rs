@@ -88,7 +88,7 @@ pub fn feature_dim(h: &Humanoid) -> usize {
 }
 
 /// A name for every feature (`root_height`, `vel_fwd`, `chest.6d3`, `right_knee.angle`, ...).
-pub fn feature_names(h: &Humanoid) -> Vec<String> {
+pub(crate) fn feature_names(h: &Humanoid) -> Vec<String> {
     let mut names: Vec<String> = ["root_height", "vel_forward", "vel_right", "heading_rate"]
         .iter()
         .map(|s| s.to_string())
@@ -105,7 +105,7 @@ pub fn feature_names(h: &Humanoid) -> Vec<String> {
 }
 
 /// The 6D form of a rotation: the first two columns of its matrix.
-pub fn rot_to_6d(q: Quat) -> [f32; 6] {
+pub(crate) fn rot_to_6d(q: Quat) -> [f32; 6] {
     let m = Mat3::from_quat(q);
     [
         m.x_axis.x, m.x_axis.y, m.x_axis.z, m.y_axis.x, m.y_axis.y, m.y_axis.z,
@@ -114,7 +114,7 @@ pub fn rot_to_6d(q: Quat) -> [f32; 6] {
 
 /// A rotation from a 6D vector by Gram-Schmidt: `b1 = a1/|a1|`, `b2 = normalise(a2 - (b1.a2) b1)`,
 /// `b3 = b1 x b2`. `None` when the columns are degenerate or not finite.
-pub fn rot_from_6d(v: &[f32]) -> Option<Quat> {
+pub(crate) fn rot_from_6d(v: &[f32]) -> Option<Quat> {
     let a1 = Vec3::new(v[0], v[1], v[2]);
     let a2 = Vec3::new(v[3], v[4], v[5]);
     let b1 = a1.try_normalize()?;

@@ -149,7 +149,7 @@ pub struct Dataset {
 }
 
 /// The per-sequence motions of the data set (before encoding), with their descriptions.
-pub fn dataset_motions(
+pub(crate) fn dataset_motions(
     cat: &Catalogue,
     h: &Humanoid,
     opt: &DatasetOptions,
@@ -254,7 +254,7 @@ pub fn build_dataset(cat: &Catalogue, h: &Humanoid, opt: &DatasetOptions) -> Res
 }
 
 /// A `.npy` file (format 1.0, little-endian, C order) of `shape` with numpy type `descr`.
-pub fn npy_bytes(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
+pub(crate) fn npy_bytes(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
     let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
     let shape_str = if dims.len() == 1 {
         format!("({},)", dims[0])

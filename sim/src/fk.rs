@@ -8,7 +8,7 @@ use crate::motion::{JointValue, Pose};
 /// Every joint's local rotation in a pose (index = joint index): the root's world rotation for
 /// the root, the quaternion of a spherical joint, `axis-angle(axis, theta)` of a revolute one,
 /// identity when fixed.
-pub fn local_rotations(h: &Humanoid, pose: &Pose) -> Vec<Quat> {
+pub(crate) fn local_rotations(h: &Humanoid, pose: &Pose) -> Vec<Quat> {
     let mut local = vec![Quat::IDENTITY; h.joints().len()];
     local[0] = pose.root_rot;
     for (&ji, v) in h.motion_joints().iter().zip(&pose.joints) {

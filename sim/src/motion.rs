@@ -70,7 +70,7 @@ pub fn wrap_angle(a: f32) -> f32 {
 }
 
 /// `q` negated if that brings it closer to `prev` (`q` and `-q` are the same rotation).
-pub fn continuous(q: Quat, prev: Quat) -> Quat {
+pub(crate) fn continuous(q: Quat, prev: Quat) -> Quat {
     if q.dot(prev) < 0.0 { -q } else { q }
 }
 
@@ -255,7 +255,7 @@ impl Motion {
 }
 
 /// Sign continuity over a frame sequence (see [`Motion::make_sign_continuous`]).
-pub fn make_sign_continuous(frames: &mut [Pose]) {
+pub(crate) fn make_sign_continuous(frames: &mut [Pose]) {
     for i in 1..frames.len() {
         let (before, after) = frames.split_at_mut(i);
         let (prev, cur) = (&before[i - 1], &mut after[0]);

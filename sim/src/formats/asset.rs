@@ -22,7 +22,7 @@ use glam::{Quat, Vec3};
 use gltf::json;
 use serde_json::{Value, json as j};
 
-use super::write_atomic;
+use super::atomic::write_atomic;
 use crate::error::{Result, SimError};
 use crate::formats::glb::{GlbBuilder, extras};
 use crate::humanoid::{Body, Geometry, Humanoid, Iso3, Joint, JointKind, Shape};
@@ -48,7 +48,7 @@ fn colour_of(name: &str) -> [f32; 4] {
 }
 
 /// The three materials of a character: centre, left, right.
-pub fn push_materials(b: &mut GlbBuilder) -> [json::Index<json::Material>; 3] {
+pub(crate) fn push_materials(b: &mut GlbBuilder) -> [json::Index<json::Material>; 3] {
     [
         b.push_material("centre", colour_of("")),
         b.push_material("left", colour_of("left_")),
@@ -59,7 +59,7 @@ pub fn push_materials(b: &mut GlbBuilder) -> [json::Index<json::Material>; 3] {
 /// Pushes one character: a node per joint (named `prefix` + the joint's name, with the layout's
 /// extras) holding its shapes' mesh nodes. Returns the joint nodes, index = joint index; the first
 /// is the root of the character's tree.
-pub fn push_character(
+pub(crate) fn push_character(
     b: &mut GlbBuilder,
     h: &Humanoid,
     materials: &[json::Index<json::Material>; 3],

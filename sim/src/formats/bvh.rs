@@ -9,7 +9,7 @@ use std::path::Path;
 
 use glam::{EulerRot, Quat, Vec3};
 
-use super::write_atomic;
+use super::atomic::write_atomic;
 use crate::error::Result;
 use crate::fk::local_rotations;
 use crate::humanoid::{Humanoid, JointKind};

@@ -12,8 +12,8 @@ use gltf::json;
 use json::validation::Checked::Valid;
 
 use super::asset::{push_character, push_materials};
+use super::atomic::write_atomic;
 use super::glb::{GlbBuilder, extras};
-use super::write_atomic;
 use crate::error::{Result, SimError};
 use crate::fk::local_rotations;
 use crate::humanoid::{Humanoid, JointKind};

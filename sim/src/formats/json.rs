@@ -7,7 +7,7 @@ use std::path::Path;
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
-use super::write_atomic;
+use super::atomic::write_atomic;
 use crate::error::{Result, SimError};
 use crate::humanoid::{Humanoid, JointKind};
 use crate::motion::{JointValue, Motion, MotionMeta, Pose};
@@ -63,7 +63,7 @@ fn quat_wxyz(q: [f32; 4]) -> Quat {
 }
 
 /// A unit quaternion from `w, x, y, z`, or an error if it is not finite or (nearly) zero.
-pub fn unit_quat_wxyz(q: [f32; 4]) -> std::result::Result<Quat, String> {
+pub(crate) fn unit_quat_wxyz(q: [f32; 4]) -> std::result::Result<Quat, String> {
     let q = quat_wxyz(q);
     let n = q.length();
     if !n.is_finite() {

@@ -3,7 +3,8 @@
 //! - One dynamic rigid body per joint; the root is a free-floating multibody base, every other
 //!   joint a multibody joint (spherical, revolute with its limits, or fixed) with contacts between
 //!   jointed neighbours disabled. Self-collision between other bodies is off as well: the humanoid
-//!   collides with the ground only (DeepMimic's punch falls otherwise; see `notes/physics.md`).
+//!   collides with the ground only (with self-collision between non-neighbour links, DeepMimic's punch
+//!   clip fell in an early tracking experiment).
 //! - Masses, centres of mass and inertia from the asset ([`crate::humanoid::Body::inertia_about_com`]);
 //!   colliders are massless. The pelvis body's origin sits at its centre of mass, because rapier
 //!   integrates the free root's linear velocity at the body origin.
@@ -66,7 +67,7 @@ pub struct PdGains {
 /// (before the factor). The factor 10 is measured (`physdiff project-clips`, walk family, 6
 /// substeps): x5 gave 29 mm mean tracking error, x10 23 mm, x20 25 mm; the springs are implicit, so
 /// stiffness costs no stability.
-pub fn default_gains(h: &Humanoid, joint: usize) -> PdGains {
+pub(crate) fn default_gains(h: &Humanoid, joint: usize) -> PdGains {
     let name = h.joints()[joint].name.as_str();
     let base = name
         .trim_start_matches("left_")
@@ -88,7 +89,7 @@ pub fn default_gains(h: &Humanoid, joint: usize) -> PdGains {
 }
 
 /// Mass (kg) of a joint's body and everything below it.
-pub fn subtree_mass(h: &Humanoid, joint: usize) -> f32 {
+pub(crate) fn subtree_mass(h: &Humanoid, joint: usize) -> f32 {
     let mut total = 0.0;
     for (i, j) in h.joints().iter().enumerate() {
         let mut k = Some(i);
@@ -129,7 +130,7 @@ impl PoseVelocity {
 
 /// `log(a b^-1)` as a rotation vector (shortest path): the rotation that takes `b` to `a`, applied
 /// on the left.
-pub fn rotation_error(a: Quat, b: Quat) -> Vec3 {
+pub(crate) fn rotation_error(a: Quat, b: Quat) -> Vec3 {
     let mut d = a * b.inverse();
     if d.w < 0.0 {
         d = -d;

@@ -37,7 +37,7 @@ use crate::motion::{JointValue, Pose};
 
 /// A leg: joint indices and their slots in [`Pose::joints`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Leg {
+pub(crate) struct Leg {
     /// Hip (spherical) joint index.
     pub hip: usize,
     /// Knee (revolute) joint index.
@@ -50,7 +50,7 @@ pub struct Leg {
 
 /// The legs of a humanoid: every `X_hip` / `X_knee` / `X_ankle` chain (`X` any prefix) with a
 /// spherical hip, a revolute knee and a spherical ankle, each the parent of the next.
-pub fn legs(h: &Humanoid) -> Vec<Leg> {
+pub(crate) fn legs(h: &Humanoid) -> Vec<Leg> {
     let joints = h.joints();
     let slot = |j: usize| h.motion_joints().iter().position(|&m| m == j);
     joints
@@ -93,7 +93,7 @@ pub fn legs(h: &Humanoid) -> Vec<Leg> {
 /// Returns the new `(hip, knee, ankle)`, or `None` when the leg's geometry does not allow it (a
 /// knee axis not perpendicular to the shank, zero-length bones, non-finite input).
 #[allow(clippy::too_many_arguments)]
-pub fn solve_leg(
+pub(crate) fn solve_leg(
     h: &Humanoid,
     leg: &Leg,
     world_from_pelvis: &Iso3,

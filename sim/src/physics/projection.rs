@@ -40,7 +40,7 @@ pub const MAX_VERTICAL_FRACTION: f32 = 0.9;
 /// `w_y = 30 rad/s` (explicit, half-critically damped); rotation 6000 N m/rad and 600 N m s/rad.
 /// Chosen by measurement on the walk family (`physdiff project-clips`): vertical `w_y` 20 -> 30
 /// took the mean tracking error from 27 to 23 mm, rotation 3000 -> 6000 from 23 to 19 mm.
-pub fn root_gains(mass: f32) -> RootGains {
+pub(crate) fn root_gains(mass: f32) -> RootGains {
     let (w, wy) = (20.0, 30.0);
     RootGains {
         kp_linear: mass * w * w,
@@ -62,7 +62,7 @@ pub struct ProjectionConfig {
     /// Cap of the upward residual force, as a fraction of `m g` (itself capped at
     /// [`MAX_VERTICAL_FRACTION`]). 0.3 by measurement, with foot planting: at 0.7 the upward
     /// push unloaded the feet so much that friction could not hold them (the four walk clips of
-    /// `tests/projection.rs`, one segment: skate after projection 1.18 mm per frame clean and 2.33
+    /// `sim/tests/projection.rs`, one segment: skate after projection 1.18 mm per frame clean and 2.33
     /// swaying at 0.7, 0.59 and 0.84 at 0.3, 0.51 and 0.90 at 0.15; tracking error 19, 22, 23 mm).
     /// Without planting, 0.7 was the best (at 0.9 a reference raised by 10 cm still floated 13 mm,
     /// at 0.5 the walk tracked 20 -> 26 mm).
@@ -138,7 +138,7 @@ pub struct ProjectionReport {
 }
 
 /// The reference pose moved vertically so that its lowest point touches the ground.
-pub fn grounded(h: &Humanoid, pose: &Pose) -> Pose {
+pub(crate) fn grounded(h: &Humanoid, pose: &Pose) -> Pose {
     let mut p = pose.clone();
     if let Some((low, _)) = lowest_point_of_pose(h, &forward_kinematics(h, pose)) {
         p.root_pos.y -= low.y;
@@ -164,7 +164,7 @@ pub fn pose_distance(h: &Humanoid, a: &Pose, b: &Pose) -> f32 {
 }
 
 /// The residual actuator's limits for budget `b` (see the module docs).
-pub fn root_limits(
+pub(crate) fn root_limits(
     mass: f32,
     budget: f32,
     torque_arm: f32,

@@ -1,0 +1,117 @@
+//! Reading a motion from any supported file and writing it, chosen by extension.
+
+use std::path::Path;
+
+use super::deepmimic::{DeepMimicClip, read_deepmimic};
+use super::{bvh, gltf};
+use crate::error::{Result, SimError};
+use crate::humanoid::Humanoid;
+use crate::motion::{Motion, MotionMeta};
+
+/// The frame rate every motion is brought to on import.
+pub const PROJECT_FPS: f32 = 30.0;
+
+/// A motion read from a file, with the DeepMimic keyframes where that is what it was.
+#[derive(Debug, Clone)]
+pub struct LoadedMotion {
+    /// The motion (DeepMimic clips resampled to [`PROJECT_FPS`]).
+    pub motion: Motion,
+    /// The source keyframes of a DeepMimic clip.
+    pub deepmimic: Option<DeepMimicClip>,
+}
+
+/// Reads `.json` (the project's format), `.txt` (DeepMimic, resampled to 30 fps by slerp) or
+/// `.bvh` (this humanoid's skeleton, as [`bvh::motion_to_bvh`] writes it).
+pub fn read_motion(path: &Path, h: &Humanoid) -> Result<LoadedMotion> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+    match ext.as_deref() {
+        Some("json") => {
+            let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+            let motion = Motion::from_json(&text, h).map_err(|m| SimError::format(path, m))?;
+            Ok(LoadedMotion {
+                motion,
+                deepmimic: None,
+            })
+        }
+        Some("txt") => {
+            let clip = read_deepmimic(path, h)?;
+            let meta = MotionMeta {
+                name,
+                class: None,
+                source: Some(path.display().to_string()),
+            };
+            Ok(LoadedMotion {
+                motion: clip.to_motion(PROJECT_FPS, meta),
+                deepmimic: Some(clip),
+            })
+        }
+        Some("bvh") => {
+            let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+            let mut motion =
+                bvh::motion_from_bvh(&text, h).map_err(|m| SimError::format(path, m))?;
+            motion.meta.name = name;
+            motion.meta.source = Some(path.display().to_string());
+            Ok(LoadedMotion {
+                motion,
+                deepmimic: None,
+            })
+        }
+        _ => Err(SimError::format(
+            path,
+            "unknown motion file type (expected .json, .bvh or DeepMimic .txt)",
+        )),
+    }
+}
+
+/// The formats a motion can be written in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputFormat {
+    /// The project's JSON.
+    Json,
+    /// glTF 2.0 binary with the motion as an animation.
+    Glb,
+    /// BVH.
+    Bvh,
+}
+
+/// The output format of `path`, by extension (.json, .glb, .bvh).
+pub fn output_format(path: &Path) -> Result<OutputFormat> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("json") => Ok(OutputFormat::Json),
+        Some("glb") => Ok(OutputFormat::Glb),
+        Some("bvh") => Ok(OutputFormat::Bvh),
+        _ => Err(SimError::format(
+            path,
+            "unknown output format (expected .json, .glb or .bvh)",
+        )),
+    }
+}
+
+/// Writes `motion` to `path` in the format its extension names, atomically. A `.glb` also holds
+/// the `beside` motions as further characters (see [`gltf::motions_to_glb`]); the other
+/// formats hold `motion` alone.
+pub fn write_motion(
+    h: &Humanoid,
+    path: &Path,
+    name: &str,
+    motion: &Motion,
+    beside: &[(&str, &Motion)],
+) -> Result<()> {
+    match output_format(path)? {
+        OutputFormat::Json => motion.save_json(h, path),
+        OutputFormat::Bvh => bvh::save_bvh(h, motion, path),
+        OutputFormat::Glb => {
+            let mut all = vec![(name, motion)];
+            all.extend_from_slice(beside);
+            gltf::save_glb(h, &all, 1.0, path)
+        }
+    }
+}
