@@ -28,7 +28,7 @@ pub struct Args {
     out: PathBuf,
 }
 
-/// What is sampled: the action, the seed and where the projection runs (`sample`, `screenshot`).
+/// What is sampled: the action, the seed and where the projection runs.
 #[derive(Debug, clap::Args)]
 pub struct ConditionArgs {
     /// Action class (an unknown one lists them).

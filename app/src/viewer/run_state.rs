@@ -162,7 +162,7 @@ impl RunState {
             return;
         }
         if self.mask.len() != settings.sampling.steps {
-            self.set_schedule(&settings.schedule.clone(), settings.sampling.steps);
+            self.set_schedule(&settings.schedule, settings.sampling.steps);
         }
         let (Some(model), Some(assets)) = (self.model.as_ref(), self.assets.as_ref()) else {
             return;

@@ -126,18 +126,37 @@ fn an_opened_clip_is_projected_off_the_ui_thread() {
     assert!(app.run.error.is_none(), "{:?}", app.run.error);
     let projection = &settings.session.projection;
     app.run.show_clip("walk", projection);
-    assert!(app.run.views.kinematic.is_some(), "the clip is shown at once");
-    assert!(app.run.projecting(), "its projection runs in the background");
-    assert!(app.run.take_rewind() && !app.run.take_rewind(), "playback rewinds once");
+    assert!(
+        app.run.views.kinematic.is_some(),
+        "the clip is shown at once"
+    );
+    assert!(
+        app.run.projecting(),
+        "its projection runs in the background"
+    );
+    assert!(
+        app.run.take_rewind() && !app.run.take_rewind(),
+        "playback rewinds once"
+    );
     let start = Instant::now();
     while app.run.views.physics.is_none() {
-        assert!(start.elapsed().as_secs() < 120, "the projection did not come");
+        assert!(
+            start.elapsed().as_secs() < 120,
+            "the projection did not come"
+        );
         std::thread::sleep(std::time::Duration::from_millis(20));
         app.run.poll(projection);
     }
     assert!(!app.run.projecting());
     let shown = app.run.views.phys_shown;
     assert!(shown.metrics.penetrate_mm < 1.0, "{shown:?}");
-    assert!(shown.tracking_mm.is_some_and(|t| t > 0.0 && t < 100.0), "{shown:?}");
-    assert!(app.run.views.title.starts_with("walk"), "{}", app.run.views.title);
+    assert!(
+        shown.tracking_mm.is_some_and(|t| t > 0.0 && t < 100.0),
+        "{shown:?}"
+    );
+    assert!(
+        app.run.views.title.starts_with("walk"),
+        "{}",
+        app.run.views.title
+    );
 }
