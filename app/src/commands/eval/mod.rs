@@ -15,9 +15,10 @@ use physdiff::evaluation::{
 };
 use physdiff::model::{EvaluatorInfo, ModelInfo, library_dirs};
 use sampler::ProjectionSchedule;
-use sampler::evaluator::OnnxEvaluator;
+use sampler::evaluator::{Judgement, OnnxEvaluator};
 use sha2::{Digest, Sha256};
-use sim::dataset::{DatasetOptions, build_dataset};
+use sim::dataset::{Dataset, DatasetOptions, build_dataset};
+use sim::physics::PhysicsMetrics;
 
 use crate::args::{ProjectionArgs, SamplingArgs};
 
@@ -68,24 +69,7 @@ pub fn run(a: Args) -> Result<()> {
     if info.feature_mean != model.feature_mean || info.classes != model.classes {
         bail!("the evaluator and the denoiser were trained on different data sets");
     }
-    let methods: Vec<Method> = if !a.methods.is_empty() {
-        let mut v = Vec::new();
-        for m in &a.methods {
-            let s: ProjectionSchedule = m.parse()?;
-            v.push(Method::of(s));
-        }
-        if !v.iter().any(|m| m.schedule == ProjectionSchedule::None) {
-            v.insert(0, Method::of(ProjectionSchedule::None));
-        }
-        v
-    } else if a.quick {
-        ["none", "end4space1", "post1"]
-            .iter()
-            .filter_map(|s| s.parse().ok().map(Method::of))
-            .collect()
-    } else {
-        all_methods()
-    };
+    let methods = methods(&a)?;
     let settings = EvalSettings {
         sampling: a.sampling.settings(),
         seeds: a.seeds.unwrap_or(if a.quick { 2 } else { 8 }),
@@ -95,75 +79,26 @@ pub fn run(a: Args) -> Result<()> {
     };
     settings.sampling.check(&model)?;
     let library = sampler::onnx::find_onnxruntime(&library_dirs(&assets.dir))?;
-    let space = model.feature_space();
     let ctx = EvalContext {
         humanoid: h,
         library: library.clone(),
         denoiser: models.join("denoiser.onnx"),
         null_class: model.null_class_id,
         evaluator: models.join("evaluator.onnx"),
-        space: space.clone(),
+        space: model.feature_space(),
         dim: model.feature_dim,
     };
-    // The cache key: code version, both models, the settings.
-    let mut hasher = Sha256::new();
-    hasher.update(EVAL_VERSION.to_le_bytes());
-    file_hash(&mut hasher, &ctx.denoiser)?;
-    file_hash(&mut hasher, &ctx.evaluator)?;
-    hasher.update(serde_json::to_vec(&settings)?);
-    let key: String = hasher
-        .finalize()
-        .iter()
-        .take(8)
-        .map(|b| format!("{b:02x}"))
-        .collect();
-    let cache = a.cache.join(&key);
+    let cache = a.cache.join(cache_key(&ctx, &settings)?);
 
-    // Real data: the held-out windows (accuracy), the FID reference set, the real-data row.
-    let catalogue = assets.catalogue()?;
-    let data = build_dataset(&catalogue, h, &DatasetOptions::default())?;
+    let data = build_dataset(&assets.catalogue()?, h, &DatasetOptions::default())?;
     let mut evaluator = OnnxEvaluator::load(&library, &ctx.evaluator, a.workers.max(1))?;
-    let held = heldout_windows(&data, &info.split);
-    let held_samples: Vec<_> = held
-        .iter()
-        .map(|w| window_sample(&data, &space, w))
-        .collect();
-    let mut held_correct = 0;
-    for (w, s) in held.iter().zip(&held_samples) {
-        let j = evaluator.judge(std::slice::from_ref(s))?;
-        if j.first().map(|j| j.class()) == Some(data.sequences[w.sequence].class_id) {
-            held_correct += 1;
-        }
-    }
-    let heldout_accuracy = held_correct as f64 / held.len().max(1) as f64;
-    eprintln!(
-        "evaluator: held-out accuracy {:.1} % ({held_correct}/{} windows)",
-        100.0 * heldout_accuracy,
-        held.len()
-    );
-    let judge_windows = |ev: &mut OnnxEvaluator, phase: f64| -> Result<Vec<_>> {
-        let ws = class_windows(
-            &data,
-            settings.sampling.frames,
-            settings.reference_per_class,
-            phase,
-        );
-        let mut out = Vec::new();
-        for w in &ws {
-            let s = window_sample(&data, &space, w);
-            let j = ev.judge(std::slice::from_ref(&s))?;
-            let m = sample_metrics(h, &space, &s)?;
-            if let Some(j) = j.into_iter().next() {
-                out.push((data.sequences[w.sequence].class_id, j, m));
-            }
-        }
-        Ok(out)
-    };
-    let reference: Vec<Vec<f32>> = judge_windows(&mut evaluator, 0.0)?
+    let (heldout_accuracy, held) = heldout_accuracy(&mut evaluator, &data, &ctx, &info)?;
+    let judge = |ev: &mut OnnxEvaluator, phase| judge_windows(ev, &data, &ctx, &settings, phase);
+    let reference: Vec<Vec<f32>> = judge(&mut evaluator, 0.0)?
         .into_iter()
         .map(|(_, j, _)| j.embed)
         .collect();
-    let real = judge_windows(&mut evaluator, 0.5)?;
+    let real = judge(&mut evaluator, 0.5)?;
     let real_items: Vec<_> = real
         .iter()
         .map(|(c, j, m)| Item {
@@ -212,11 +147,103 @@ pub fn run(a: Args) -> Result<()> {
         &settings,
         &model.classes,
         heldout_accuracy,
-        held.len(),
+        held,
         &real_row,
         &rows,
         &outcomes,
         &real.iter().map(|(c, _, m)| (*c, *m)).collect::<Vec<_>>(),
     )?;
     Ok(())
+}
+
+/// The methods to run: `--methods` (with `none` first, added if missing), the quick three, or
+/// the full list.
+fn methods(a: &Args) -> Result<Vec<Method>> {
+    if a.methods.is_empty() {
+        return Ok(if a.quick {
+            ["none", "end4space1", "post1"]
+                .iter()
+                .filter_map(|s| s.parse().ok().map(Method::of))
+                .collect()
+        } else {
+            all_methods()
+        });
+    }
+    let mut v = Vec::new();
+    for m in &a.methods {
+        let s: ProjectionSchedule = m.parse()?;
+        v.push(Method::of(s));
+    }
+    if !v.iter().any(|m| m.schedule == ProjectionSchedule::None) {
+        v.insert(0, Method::of(ProjectionSchedule::None));
+    }
+    Ok(v)
+}
+
+/// The cache folder's name: the first 8 bytes (hex) of SHA-256 over [`EVAL_VERSION`], both model
+/// files and the settings.
+fn cache_key(ctx: &EvalContext, settings: &EvalSettings) -> Result<String> {
+    let mut hasher = Sha256::new();
+    hasher.update(EVAL_VERSION.to_le_bytes());
+    file_hash(&mut hasher, &ctx.denoiser)?;
+    file_hash(&mut hasher, &ctx.evaluator)?;
+    hasher.update(serde_json::to_vec(settings)?);
+    Ok(hasher
+        .finalize()
+        .iter()
+        .take(8)
+        .map(|b| format!("{b:02x}"))
+        .collect())
+}
+
+/// The evaluator's accuracy on the held-out real windows, and their count.
+fn heldout_accuracy(
+    evaluator: &mut OnnxEvaluator,
+    data: &Dataset,
+    ctx: &EvalContext,
+    info: &EvaluatorInfo,
+) -> Result<(f64, usize)> {
+    let held = heldout_windows(data, &info.split);
+    let mut correct = 0;
+    for w in &held {
+        let s = window_sample(data, &ctx.space, w);
+        let j = evaluator.judge(std::slice::from_ref(&s))?;
+        if j.first().map(|j| j.class()) == Some(data.sequences[w.sequence].class_id) {
+            correct += 1;
+        }
+    }
+    let accuracy = correct as f64 / held.len().max(1) as f64;
+    eprintln!(
+        "evaluator: held-out accuracy {:.1} % ({correct}/{} windows)",
+        100.0 * accuracy,
+        held.len()
+    );
+    Ok((accuracy, held.len()))
+}
+
+/// Real windows of every class (`reference_per_class` each, shifted by `phase`: 0 for the FID
+/// reference set, 0.5 for the real-data row): class, judgement and physics metrics.
+fn judge_windows(
+    evaluator: &mut OnnxEvaluator,
+    data: &Dataset,
+    ctx: &EvalContext,
+    settings: &EvalSettings,
+    phase: f64,
+) -> Result<Vec<(usize, Judgement, PhysicsMetrics)>> {
+    let windows = class_windows(
+        data,
+        settings.sampling.frames,
+        settings.reference_per_class,
+        phase,
+    );
+    let mut out = Vec::new();
+    for w in &windows {
+        let s = window_sample(data, &ctx.space, w);
+        let j = evaluator.judge(std::slice::from_ref(&s))?;
+        let m = sample_metrics(ctx.humanoid, &ctx.space, &s)?;
+        if let Some(j) = j.into_iter().next() {
+            out.push((data.sequences[w.sequence].class_id, j, m));
+        }
+    }
+    Ok(out)
 }
