@@ -1,9 +1,15 @@
-//! The diffusion side of physdiff: the noise schedule, the paper's Algorithms 1 and 2 (in their
-//! variance-exploding form), the projection schedule, the per-step history with `resume_from`, and
-//! the `Denoiser` and `Projection` traits, the ONNX denoiser ([`onnx`]) and evaluator
-//! ([`evaluator`]), and sampling on a worker thread with progress and cancel ([`worker`]).
+//! The diffusion side of physdiff. It knows nothing about skeletons: motions are plain arrays of
+//! feature vectors.
 //!
-//! It knows nothing about skeletons: motions are plain arrays of feature vectors.
+//! Where things live:
+//! - [`sampler`]: the paper's Algorithms 1 and 2 in their variance-exploding form ([`Sampler`]),
+//!   the per-step [`History`] with `resume_from`, and the [`Denoiser`] and [`Projection`] traits;
+//! - [`schedule`]: the noise schedule and its respacing; [`projection_schedule`]: where the
+//!   projection runs (`end4space1`, `uniformN`, `postN`, ...);
+//! - [`onnx`]: the trained denoiser in ONNX Runtime; [`evaluator`]: the trained evaluator
+//!   (classifier and embeddings for FID);
+//! - [`worker`]: sampling on a thread of its own, with progress and cancel; [`rng`]: the seeded
+//!   random streams (one per step, so that a resumed run equals a full one).
 
 pub mod evaluator;
 pub mod onnx;
