@@ -205,7 +205,8 @@ pub struct Session {
 
 impl Session {
     /// The session of `settings` for the model `model` on `humanoid`: the action must be one of
-    /// the model's classes and the length within its training range.
+    /// the model's classes, the length within its training range and the projection's settings
+    /// valid ([`ProjectionConfig::validate`]).
     pub fn new(
         model: &ModelInfo,
         humanoid: &Humanoid,
@@ -215,6 +216,8 @@ impl Session {
             SessionError::Action(settings.action.clone(), model.classes.join(", "))
         })?;
         settings.sampling.check(model)?;
+        // A bad projection setting is an error now, not at the first projected step.
+        settings.projection.config().validate()?;
         let sampler = settings.sampling.sampler(settings.seed)?;
         let projection = settings
             .projection

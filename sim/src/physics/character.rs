@@ -40,6 +40,18 @@ pub struct SimSettings {
     pub gain_scale: f32,
 }
 
+impl SimSettings {
+    /// An error (one line) unless the substeps and solver iterations are at least 1.
+    pub fn validate(&self) -> Result<()> {
+        if self.substeps == 0 || self.solver_iterations == 0 {
+            return Err(SimError::Invalid(
+                "substeps and solver iterations must be at least 1".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl Default for SimSettings {
     fn default() -> Self {
         Self {
@@ -267,11 +279,7 @@ fn mass_properties(com: Vec3, mass: f32, inertia: glam::Mat3) -> MassProperties 
 impl SimCharacter {
     /// Builds the world for humanoid `h` (see the module docs).
     pub fn new(h: &Humanoid, settings: SimSettings) -> Result<Self> {
-        if settings.substeps == 0 || settings.solver_iterations == 0 {
-            return Err(SimError::Invalid(
-                "substeps and solver iterations must be at least 1".into(),
-            ));
-        }
+        settings.validate()?;
         let mut world = PhysicsWorld::new();
         world.gravity = Vec3::new(0.0, -9.81, 0.0);
         world.integration_parameters.num_solver_iterations = settings.solver_iterations;

@@ -92,6 +92,25 @@ pub struct ProjectionConfig {
     pub segment_blend: usize,
 }
 
+impl ProjectionConfig {
+    /// An error (one line) unless the budget is a non-negative number and the segments, physics
+    /// substeps and solver iterations are at least 1.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.residual_budget.is_finite() && self.residual_budget >= 0.0) {
+            return Err(SimError::Invalid(format!(
+                "residual budget must be a non-negative number, got {}",
+                self.residual_budget
+            )));
+        }
+        if self.segments == 0 {
+            return Err(SimError::Invalid(
+                "segments must be at least 1 (1: one simulation of the whole motion)".into(),
+            ));
+        }
+        self.sim.validate()
+    }
+}
+
 impl Default for ProjectionConfig {
     fn default() -> Self {
         Self {
@@ -203,17 +222,7 @@ pub fn project(
     cfg: &ProjectionConfig,
 ) -> Result<(Motion, ProjectionReport)> {
     reference.validate(h)?;
-    if !(cfg.residual_budget.is_finite() && cfg.residual_budget >= 0.0) {
-        return Err(SimError::Invalid(format!(
-            "residual budget must be a non-negative number, got {}",
-            cfg.residual_budget
-        )));
-    }
-    if cfg.segments == 0 {
-        return Err(SimError::Invalid(
-            "segments must be at least 1 (1: one simulation of the whole motion)".into(),
-        ));
-    }
+    cfg.validate()?;
     let frames = &reference.frames;
     let n = frames.len();
     let fps = reference.fps;

@@ -78,6 +78,7 @@ pub fn run(a: Args) -> Result<()> {
         reference_per_class: 24,
     };
     settings.sampling.check(&model)?;
+    settings.projection.config().validate()?;
     let library = sampler::onnx::find_onnxruntime(&library_dirs(&assets.dir))?;
     let ctx = EvalContext {
         humanoid: h,
