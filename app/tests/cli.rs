@@ -355,6 +355,14 @@ fn sample_is_deterministic_and_refuses_bad_input() {
         "unknown projection schedule",
     );
     fails_with(&["sample", "--eta", "2", "--out", &a], "eta");
+    // Bad projection settings are refused before sampling, not at the first projected step.
+    fails_with(&["sample", "--segments", "0", "--out", &a], "segments");
+    fails_with(&["sample", "--substeps", "0", "--out", &a], "substeps");
+    let eval_out = dir.join("eval").display().to_string();
+    fails_with(
+        &["eval", "--quick", "--segments", "0", "--out", &eval_out],
+        "segments",
+    );
     // No ONNX Runtime library where it is said to be: one line that says how to provide it.
     let out = Command::new(env!("CARGO_BIN_EXE_physdiff"))
         .args(["sample", "--out", &a])
