@@ -25,7 +25,7 @@ use sim::physics::{PhysicsMetrics, physics_metrics};
 
 pub use crate::model::Split;
 use crate::pipeline::FeatureSpace;
-use crate::session::{ProjectionSettings, SamplingSettings, decode_sample};
+use crate::session::{ProjectionSettings, SamplingSettings};
 use crate::stats::{diversity, fid};
 
 /// Why an evaluation failed.
@@ -260,7 +260,7 @@ pub fn sample_metrics(
     space: &FeatureSpace,
     s: &Sample,
 ) -> Result<PhysicsMetrics, EvalError> {
-    Ok(physics_metrics(h, &decode_sample(h, space, s)?))
+    Ok(physics_metrics(h, &space.motion(h, s)?))
 }
 
 fn cache_path(dir: &Path, method: &str, class: usize, seed: u64) -> PathBuf {

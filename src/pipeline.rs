@@ -5,9 +5,9 @@
 //! humanoid imitate it ([`sim::physics::project`]), and encodes and normalises what it did.
 
 use sampler::{Projection, Sample, SampleError};
-use sim::Humanoid;
 use sim::codec::{Features, Placement, decode, encode};
 use sim::physics::{ProjectionConfig, ProjectionReport, TrackingPolicy, project};
+use sim::{Humanoid, Motion};
 
 /// The normalisation of the denoiser's feature space.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,6 +39,12 @@ impl FeatureSpace {
             fps: self.fps,
             data: self.per_feature(&s.data, s.dim, |x, m, d| x * d + m),
         }
+    }
+
+    /// Normalised sample -> a motion of `h`: the features `x_n std + mean` decoded from the
+    /// origin ([`sim::codec::decode`] with the default placement).
+    pub fn motion(&self, h: &Humanoid, s: &Sample) -> Result<Motion, sim::SimError> {
+        decode(h, &self.features(s), Placement::default())
     }
 
     /// Features -> normalised sample: `x_n = (x - mean) / std`.
@@ -89,12 +95,10 @@ impl SimProjection {
 
 impl Projection for SimProjection {
     fn project(&mut self, x: &Sample) -> Result<Sample, SampleError> {
-        let motion = decode(
-            &self.humanoid,
-            &self.space.features(x),
-            Placement::default(),
-        )
-        .map_err(|e| SampleError::Projection(e.to_string()))?;
+        let motion = self
+            .space
+            .motion(&self.humanoid, x)
+            .map_err(|e| SampleError::Projection(e.to_string()))?;
         let (projected, report) = project(
             &self.humanoid,
             &motion,

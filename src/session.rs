@@ -12,7 +12,6 @@ use serde::{Deserialize, Serialize};
 use sampler::{
     Denoiser, History, NoiseSchedule, Progress, ProjectionSchedule, Sample, SampleError, Sampler,
 };
-use sim::codec::{Placement, decode};
 use sim::physics::{ProjectionConfig, SimSettings, TrackingPolicy};
 use sim::{Humanoid, Motion};
 
@@ -270,17 +269,9 @@ impl Session {
 
     /// A normalised sample as a motion on the humanoid, from the origin.
     pub fn decode(&self, sample: &Sample) -> Result<Motion, sim::SimError> {
-        decode_sample(&self.projection.humanoid, &self.projection.space, sample)
+        let p = &self.projection;
+        p.space.motion(&p.humanoid, sample)
     }
-}
-
-/// A normalised sample of `space` decoded into a motion of `h`, from the origin.
-pub fn decode_sample(
-    h: &Humanoid,
-    space: &FeatureSpace,
-    sample: &Sample,
-) -> Result<Motion, sim::SimError> {
-    decode(h, &space.features(sample), Placement::default())
 }
 
 #[cfg(test)]

@@ -7,8 +7,9 @@ use std::time::Instant;
 
 use physdiff::assets::Assets;
 use physdiff::model::ModelInfo;
+use physdiff::pipeline::FeatureSpace;
 use physdiff::pipeline::SimProjection;
-use physdiff::session::{ProjectionSettings, Session, SessionSettings, decode_sample};
+use physdiff::session::{ProjectionSettings, Session, SessionSettings};
 use sampler::onnx::OnnxDenoiser;
 use sampler::worker::{Job, Request, spawn};
 use sampler::{History, ProjectionSchedule, Sample};
@@ -30,6 +31,8 @@ pub struct RunState {
     /// The assets (the humanoid, the clips), if they loaded.
     pub assets: Option<Assets>,
     model: Option<ModelInfo>,
+    /// The model's feature space (what the history's samples are in).
+    space: Option<FeatureSpace>,
     denoiser: Option<OnnxDenoiser>,
     job: Option<Job<OnnxDenoiser, SimProjection>>,
     job_started: Option<Instant>,
@@ -71,6 +74,7 @@ impl RunState {
             Ok(a) => {
                 match physdiff::model::load_denoiser(&a.dir, &a.humanoid, 2) {
                     Ok((model, denoiser)) => {
+                        run.space = Some(model.feature_space());
                         run.model = Some(model);
                         run.denoiser = Some(denoiser);
                     }
@@ -279,11 +283,12 @@ impl RunState {
 
     /// The phys-err of every step's x~ and x^, computed on its own thread.
     fn step_errors_of(&self, history: &History) -> Option<Task<StepErrors>> {
-        let (a, m) = (self.assets.as_ref()?, self.model.as_ref()?);
-        let (h, space, steps) = (a.humanoid.clone(), m.feature_space(), history.steps.clone());
+        let (a, space) = (self.assets.as_ref()?, self.space.clone()?);
+        let (h, steps) = (a.humanoid.clone(), history.steps.clone());
         Some(Task::spawn(move || {
             let err = |s: &Sample| {
-                decode_sample(&h, &space, s)
+                space
+                    .motion(&h, s)
                     .ok()
                     .map(|m| physics_metrics(&h, &m).phys_err_mm)
             };
@@ -298,8 +303,8 @@ impl RunState {
     }
 
     fn decode(&self, s: &Sample) -> Option<Motion> {
-        let (a, m) = (self.assets.as_ref()?, self.model.as_ref()?);
-        decode_sample(&a.humanoid, &m.feature_space(), s).ok()
+        let (a, space) = (self.assets.as_ref()?, self.space.as_ref()?);
+        space.motion(&a.humanoid, s).ok()
     }
 
     /// Projects `m` off the UI thread, for step `step` (a preview) or for the opened motion.
