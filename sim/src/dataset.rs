@@ -100,6 +100,38 @@ pub struct DatasetOptions {
     pub speeds: Vec<f32>,
 }
 
+impl DatasetOptions {
+    /// An error (one line) unless the frame rate is 30 fps, the loop length more than 0 and at
+    /// most [`MAX_DURATION_S`](crate::formats::deepmimic::MAX_DURATION_S), the seam blend 0 to 1 s
+    /// and every speed 0.25 to 4 (a motion warped by a speed `v` has `1/v` times the frames).
+    pub fn validate(&self) -> Result<()> {
+        use crate::formats::deepmimic::MAX_DURATION_S;
+        let bad = |m: String| Err(SimError::Invalid(m));
+        if self.fps != crate::formats::PROJECT_FPS {
+            return bad(format!("the data set is made at 30 fps, not {}", self.fps));
+        }
+        if !(self.loop_seconds > 0.0 && f64::from(self.loop_seconds) <= MAX_DURATION_S) {
+            return bad(format!(
+                "--loop-seconds must be more than 0 and at most {MAX_DURATION_S:.0}, got {}",
+                self.loop_seconds
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.seam_blend) {
+            return bad(format!(
+                "the seam blend must be 0 to 1 s, got {}",
+                self.seam_blend
+            ));
+        }
+        if self.speeds.is_empty() || !self.speeds.iter().all(|v| (0.25..=4.0).contains(v)) {
+            return bad(format!(
+                "--speeds must each be 0.25 to 4, got {:?}",
+                self.speeds
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl Default for DatasetOptions {
     fn default() -> Self {
         Self {
@@ -217,6 +249,7 @@ pub(crate) fn dataset_motions(
 /// Builds the data set: every clip (looped when cyclic), time-warped and mirrored as asked,
 /// encoded by the codec, with normalisation statistics.
 pub fn build_dataset(cat: &Catalogue, h: &Humanoid, opt: &DatasetOptions) -> Result<Dataset> {
+    opt.validate()?;
     let dim = feature_dim(h);
     let mut features = Vec::new();
     let mut sequences = Vec::new();

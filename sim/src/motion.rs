@@ -8,6 +8,14 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Result, SimError};
 use crate::humanoid::{Humanoid, JointKind};
 
+/// The lowest frame rate a motion may have (frames per second).
+pub const MIN_FPS: f32 = 1.0;
+/// The highest frame rate a motion may have.
+pub const MAX_FPS: f32 = 1000.0;
+/// The most frames a motion may have: 20 minutes at 30 fps (a file of it is about 25 MB of
+/// JSON; the motion about 15 MB in memory).
+pub const MAX_FRAMES: usize = 36_000;
+
 /// The local rotation of one animated joint.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum JointValue {
@@ -163,14 +171,20 @@ impl Motion {
     /// Checks that the motion fits `h` and holds only finite numbers and unit quaternions; one line
     /// naming the first offending frame otherwise.
     pub fn validate(&self, h: &Humanoid) -> Result<()> {
-        if !(self.fps.is_finite() && self.fps > 0.0) {
+        if !(MIN_FPS..=MAX_FPS).contains(&self.fps) {
             return Err(SimError::Invalid(format!(
-                "fps must be positive, got {}",
+                "fps must be {MIN_FPS} to {MAX_FPS}, got {}",
                 self.fps
             )));
         }
         if self.frames.is_empty() {
             return Err(SimError::Invalid("motion has no frames".into()));
+        }
+        if self.frames.len() > MAX_FRAMES {
+            return Err(SimError::Invalid(format!(
+                "{} frames, more than the {MAX_FRAMES} a motion may have",
+                self.frames.len()
+            )));
         }
         let slots = h.motion_joints();
         for (i, f) in self.frames.iter().enumerate() {

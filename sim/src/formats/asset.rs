@@ -156,9 +156,13 @@ pub fn save_humanoid(h: &Humanoid, path: &Path) -> Result<()> {
     write_atomic(path, &humanoid_to_glb(h)?)
 }
 
-/// Loads a humanoid from a `.glb` or `.gltf` file in the layout of the module docs.
+/// A humanoid asset is refused unread above this size (today's is 0.3 MB).
+pub const MAX_ASSET_BYTES: u64 = 64 << 20;
+
+/// Loads a humanoid from a `.glb` or `.gltf` file in the layout of the module docs (at most
+/// [`MAX_ASSET_BYTES`]).
 pub fn load_humanoid(path: &Path) -> Result<Humanoid> {
-    let bytes = std::fs::read(path).map_err(|e| SimError::io(path, e))?;
+    let bytes = super::files::read_limited(path, MAX_ASSET_BYTES)?;
     humanoid_from_gltf(&bytes).map_err(|m| SimError::format(path, m))
 }
 
@@ -194,9 +198,37 @@ fn vec3_of(v: &Value, key: &str) -> std::result::Result<Vec3, String> {
     }
 }
 
-/// Parses the asset from bytes; the error is one line without the file name.
+/// The most joints an asset may have (the humanoid has 15).
+pub const MAX_JOINTS: usize = 256;
+
+/// An error if a mesh primitive names an accessor that does not exist: gltf-json 1.4.1's
+/// validation indexes the POSITION accessor before checking it (a panic, found by the fuzzer).
+fn check_primitive_accessors(root: &gltf::json::Root) -> std::result::Result<(), String> {
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            for index in prim.attributes.values() {
+                if index.value() >= root.accessors.len() {
+                    return Err(format!(
+                        "not a glTF file: mesh {m} primitive {p}: an attribute names accessor {} of {}",
+                        index.value(),
+                        root.accessors.len()
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Parses the asset from bytes; the error is one line without the file name. The joint nodes
+/// must form a tree of at most [`MAX_JOINTS`] (a node reached twice is refused: a node graph with
+/// a cycle made the walk below grow without end, found by the fuzzer).
 pub fn humanoid_from_gltf(bytes: &[u8]) -> std::result::Result<Humanoid, String> {
-    let doc = gltf::Gltf::from_slice(bytes).map_err(|e| format!("not a glTF file: {e}"))?;
+    // Parsed once: the accessors checked, then gltf's validation (what `Gltf::from_slice` runs).
+    let not_gltf = |e: gltf::Error| format!("not a glTF file: {e}");
+    let unchecked = gltf::Gltf::from_slice_without_validation(bytes).map_err(not_gltf)?;
+    check_primitive_accessors(unchecked.document.as_json())?;
+    let doc = gltf::Document::from_json(unchecked.document.into_json()).map_err(not_gltf)?;
     let scene = doc
         .default_scene()
         .or_else(|| doc.scenes().next())
@@ -218,8 +250,18 @@ pub fn humanoid_from_gltf(bytes: &[u8]) -> std::result::Result<Humanoid, String>
     let mut joints: Vec<(usize, Option<usize>, Joint)> = Vec::new();
     let mut stack: Vec<(gltf::Node, Option<usize>)> = scene.nodes().map(|n| (n, None)).collect();
     stack.reverse();
+    let mut visited = vec![false; doc.nodes().len()];
     while let Some((node, parent_joint)) = stack.pop() {
         let name = node.name().unwrap_or("").to_string();
+        if std::mem::replace(&mut visited[node.index()], true) {
+            return Err(format!(
+                "node {} ({name:?}) is reached twice: the nodes must form a tree",
+                node.index()
+            ));
+        }
+        if joints.len() > MAX_JOINTS {
+            return Err(format!("more than {MAX_JOINTS} joints"));
+        }
         let Some(x) = physdiff_extras(node.extras()) else {
             continue;
         };

@@ -13,7 +13,9 @@ use super::atomic::write_atomic;
 use crate::error::Result;
 use crate::fk::local_rotations;
 use crate::humanoid::{Humanoid, JointKind};
-use crate::motion::{JointValue, Motion, MotionMeta, Pose, make_sign_continuous};
+use crate::motion::{
+    JointValue, MAX_FPS, MAX_FRAMES, MIN_FPS, Motion, MotionMeta, Pose, make_sign_continuous,
+};
 
 /// `R = Rz(z) Rx(x) Ry(y)` -> (z, x, y) in degrees.
 fn zxy_degrees(q: Quat) -> [f64; 3] {
@@ -171,7 +173,11 @@ pub fn motion_from_bvh(text: &str, h: &Humanoid) -> std::result::Result<Motion, 
                 let n: usize = tokens
                     .next()
                     .and_then(|n| n.parse().ok())
-                    .ok_or("bad CHANNELS count")?;
+                    .filter(|n| *n == 3 || *n == 6)
+                    .ok_or("bad CHANNELS count (3 or 6 per joint)")?;
+                if order.iter().any(|o| o.0 == j) {
+                    return Err(format!("joint {name:?} is listed twice"));
+                }
                 let chans: Vec<String> = (0..n)
                     .map(|_| tokens.next().map(str::to_string).ok_or("short CHANNELS"))
                     .collect::<std::result::Result<_, _>>()?;
@@ -205,6 +211,11 @@ pub fn motion_from_bvh(text: &str, h: &Humanoid) -> std::result::Result<Motion, 
         .next()
         .and_then(|n| n.parse().ok())
         .ok_or("bad Frames count")?;
+    if frames > MAX_FRAMES {
+        return Err(format!(
+            "{frames} frames, more than the {MAX_FRAMES} a motion may have"
+        ));
+    }
     expect("Frame", &mut tokens)?;
     expect("Time:", &mut tokens)?;
     let dt: f64 = tokens
@@ -212,18 +223,31 @@ pub fn motion_from_bvh(text: &str, h: &Humanoid) -> std::result::Result<Motion, 
         .and_then(|n| n.parse().ok())
         .filter(|d: &f64| d.is_finite() && *d > 0.0)
         .ok_or("bad Frame Time")?;
-    let values: Vec<f64> = tokens
-        .map(|t| t.parse::<f64>().map_err(|_| format!("bad number {t:?}")))
-        .collect::<std::result::Result<_, _>>()?;
+    if !(1.0 / MAX_FPS as f64..=1.0 / MIN_FPS as f64).contains(&dt) {
+        return Err(format!(
+            "Frame Time {dt} s is outside {MIN_FPS}-{MAX_FPS} fps"
+        ));
+    }
     let per_frame: usize = order.iter().map(|o| o.1.len()).sum();
-    if frames == 0 || values.len() != frames * per_frame {
+    let expected = frames * per_frame;
+    let mut values: Vec<f64> = Vec::with_capacity(expected);
+    for t in tokens {
+        let v = t.parse::<f64>().map_err(|_| format!("bad number {t:?}"))?;
+        if v.is_nan() || v.abs() > f32::MAX as f64 {
+            return Err(format!("value {t} is not a finite 32-bit number"));
+        }
+        if values.len() == expected {
+            return Err(format!(
+                "more numbers than {frames} frames of {per_frame} channels"
+            ));
+        }
+        values.push(v);
+    }
+    if frames == 0 || values.len() != expected {
         return Err(format!(
             "{} numbers for {frames} frames of {per_frame} channels",
             values.len()
         ));
-    }
-    if values.iter().any(|v| !v.is_finite()) {
-        return Err("a value is not finite".into());
     }
     let mut poses = Vec::with_capacity(frames);
     for row in values.chunks(per_frame) {
@@ -280,12 +304,14 @@ pub fn motion_from_bvh(text: &str, h: &Humanoid) -> std::result::Result<Motion, 
     } else {
         fps
     };
-    Ok(Motion {
+    let m = Motion {
         fps: fps as f32,
         looping: false,
         frames: poses,
         meta: MotionMeta::default(),
-    })
+    };
+    m.validate(h).map_err(|e| e.to_string())?;
+    Ok(m)
 }
 
 #[cfg(test)]

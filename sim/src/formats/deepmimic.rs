@@ -17,8 +17,11 @@ use super::json::unit_quat_wxyz;
 use crate::error::{Result, SimError};
 use crate::humanoid::{Humanoid, JointKind};
 use crate::motion::{
-    JointValue, Motion, MotionMeta, Pose, continuous, heading_of, make_sign_continuous,
+    JointValue, MAX_FRAMES, Motion, MotionMeta, Pose, continuous, heading_of, make_sign_continuous,
 };
+
+/// The longest clip read (s): [`MAX_FRAMES`] frames once resampled to 30 fps.
+pub const MAX_DURATION_S: f64 = (MAX_FRAMES - 1) as f64 / 30.0;
 
 /// DeepMimic's joint order after the root, each with its number of values.
 pub const DEEPMIMIC_JOINTS: [(&str, usize); 12] = [
@@ -54,7 +57,7 @@ pub struct DeepMimicClip {
 
 /// Reads a DeepMimic clip for humanoid `h` (which must have DeepMimic's joint names and kinds).
 pub fn read_deepmimic(path: &Path, h: &Humanoid) -> Result<DeepMimicClip> {
-    let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+    let text = super::files::read_text_limited(path, super::files::MAX_MOTION_FILE_BYTES)?;
     parse_deepmimic(&text, h).map_err(|m| SimError::format(path, m))
 }
 
@@ -78,6 +81,12 @@ pub fn parse_deepmimic(text: &str, h: &Humanoid) -> std::result::Result<DeepMimi
         .ok_or("not a DeepMimic clip (no \"Frames\" array)")?;
     if frames.is_empty() {
         return Err("\"Frames\" is empty".into());
+    }
+    if frames.len() > MAX_FRAMES {
+        return Err(format!(
+            "{} keyframes, more than the {MAX_FRAMES} a motion may have",
+            frames.len()
+        ));
     }
     // Where each DeepMimic joint goes among the humanoid's animated joints.
     let slots = h.motion_joints();
@@ -125,8 +134,8 @@ pub fn parse_deepmimic(text: &str, h: &Humanoid) -> std::result::Result<DeepMimi
             .enumerate()
             .map(|(c, x)| {
                 x.as_f64()
-                    .filter(|x| x.is_finite())
-                    .ok_or_else(|| format!("frame {i}, column {c}: not a finite number"))
+                    .filter(|x| x.abs() <= f32::MAX as f64)
+                    .ok_or_else(|| format!("frame {i}, column {c}: not a finite 32-bit number"))
             })
             .collect::<std::result::Result<_, _>>()?;
         if v[0] < 0.0 {
@@ -169,6 +178,12 @@ pub fn parse_deepmimic(text: &str, h: &Humanoid) -> std::result::Result<DeepMimi
     }
     if frames.len() > 1 && t <= 0.0 {
         return Err("the clip's frame durations add up to zero".into());
+    }
+    // (1e-6 s: the sum of 1/30 s keyframes drifts by far less.)
+    if t > MAX_DURATION_S + 1e-6 {
+        return Err(format!(
+            "the clip lasts {t} s, more than {MAX_DURATION_S} s ({MAX_FRAMES} frames at 30 fps)"
+        ));
     }
     make_sign_continuous(&mut poses);
     Ok(DeepMimicClip {

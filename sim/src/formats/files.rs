@@ -11,6 +11,30 @@ use crate::motion::{Motion, MotionMeta};
 /// The frame rate every motion is brought to on import.
 pub const PROJECT_FPS: f32 = 30.0;
 
+/// The largest motion file read (64 MiB: the longest motion, [`crate::motion::MAX_FRAMES`]
+/// frames, is about 25 MB in any of the formats).
+pub const MAX_MOTION_FILE_BYTES: u64 = 64 << 20;
+
+/// The bytes of the file at `path`, refused unread if it is larger than `limit` bytes.
+pub fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    let len = std::fs::metadata(path)
+        .map_err(|e| SimError::io(path, e))?
+        .len();
+    if len > limit {
+        return Err(SimError::format(
+            path,
+            format!("{len} bytes, more than the {limit} this file may have"),
+        ));
+    }
+    std::fs::read(path).map_err(|e| SimError::io(path, e))
+}
+
+/// The text of the file at `path`: [`read_limited`], then refused if it is not UTF-8.
+pub fn read_text_limited(path: &Path, limit: u64) -> Result<String> {
+    String::from_utf8(read_limited(path, limit)?)
+        .map_err(|_| SimError::format(path, "stream did not contain valid UTF-8"))
+}
+
 /// A motion read from a file, with the DeepMimic keyframes where that is what it was.
 #[derive(Debug, Clone)]
 pub struct LoadedMotion {
@@ -21,7 +45,9 @@ pub struct LoadedMotion {
 }
 
 /// Reads `.json` (the project's format), `.txt` (DeepMimic, resampled to 30 fps by slerp) or
-/// `.bvh` (this humanoid's skeleton, as [`bvh::motion_to_bvh`] writes it).
+/// `.bvh` (this humanoid's skeleton, as [`bvh::motion_to_bvh`] writes it). Files over
+/// [`MAX_MOTION_FILE_BYTES`] are refused unread; what is read is checked by [`Motion::validate`]
+/// (frame rate, length, finite unit values).
 pub fn read_motion(path: &Path, h: &Humanoid) -> Result<LoadedMotion> {
     let ext = path
         .extension()
@@ -30,7 +56,7 @@ pub fn read_motion(path: &Path, h: &Humanoid) -> Result<LoadedMotion> {
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
     match ext.as_deref() {
         Some("json") => {
-            let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+            let text = read_text_limited(path, MAX_MOTION_FILE_BYTES)?;
             let motion = Motion::from_json(&text, h).map_err(|m| SimError::format(path, m))?;
             Ok(LoadedMotion {
                 motion,
@@ -44,13 +70,17 @@ pub fn read_motion(path: &Path, h: &Humanoid) -> Result<LoadedMotion> {
                 class: None,
                 source: Some(path.display().to_string()),
             };
+            let motion = clip.to_motion(PROJECT_FPS, meta);
+            motion
+                .validate(h)
+                .map_err(|e| SimError::format(path, e.to_string()))?;
             Ok(LoadedMotion {
-                motion: clip.to_motion(PROJECT_FPS, meta),
+                motion,
                 deepmimic: Some(clip),
             })
         }
         Some("bvh") => {
-            let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+            let text = read_text_limited(path, MAX_MOTION_FILE_BYTES)?;
             let mut motion =
                 bvh::motion_from_bvh(&text, h).map_err(|m| SimError::format(path, m))?;
             motion.meta.name = name;

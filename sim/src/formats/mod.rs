@@ -23,5 +23,6 @@ pub mod urdf;
 
 pub use atomic::write_atomic;
 pub use files::{
-    LoadedMotion, OutputFormat, PROJECT_FPS, output_format, read_motion, write_motion,
+    LoadedMotion, MAX_MOTION_FILE_BYTES, OutputFormat, PROJECT_FPS, output_format, read_limited,
+    read_motion, read_text_limited, write_motion,
 };

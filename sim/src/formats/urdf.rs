@@ -25,12 +25,39 @@ struct UrdfJoint {
     limit: Option<(f32, f32)>,
 }
 
+/// The largest URDF read (DeepMimic's is 16 KB).
+pub const MAX_URDF_BYTES: u64 = 4 << 20;
+
 /// Parses a URDF file; see the module docs for what is supported.
 pub fn load_urdf(path: &Path, scale: f32) -> Result<Humanoid> {
-    let bytes = std::fs::read(path).map_err(|e| SimError::io(path, e))?;
+    let bytes = super::files::read_limited(path, MAX_URDF_BYTES)?;
     let text = String::from_utf8_lossy(&bytes);
     parse_urdf(text.trim_end_matches(['\0', ' ', '\n', '\r', '\t']), scale)
         .map_err(|m| SimError::format(path, m))
+}
+
+/// The deepest element nesting read (a URDF nests 4 deep; the XML parser recurses per level).
+pub const MAX_XML_DEPTH: usize = 64;
+
+/// An error if elements nest deeper than `max` (`<x` opens, `</` and `/>` close; a conservative
+/// count that ignores comments and CDATA, so it may refuse before the parser would).
+fn check_xml_depth(text: &str, max: usize) -> std::result::Result<(), String> {
+    let b = text.as_bytes();
+    let mut depth = 0usize;
+    for i in 0..b.len() {
+        match (b[i], b.get(i + 1)) {
+            (b'<', Some(b'/')) => depth = depth.saturating_sub(1),
+            (b'<', Some(c)) if !matches!(c, b'?' | b'!') => {
+                depth += 1;
+                if depth > max {
+                    return Err(format!("elements nest deeper than {max}"));
+                }
+            }
+            (b'/', Some(b'>')) => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 fn vec3(s: Option<&str>, default: Vec3) -> std::result::Result<Vec3, String> {
@@ -157,6 +184,7 @@ fn parse_urdf(text: &str, scale: f32) -> std::result::Result<Humanoid, String> {
     if !(scale.is_finite() && scale > 0.0) {
         return Err(format!("scale must be positive, got {scale}"));
     }
+    check_xml_depth(text, MAX_XML_DEPTH)?;
     let doc = roxmltree::Document::parse(text).map_err(|e| format!("not valid XML: {e}"))?;
     let robot = doc.root_element();
     let mut bodies = HashMap::new();

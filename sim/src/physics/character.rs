@@ -40,13 +40,31 @@ pub struct SimSettings {
     pub gain_scale: f32,
 }
 
+/// The most physics substeps per frame, and the most solver iterations per substep.
+pub const MAX_SUBSTEPS: usize = 64;
+
 impl SimSettings {
-    /// An error (one line) unless the substeps and solver iterations are at least 1.
+    /// An error (one line) unless the substeps and solver iterations are 1 to [`MAX_SUBSTEPS`],
+    /// the friction 0 to 10 and the gain scale more than 0 and at most 100.
     pub fn validate(&self) -> Result<()> {
-        if self.substeps == 0 || self.solver_iterations == 0 {
-            return Err(SimError::Invalid(
-                "substeps and solver iterations must be at least 1".into(),
-            ));
+        let steps = 1..=MAX_SUBSTEPS;
+        if !steps.contains(&self.substeps) || !steps.contains(&self.solver_iterations) {
+            return Err(SimError::Invalid(format!(
+                "substeps and solver iterations must be 1 to {MAX_SUBSTEPS}, got {} and {}",
+                self.substeps, self.solver_iterations
+            )));
+        }
+        if !(0.0..=10.0).contains(&self.friction) {
+            return Err(SimError::Invalid(format!(
+                "friction must be 0 to 10, got {}",
+                self.friction
+            )));
+        }
+        if !(self.gain_scale > 0.0 && self.gain_scale <= 100.0) {
+            return Err(SimError::Invalid(format!(
+                "the gain scale must be more than 0 and at most 100, got {}",
+                self.gain_scale
+            )));
         }
         Ok(())
     }

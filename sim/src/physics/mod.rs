@@ -15,7 +15,7 @@ pub mod planting;
 pub mod policy;
 pub mod projection;
 
-pub use character::{SimCharacter, SimSettings};
+pub use character::{MAX_SUBSTEPS, SimCharacter, SimSettings};
 pub use metrics::{PhysicsMetrics, physics_metrics};
 pub use policy::{Action, Observation, Policy, TrackingPolicy};
 pub use projection::{ProjectionConfig, ProjectionReport, project};

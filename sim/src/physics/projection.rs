@@ -93,13 +93,23 @@ pub struct ProjectionConfig {
 }
 
 impl ProjectionConfig {
-    /// An error (one line) unless the budget is a non-negative number and the segments, physics
-    /// substeps and solver iterations are at least 1.
+    /// An error (one line) unless the budget is a non-negative number, the torque arm 0 to 100 m,
+    /// the residual fractions 0 to 1, the segments at least 1 and the simulation's settings valid
+    /// ([`SimSettings::validate`]).
     pub fn validate(&self) -> Result<()> {
         if !(self.residual_budget.is_finite() && self.residual_budget >= 0.0) {
             return Err(SimError::Invalid(format!(
                 "residual budget must be a non-negative number, got {}",
                 self.residual_budget
+            )));
+        }
+        if !(0.0..=100.0).contains(&self.torque_arm)
+            || !(0.0..=1.0).contains(&self.up_fraction)
+            || !(0.0..=1.0).contains(&self.horizontal_fraction)
+        {
+            return Err(SimError::Invalid(format!(
+                "the torque arm must be 0 to 100 m and the residual fractions 0 to 1, got {}, {} and {}",
+                self.torque_arm, self.up_fraction, self.horizontal_fraction
             )));
         }
         if self.segments == 0 {

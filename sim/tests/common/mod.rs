@@ -69,3 +69,17 @@ pub fn gltf_validator_report(path: &Path) -> Option<serde_json::Value> {
     let stdout = String::from_utf8_lossy(&out.stdout);
     Some(serde_json::from_str(stdout.trim()).expect("a validator report"))
 }
+
+/// Copies the folder `from` to `to`, recursively (a copy of the assets to break).
+pub fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let target = to.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_tree(&e.path(), &target);
+        } else {
+            std::fs::copy(e.path(), &target).unwrap();
+        }
+    }
+}
