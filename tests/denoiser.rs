@@ -40,6 +40,7 @@ fn onnx_matches_pytorch_on_the_shared_test_vector() {
     let mut d = OnnxDenoiser::load(
         &library(),
         &common::repo().join("assets/models/denoiser.onnx"),
+        meta.feature_dim,
         meta.null_class_id,
         1,
     )
@@ -83,7 +84,7 @@ fn a_broken_model_is_a_clear_error() {
     let dir = common::temp_dir("denoiser-broken");
     let bad = dir.join("broken.onnx");
     std::fs::write(&bad, b"this is not an onnx model").unwrap();
-    let err = OnnxDenoiser::load(&library(), &bad, 15, 1)
+    let err = OnnxDenoiser::load(&library(), &bad, 62, 15, 1)
         .unwrap_err()
         .to_string();
     assert!(err.contains("not a usable denoiser model"), "{err}");

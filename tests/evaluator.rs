@@ -22,6 +22,8 @@ fn evaluator() -> OnnxEvaluator {
     OnnxEvaluator::load(
         &library(),
         &common::repo().join("assets/models/evaluator.onnx"),
+        62,
+        15,
         1,
     )
     .unwrap()
@@ -119,18 +121,18 @@ fn wrong_or_broken_models_are_clear_errors() {
     let dir = common::temp_dir("evaluator-broken");
     let bad = dir.join("broken.onnx");
     std::fs::write(&bad, b"\x08\x07garbage").unwrap();
-    let err = OnnxEvaluator::load(&library(), &bad, 1)
+    let err = OnnxEvaluator::load(&library(), &bad, 62, 15, 1)
         .unwrap_err()
         .to_string();
     assert!(err.contains("not a usable evaluator model"), "{err}");
     // The denoiser is a valid ONNX file, but not an evaluator (and the evaluator not a denoiser).
     let den = common::repo().join("assets/models/denoiser.onnx");
-    let err = OnnxEvaluator::load(&library(), &den, 1)
+    let err = OnnxEvaluator::load(&library(), &den, 62, 15, 1)
         .unwrap_err()
         .to_string();
-    assert!(err.contains("takes inputs"), "{err}");
+    assert!(err.contains("takes an input \"t\""), "{err}");
     let ev = common::repo().join("assets/models/evaluator.onnx");
-    let err = sampler::onnx::OnnxDenoiser::load(&library(), &ev, 15, 1)
+    let err = sampler::onnx::OnnxDenoiser::load(&library(), &ev, 62, 15, 1)
         .unwrap_err()
         .to_string();
     assert!(err.contains("has no input"), "{err}");

@@ -51,20 +51,43 @@ impl std::fmt::Debug for OnnxEvaluator {
 }
 
 impl OnnxEvaluator {
-    /// Loads ONNX Runtime from `library` and the model from `model`.
-    pub fn load(library: &Path, model: &Path, threads: usize) -> Result<Self, SampleError> {
+    /// Loads ONNX Runtime from `library` and the model from `model`, checked to take `x` (f32
+    /// [batch, frames, `features`]) and `mask` (f32 [batch, frames]) and give `logits` (f32
+    /// [batch, `classes`]) and `embed` (f32 [batch, width]).
+    pub fn load(
+        library: &Path,
+        model: &Path,
+        features: usize,
+        classes: usize,
+        threads: usize,
+    ) -> Result<Self, SampleError> {
+        use crate::interface::{Axis, Port, check_interface};
+        use ort::value::TensorElementType::Float32;
         let session = session(library, model, threads, "evaluator", SampleError::Evaluator)?;
-        let names: Vec<String> = session
-            .inputs()
-            .iter()
-            .map(|i| i.name().to_string())
-            .collect();
-        if names != ["x", "mask"] {
-            return Err(SampleError::Evaluator(format!(
-                "{}: an evaluator takes inputs [\"x\", \"mask\"], this model takes {names:?}",
-                model.display()
-            )));
-        }
+        let (b, l) = (Axis::Dynamic("batch"), Axis::Dynamic("frames"));
+        check_interface(
+            model,
+            "evaluator",
+            session.inputs(),
+            session.outputs(),
+            &[
+                Port::new(
+                    "x",
+                    Float32,
+                    &[b, l, Axis::Size(features as i64, "features")],
+                ),
+                Port::new("mask", Float32, &[b, l]),
+            ],
+            &[
+                Port::new(
+                    "logits",
+                    Float32,
+                    &[b, Axis::Size(classes as i64, "classes")],
+                ),
+                Port::new("embed", Float32, &[b, Axis::Any("width")]),
+            ],
+        )
+        .map_err(SampleError::Evaluator)?;
         Ok(Self { session })
     }
 

@@ -12,6 +12,7 @@
 //!   random streams (one per step, so that a resumed run equals a full one).
 
 pub mod evaluator;
+mod interface;
 pub mod onnx;
 pub mod projection_schedule;
 pub mod rng;

@@ -135,28 +135,36 @@ fn ort_err(what: &str, e: impl std::fmt::Display) -> SampleError {
 }
 
 impl OnnxDenoiser {
-    /// Loads ONNX Runtime from `library` and the model from `model`; `null_class` is the class
-    /// index of the unconditional pass.
+    /// Loads ONNX Runtime from `library` and the model from `model`, checked to take `x` (f32
+    /// [batch, frames, `features`]), `t` and `c` (i64 [batch]) and `mask` (f32 [batch, frames])
+    /// and give `x0` (f32 [batch, frames, `features`]); `null_class` is the class index of the
+    /// unconditional pass.
     pub fn load(
         library: &Path,
         model: &Path,
+        features: usize,
         null_class: usize,
         threads: usize,
     ) -> Result<Self, SampleError> {
+        use crate::interface::{Axis, Port, check_interface};
+        use ort::value::TensorElementType::{Float32, Int64};
         let session = session(library, model, threads, "denoiser", SampleError::Denoiser)?;
-        let names: Vec<String> = session
-            .inputs()
-            .iter()
-            .map(|i| i.name().to_string())
-            .collect();
-        for want in ["x", "t", "c", "mask"] {
-            if !names.iter().any(|n| n == want) {
-                return Err(SampleError::Denoiser(format!(
-                    "{}: the model has no input {want:?} (inputs: {names:?})",
-                    model.display()
-                )));
-            }
-        }
+        let (b, l) = (Axis::Dynamic("batch"), Axis::Dynamic("frames"));
+        let f = Axis::Size(features as i64, "features");
+        check_interface(
+            model,
+            "denoiser",
+            session.inputs(),
+            session.outputs(),
+            &[
+                Port::new("x", Float32, &[b, l, f]),
+                Port::new("t", Int64, &[b]),
+                Port::new("c", Int64, &[b]),
+                Port::new("mask", Float32, &[b, l]),
+            ],
+            &[Port::new("x0", Float32, &[b, l, f])],
+        )
+        .map_err(SampleError::Denoiser)?;
         Ok(Self {
             session,
             null_class,
@@ -193,7 +201,7 @@ impl Denoiser for OnnxDenoiser {
             "mask" => Tensor::from_array((shape(&[b, l]), vec![1.0f32; b * l])).map_err(|e| ort_err("input", e))?,
         ];
         let outputs = self.session.run(inputs).map_err(|e| ort_err("run", e))?;
-        let (out_shape, y) = outputs[0]
+        let (out_shape, y) = outputs["x0"]
             .try_extract_tensor::<f32>()
             .map_err(|e| ort_err("output", e))?;
         if y.len() != b * l * f {
