@@ -59,7 +59,11 @@ pub struct Assets {
 impl Assets {
     /// Finds the assets directory and loads the humanoid.
     pub fn load() -> Result<Assets, AssetError> {
-        let dir = assets_dir()?;
+        Self::load_from(assets_dir()?)
+    }
+
+    /// The assets of the folder `dir` (its character loaded).
+    pub fn load_from(dir: PathBuf) -> Result<Assets, AssetError> {
         let humanoid = sim::formats::asset::load_humanoid(&dir.join("humanoid.glb"))?;
         Ok(Assets { dir, humanoid })
     }

@@ -267,19 +267,112 @@ fn cache_path(dir: &Path, method: &str, class: usize, seed: u64) -> PathBuf {
     dir.join(method).join(format!("c{class:02}-s{seed}.json"))
 }
 
-fn read_cached(path: &Path) -> Option<Outcome> {
-    let text = std::fs::read_to_string(path).ok()?;
-    serde_json::from_str(&text).ok()
+/// Why a cache entry was not used (it is then recomputed and rewritten).
+#[derive(Debug, thiserror::Error)]
+pub enum CacheError {
+    /// There is no entry (or it could not be read).
+    #[error("{0}: cannot be read: {1}")]
+    Unreadable(PathBuf, String),
+    /// The entry is not a cache entry (truncated, or another file).
+    #[error("{0}: not a cache entry: {1}")]
+    Malformed(PathBuf, String),
+    /// The outcome's bytes do not hash to the recorded SHA-256 (edited, or damaged).
+    #[error("{0}: checksum mismatch (the entry was edited or damaged)")]
+    Checksum(PathBuf),
+    /// The outcome is for another (method, class, seed), or holds NaN.
+    #[error("{0}: {1}")]
+    Wrong(PathBuf, String),
 }
 
+/// Cache entries are at most this long (an outcome is about 2 KB).
+pub const MAX_CACHE_ENTRY_BYTES: u64 = 1 << 20;
+
+/// A cache entry as stored: the outcome's JSON and `sha256 = SHA-256(outcome's exact bytes)`.
+#[derive(Deserialize)]
+struct CacheEntry<'a> {
+    #[serde(borrow)]
+    outcome: &'a serde_json::value::RawValue,
+    sha256: String,
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// Reads one cache entry: the file must be at most [`MAX_CACHE_ENTRY_BYTES`], hold
+/// `{"outcome": ..., "sha256": ...}` whose hash matches the outcome's bytes exactly, and an
+/// outcome with finite numbers.
+pub fn read_cache_entry(path: &Path) -> Result<Outcome, CacheError> {
+    let text =
+        sim::formats::read_text_limited(path, MAX_CACHE_ENTRY_BYTES).map_err(|e| match e {
+            sim::SimError::Io { path, source } => CacheError::Unreadable(path, source.to_string()),
+            sim::SimError::Format { path, message } => CacheError::Malformed(path, message),
+            sim::SimError::Invalid(m) => CacheError::Malformed(path.to_path_buf(), m),
+        })?;
+    let entry: CacheEntry = serde_json::from_str(&text)
+        .map_err(|e| CacheError::Malformed(path.into(), e.to_string()))?;
+    if sha256_hex(entry.outcome.get().as_bytes()) != entry.sha256 {
+        return Err(CacheError::Checksum(path.to_path_buf()));
+    }
+    let o: Outcome = serde_json::from_str(entry.outcome.get())
+        .map_err(|e| CacheError::Malformed(path.into(), e.to_string()))?;
+    let m = &o.metrics;
+    let finite = o.embed.iter().all(|v| v.is_finite())
+        && o.tracking_mm.is_finite()
+        && [m.penetrate_mm, m.float_mm, m.skate_mm, m.phys_err_mm]
+            .iter()
+            .all(|v| v.is_finite());
+    if !finite {
+        return Err(CacheError::Wrong(
+            path.into(),
+            "NaN or infinite value".into(),
+        ));
+    }
+    Ok(o)
+}
+
+/// The cached outcome of (`method`, `class`, `seed`) at `path`: `Ok(None)` if there is none,
+/// `Err` (the reason) if there is one that cannot be used.
+fn read_cached(
+    path: &Path,
+    method: &str,
+    class: usize,
+    seed: u64,
+) -> Result<Option<Outcome>, CacheError> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    let o = read_cache_entry(path)?;
+    if o.method != method || o.class != class || o.seed != seed {
+        return Err(CacheError::Wrong(
+            path.into(),
+            format!(
+                "holds ({}, class {}, seed {}), not ({method}, class {class}, seed {seed})",
+                o.method, o.class, o.seed
+            ),
+        ));
+    }
+    Ok(Some(o))
+}
+
+/// Writes `o` as a cache entry (see [`read_cache_entry`]), atomically.
 fn write_cached(path: &Path, o: &Outcome) -> Result<(), EvalError> {
     let io = |e: std::io::Error| EvalError::Io(path.to_path_buf(), e.to_string());
     if let Some(d) = path.parent() {
         std::fs::create_dir_all(d).map_err(io)?;
     }
-    let text = serde_json::to_string(o).map_err(|e| EvalError::Io(path.into(), e.to_string()))?;
-    sim::formats::write_atomic(path, text.as_bytes())
-        .map_err(|e| EvalError::Io(path.into(), e.to_string()))
+    let outcome =
+        serde_json::to_string(o).map_err(|e| EvalError::Io(path.into(), e.to_string()))?;
+    let text = format!(
+        "{{\"outcome\":{outcome},\"sha256\":\"{}\"}}",
+        sha256_hex(outcome.as_bytes())
+    );
+    // write_atomic's error names the path.
+    Ok(sim::formats::write_atomic(path, text.as_bytes())?)
 }
 
 /// The first sampling step (in sampling order) that `schedule` projects; `steps` if none.
@@ -305,17 +398,32 @@ fn run_job(
     cache: &Path,
     sessions: &mut Sessions,
     (class, seed): (usize, u64),
-) -> Result<Vec<Outcome>, EvalError> {
+    refused: &Mutex<Vec<String>>,
+) -> Result<(Vec<Outcome>, usize), EvalError> {
     let Sessions {
         denoiser,
         evaluator,
     } = sessions;
-    let mut out: Vec<Option<Outcome>> = methods
-        .iter()
-        .map(|m| read_cached(&cache_path(cache, &m.name, class, seed)))
-        .collect();
-    if out.iter().all(Option::is_some) {
-        return Ok(out.into_iter().flatten().collect());
+    let mut out: Vec<Option<Outcome>> = Vec::with_capacity(methods.len());
+    for m in methods {
+        match read_cached(
+            &cache_path(cache, &m.name, class, seed),
+            &m.name,
+            class,
+            seed,
+        ) {
+            Ok(o) => out.push(o),
+            Err(e) => {
+                if let Ok(mut r) = refused.lock() {
+                    r.push(e.to_string());
+                }
+                out.push(None);
+            }
+        }
+    }
+    let missing = out.iter().filter(|o| o.is_none()).count();
+    if missing == 0 {
+        return Ok((out.into_iter().flatten().collect(), 0));
     }
     let sampler = settings.sampling.sampler(seed)?;
     let mut projection = settings.projection.projection(ctx.humanoid, &ctx.space);
@@ -375,12 +483,25 @@ fn run_job(
         write_cached(&cache_path(cache, &m.name, class, seed), &o)?;
         out[i] = Some(o);
     }
-    Ok(out.into_iter().flatten().collect())
+    Ok((out.into_iter().flatten().collect(), missing))
+}
+
+/// What [`run_eval`] came to.
+#[derive(Debug, Clone)]
+pub struct EvalRun {
+    /// Every outcome, sorted by (method, class, seed).
+    pub outcomes: Vec<Outcome>,
+    /// How many of them were computed in this run (the others came from the cache).
+    pub computed: usize,
+    /// The cache entries that were there but not used (edited, truncated, for another job), with
+    /// why; each was recomputed and rewritten.
+    pub refused: Vec<String>,
 }
 
 /// Runs `methods` for `settings.seeds` seeds of every class on `workers` threads; `progress` gets
 /// (jobs done, jobs) after each job. Outcomes come back sorted by (method, class, seed), the same
-/// whatever the number of workers.
+/// whatever the number of workers. Cached outcomes are used only when their checksum holds
+/// ([`read_cache_entry`]).
 pub fn run_eval(
     ctx: &EvalContext,
     classes: usize,
@@ -389,7 +510,7 @@ pub fn run_eval(
     cache: &Path,
     workers: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Vec<Outcome>, EvalError> {
+) -> Result<EvalRun, EvalError> {
     let jobs: Vec<(usize, u64)> = (0..classes)
         .flat_map(|c| {
             (0..settings.seeds as u64).map(move |i| (c, settings.base_seed + 1000 * c as u64 + i))
@@ -399,13 +520,19 @@ pub fn run_eval(
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<Outcome>> = Mutex::new(Vec::new());
     let failure: Mutex<Option<EvalError>> = Mutex::new(None);
+    let refused: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let computed = AtomicUsize::new(0);
     std::thread::scope(|scope| {
         for _ in 0..workers.max(1) {
             scope.spawn(|| {
-                let loaded = OnnxDenoiser::load(&ctx.library, &ctx.denoiser, ctx.null_class, 1)
-                    .and_then(|d| {
-                        OnnxEvaluator::load(&ctx.library, &ctx.evaluator, 1).map(|e| (d, e))
-                    });
+                let loaded =
+                    OnnxDenoiser::load(&ctx.library, &ctx.denoiser, ctx.dim, ctx.null_class, 1)
+                        .and_then(|d| {
+                            // The model's class count is its null class id (ModelInfo::load).
+                            let n = ctx.null_class;
+                            OnnxEvaluator::load(&ctx.library, &ctx.evaluator, ctx.dim, n, 1)
+                                .map(|e| (d, e))
+                        });
                 let mut sessions = match loaded {
                     Ok((denoiser, evaluator)) => Sessions {
                         denoiser,
@@ -426,8 +553,10 @@ pub fn run_eval(
                     let Some(&(class, seed)) = jobs.get(i) else {
                         return;
                     };
-                    match run_job(ctx, settings, methods, cache, &mut sessions, (class, seed)) {
-                        Ok(v) => {
+                    let job = (class, seed);
+                    match run_job(ctx, settings, methods, cache, &mut sessions, job, &refused) {
+                        Ok((v, n)) => {
+                            computed.fetch_add(n, Ordering::SeqCst);
                             if let Ok(mut r) = results.lock() {
                                 r.extend(v);
                             }
@@ -452,7 +581,13 @@ pub fn run_eval(
         .map_err(|_| EvalError::Settings("a worker panicked".into()))?;
     let order = |name: &str| methods.iter().position(|m| m.name == name).unwrap_or(0);
     r.sort_by_key(|o| (order(&o.method), o.class, o.seed));
-    Ok(r)
+    let mut refused = refused.into_inner().unwrap_or_default();
+    refused.sort();
+    Ok(EvalRun {
+        outcomes: r,
+        computed: computed.into_inner(),
+        refused,
+    })
 }
 
 /// One row of the report.

@@ -46,26 +46,90 @@ pub enum ModelError {
     Onnx(#[from] sampler::SampleError),
 }
 
+/// The largest metadata file read (today's are 10 KB).
+pub const MAX_METADATA_BYTES: u64 = 16 << 20;
+/// The most features per frame a model may have.
+pub const MAX_FEATURES: usize = 4096;
+/// The most classes a model may have.
+pub const MAX_CLASSES: usize = 4096;
+
+/// The text of a metadata file, refused unread above [`MAX_METADATA_BYTES`].
+fn read_metadata(path: &Path) -> Result<String, ModelError> {
+    sim::formats::read_text_limited(path, MAX_METADATA_BYTES).map_err(|e| match e {
+        sim::SimError::Io { path, source } => ModelError::Io(path, source),
+        sim::SimError::Format { path, message } => ModelError::Format(path, message),
+        sim::SimError::Invalid(m) => ModelError::Format(path.to_path_buf(), m),
+    })
+}
+
+/// An error naming the first inconsistency of a feature normalisation: `dim` within
+/// 1..=[`MAX_FEATURES`], `mean` and `std` of `dim` finite numbers, `std > 0`.
+fn check_features(dim: usize, mean: &[f32], std: &[f32]) -> Result<(), String> {
+    if !(1..=MAX_FEATURES).contains(&dim) {
+        return Err(format!("feature_dim {dim} is outside 1-{MAX_FEATURES}"));
+    }
+    if mean.len() != dim || std.len() != dim {
+        return Err(format!(
+            "feature_mean has {} and feature_std {} numbers for feature_dim {dim}",
+            mean.len(),
+            std.len()
+        ));
+    }
+    if !mean.iter().all(|m| m.is_finite()) || !std.iter().all(|s| s.is_finite() && *s > 0.0) {
+        return Err("feature_mean must be finite and feature_std finite and positive".into());
+    }
+    Ok(())
+}
+
+/// An error unless there are 1..=[`MAX_CLASSES`] classes.
+fn check_classes(classes: &[String]) -> Result<(), String> {
+    if classes.is_empty() || classes.len() > MAX_CLASSES {
+        return Err(format!(
+            "{} classes (1 to {MAX_CLASSES} expected)",
+            classes.len()
+        ));
+    }
+    Ok(())
+}
+
 impl ModelInfo {
-    /// Reads and checks the metadata file.
+    /// Reads and checks the metadata file: at most [`MAX_METADATA_BYTES`], the features'
+    /// normalisation consistent, 1 to [`MAX_CLASSES`] classes with the null class after them, the
+    /// training lengths within 1 to [`sim::motion::MAX_FRAMES`] and the frame rate 30 fps.
     pub fn load(path: &Path) -> Result<Self, ModelError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| ModelError::Io(path.to_path_buf(), e))?;
+        let text = read_metadata(path)?;
         let m: ModelInfo = serde_json::from_str(&text)
             .map_err(|e| ModelError::Format(path.to_path_buf(), e.to_string()))?;
-        let ok = m.feature_mean.len() == m.feature_dim
-            && m.feature_std.len() == m.feature_dim
-            && m.feature_std.iter().all(|s| s.is_finite() && *s > 0.0)
-            && m.null_class_id == m.classes.len()
-            && m.length_range[0] <= m.length_range[1];
-        if ok {
-            Ok(m)
-        } else {
-            Err(ModelError::Format(
-                path.to_path_buf(),
-                "inconsistent fields".into(),
-            ))
+        m.check()
+            .map_err(|e| ModelError::Format(path.to_path_buf(), e))?;
+        Ok(m)
+    }
+
+    fn check(&self) -> Result<(), String> {
+        check_features(self.feature_dim, &self.feature_mean, &self.feature_std)?;
+        check_classes(&self.classes)?;
+        if self.null_class_id != self.classes.len() {
+            return Err(format!(
+                "null_class_id {} is not the class count {}",
+                self.null_class_id,
+                self.classes.len()
+            ));
         }
+        let [lo, hi] = self.length_range;
+        if lo == 0 || lo > hi || hi > sim::motion::MAX_FRAMES {
+            return Err(format!(
+                "length_range [{lo}, {hi}] is not within 1-{}",
+                sim::motion::MAX_FRAMES
+            ));
+        }
+        if self.fps != sim::formats::PROJECT_FPS {
+            return Err(format!(
+                "fps {} is not the project's {}",
+                self.fps,
+                sim::formats::PROJECT_FPS
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -106,6 +170,7 @@ pub fn load_denoiser(
     let denoiser = sampler::onnx::OnnxDenoiser::load(
         &library,
         &assets.join("models/denoiser.onnx"),
+        model.feature_dim,
         model.null_class_id,
         threads,
     )?;
@@ -154,18 +219,14 @@ pub struct EvaluatorInfo {
 impl EvaluatorInfo {
     /// Reads and checks the metadata file.
     pub fn load(path: &Path) -> Result<Self, ModelError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| ModelError::Io(path.to_path_buf(), e))?;
+        let text = read_metadata(path)?;
         let m: EvaluatorInfo = serde_json::from_str(&text)
             .map_err(|e| ModelError::Format(path.to_path_buf(), e.to_string()))?;
-        if m.feature_mean.len() == m.feature_dim && m.feature_std.len() == m.feature_dim {
-            Ok(m)
-        } else {
-            Err(ModelError::Format(
-                path.to_path_buf(),
-                "inconsistent fields".into(),
-            ))
-        }
+        let checked = check_features(m.feature_dim, &m.feature_mean, &m.feature_std)
+            .and_then(|()| check_classes(&m.classes))
+            .and_then(|()| m.split.check());
+        checked.map_err(|e| ModelError::Format(path.to_path_buf(), e))?;
+        Ok(m)
     }
 }
 
@@ -185,6 +246,23 @@ pub struct Split {
 }
 
 impl Split {
+    /// An error unless `test_fraction` is within 0 to 0.5 and the frame counts are at most
+    /// [`sim::motion::MAX_FRAMES`], the window and the stride at least 1.
+    pub fn check(&self) -> Result<(), String> {
+        let max = sim::motion::MAX_FRAMES;
+        let counts = [self.min_test_frames, self.window, self.stride, self.short];
+        if !(0.0..=0.5).contains(&self.test_fraction)
+            || counts.iter().any(|&c| c > max)
+            || self.window == 0
+            || self.stride == 0
+        {
+            return Err(format!(
+                "split {self:?}: test_fraction must be 0 to 0.5, frame counts 1 to {max}"
+            ));
+        }
+        Ok(())
+    }
+
     /// `[start, end)` of the held-out frames of a sequence of `len` frames:
     /// `test = min(max(min_test, round(len f)), len / 2)` frames, at the end of the sequence, or
     /// centred in it when `len < short`.

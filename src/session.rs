@@ -21,6 +21,17 @@ use crate::pipeline::{FeatureSpace, SimProjection};
 /// Training timesteps of the noise schedule the denoiser was trained with.
 pub const TRAINING_STEPS: usize = 1000;
 
+/// Most sampling steps (the training schedule's length).
+pub const MAX_STEPS: usize = TRAINING_STEPS;
+/// Largest classifier-free guidance scale accepted.
+pub const MAX_GUIDANCE: f32 = 100.0;
+/// Largest residual budget accepted (times the body weight).
+pub const MAX_RESIDUAL_BUDGET: f32 = 100.0;
+/// Most physics substeps per frame.
+pub const MAX_SUBSTEPS: usize = sim::physics::MAX_SUBSTEPS;
+/// Most projection segments.
+pub const MAX_SEGMENTS: usize = 64;
+
 /// Why a session could not be set up or run.
 #[derive(Debug, thiserror::Error)]
 pub enum SessionError {
@@ -36,6 +47,9 @@ pub enum SessionError {
     /// Decoding a motion failed.
     #[error(transparent)]
     Sim(#[from] sim::SimError),
+    /// A setting is outside its range.
+    #[error("{0}")]
+    Limit(String),
 }
 
 /// How the sampler runs: length, steps, guidance and eta.
@@ -70,6 +84,30 @@ impl SamplingSettings {
         let noise = NoiseSchedule::cosine(TRAINING_STEPS)
             .map_err(|e| SampleError::Settings(e.to_string()))?;
         Sampler::new(noise, self.steps, self.eta, self.guidance, seed)
+    }
+
+    /// An error unless `steps` is 1 to [`MAX_STEPS`], `guidance` within 0 to [`MAX_GUIDANCE`] and
+    /// `eta` within 0 to 1 (the model's length range is [`Self::check`]'s).
+    pub fn validate(&self) -> Result<(), SessionError> {
+        if !(1..=MAX_STEPS).contains(&self.steps) {
+            return Err(SessionError::Limit(format!(
+                "--steps must be 1 to {MAX_STEPS}, got {}",
+                self.steps
+            )));
+        }
+        if !(0.0..=MAX_GUIDANCE).contains(&self.guidance) {
+            return Err(SessionError::Limit(format!(
+                "--guidance must be 0 to {MAX_GUIDANCE}, got {}",
+                self.guidance
+            )));
+        }
+        if !(0.0..=1.0).contains(&self.eta) {
+            return Err(SessionError::Limit(format!(
+                "--eta must be 0 to 1, got {}",
+                self.eta
+            )));
+        }
+        Ok(())
     }
 
     /// An error unless `model` was trained on motions of `frames` frames.
@@ -113,6 +151,31 @@ impl Default for ProjectionSettings {
 }
 
 impl ProjectionSettings {
+    /// An error unless the budget is 0 to [`MAX_RESIDUAL_BUDGET`], substeps 1 to
+    /// [`MAX_SUBSTEPS`] and segments 1 to [`MAX_SEGMENTS`] (and [`ProjectionConfig::validate`]).
+    pub fn validate(&self) -> Result<(), SessionError> {
+        if !(0.0..=MAX_RESIDUAL_BUDGET).contains(&self.residual_budget) {
+            return Err(SessionError::Limit(format!(
+                "--residual-budget must be 0 to {MAX_RESIDUAL_BUDGET}, got {}",
+                self.residual_budget
+            )));
+        }
+        if !(1..=MAX_SUBSTEPS).contains(&self.substeps) {
+            return Err(SessionError::Limit(format!(
+                "--substeps must be 1 to {MAX_SUBSTEPS}, got {}",
+                self.substeps
+            )));
+        }
+        if !(1..=MAX_SEGMENTS).contains(&self.segments) {
+            return Err(SessionError::Limit(format!(
+                "--segments must be 1 to {MAX_SEGMENTS}, got {}",
+                self.segments
+            )));
+        }
+        self.config().validate()?;
+        Ok(())
+    }
+
     /// The projection's configuration: [`ProjectionConfig::default`] with these settings.
     pub fn config(&self) -> ProjectionConfig {
         ProjectionConfig {
@@ -170,6 +233,15 @@ impl Default for SessionSettings {
     }
 }
 
+impl SessionSettings {
+    /// An error unless the sampler's and the projection's settings are within their limits
+    /// ([`SamplingSettings::validate`], [`ProjectionSettings::validate`]).
+    pub fn validate(&self) -> Result<(), SessionError> {
+        self.sampling.validate()?;
+        self.projection.validate()
+    }
+}
+
 /// A projection schedule stored as its text (`end4space1`).
 mod schedule_text {
     use sampler::ProjectionSchedule;
@@ -215,8 +287,8 @@ impl Session {
             SessionError::Action(settings.action.clone(), model.classes.join(", "))
         })?;
         settings.sampling.check(model)?;
-        // A bad projection setting is an error now, not at the first projected step.
-        settings.projection.config().validate()?;
+        // A bad setting is an error now, not at the first (projected) step.
+        settings.validate()?;
         let sampler = settings.sampling.sampler(settings.seed)?;
         let projection = settings
             .projection

@@ -58,12 +58,46 @@ fn outcomes_do_not_depend_on_workers_or_the_cache() {
         )
         .unwrap()
     };
-    let one = run("a", 1);
+    let first = run("a", 1);
+    assert_eq!(first.computed, 12);
+    let one = first.outcomes;
     assert_eq!(one.len(), 2 * 2 * 3);
     let two = run("b", 2);
-    assert_eq!(one, two, "1 and 2 workers");
+    assert_eq!(one, two.outcomes, "1 and 2 workers");
     let again = run("b", 2);
-    assert_eq!(one, again, "read back from the cache");
+    assert_eq!(one, again.outcomes, "read back from the cache");
+    assert_eq!((again.computed, again.refused.len()), (0, 0));
+
+    // Damaged entries are refused and recomputed: a flipped digit, a truncation, an entry copied
+    // under another job's name, and an edit with its checksum left as it was.
+    let b = dir.join("b");
+    let entry = |m: &str, c: usize, s: u64| b.join(m).join(format!("c{c:02}-s{s}.json"));
+    let flip = entry("none", 0, 0);
+    let text = std::fs::read_to_string(&flip).unwrap();
+    let at = text.find("\"embed\":[").unwrap() + 12;
+    let digit = text[at..].find(|c: char| c.is_ascii_digit()).unwrap() + at;
+    let mut bytes = text.into_bytes();
+    bytes[digit] = if bytes[digit] == b'7' { b'3' } else { b'7' };
+    std::fs::write(&flip, &bytes).unwrap();
+    let cut = entry("post1", 1, 1000);
+    let text = std::fs::read(&cut).unwrap();
+    std::fs::write(&cut, &text[..text.len() / 2]).unwrap();
+    std::fs::copy(entry("none", 1, 1001), entry("none", 1, 1000)).unwrap();
+    let edit = entry("end2space1", 0, 1);
+    let text = std::fs::read_to_string(&edit).unwrap();
+    std::fs::write(&edit, text.replacen("\"resets\":", "\"resets\": ", 1)).unwrap();
+    let mended = run("b", 2);
+    assert_eq!(one, mended.outcomes, "damaged entries recomputed");
+    assert_eq!(mended.computed, 4, "{:?}", mended.refused);
+    let reasons = mended.refused.join("\n");
+    assert_eq!(mended.refused.len(), 4, "{reasons}");
+    assert_eq!(reasons.matches("checksum mismatch").count(), 2, "{reasons}");
+    assert!(reasons.contains("not a cache entry"), "{reasons}");
+    assert!(
+        reasons.contains("holds (none, class 1, seed 1001)"),
+        "{reasons}"
+    );
+    assert_eq!(run("b", 1).computed, 0, "rewritten entries read back");
     let none: Vec<_> = one.iter().filter(|o| o.method == "none").collect();
     let post: Vec<_> = one.iter().filter(|o| o.method == "post1").collect();
     assert!(none.iter().all(|o| o.projections == 0));
