@@ -3,7 +3,7 @@
 //! defaults live.
 
 use clap::Args;
-use physdiff::session::{ProjectionSettings, SamplingSettings};
+use physdiff::session::{ProjectionSettings, SamplingSettings, SessionError};
 
 /// The sampler's settings (`sample`, `eval`).
 #[derive(Debug, Args)]
@@ -23,14 +23,16 @@ pub struct SamplingArgs {
 }
 
 impl SamplingArgs {
-    /// The sampler's settings.
-    pub fn settings(&self) -> SamplingSettings {
-        SamplingSettings {
+    /// The sampler's settings, within their limits ([`SamplingSettings::validate`]).
+    pub fn settings(&self) -> Result<SamplingSettings, SessionError> {
+        let s = SamplingSettings {
             frames: self.frames,
             steps: self.steps,
             guidance: self.guidance,
             eta: self.eta,
-        }
+        };
+        s.validate()?;
+        Ok(s)
     }
 }
 
@@ -55,13 +57,15 @@ pub struct ProjectionArgs {
 }
 
 impl ProjectionArgs {
-    /// The projection's settings.
-    pub fn settings(&self) -> ProjectionSettings {
-        ProjectionSettings {
+    /// The projection's settings, within their limits ([`ProjectionSettings::validate`]).
+    pub fn settings(&self) -> Result<ProjectionSettings, SessionError> {
+        let s = ProjectionSettings {
             residual_budget: self.residual_budget,
             substeps: self.substeps,
             segments: self.segments,
             foot_planting: !self.no_foot_planting,
-        }
+        };
+        s.validate()?;
+        Ok(s)
     }
 }

@@ -265,7 +265,7 @@ fn metrics_and_project_work_and_refuse_bad_input() {
             &projected,
             "--residual-budget=-1",
         ],
-        "residual budget",
+        "--residual-budget must be 0 to 100, got -1",
     );
     fails_with(
         &[
@@ -520,6 +520,128 @@ fn headless_screenshot_shows_the_character_and_the_projection() {
             &out,
         ],
         "WIDTHxHEIGHT",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn inputs_beyond_the_limits_are_refused_in_one_line() {
+    let dir = common::temp_dir("cli-limits");
+    let walk = std::fs::read_to_string(common::repo().join("assets/clips/walk.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&walk).unwrap();
+    for (fps, needle) in [
+        (1e9, "fps must be 1 to 1000, got 1000000000"),
+        (0.5, "got 0.5"),
+    ] {
+        v["fps"] = serde_json::json!(fps);
+        let p = write(&dir, "fps.json", &v.to_string());
+        fails_with(&["info", &p], needle);
+        let out = dir.join("p.json").display().to_string();
+        fails_with(&["project", "--in", &p, "--out", &out], needle);
+    }
+    // A file over the size limit is refused before it is read (a sparse file: no disk used).
+    let big = dir.join("big.json");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len((64 << 20) + 1)
+        .unwrap();
+    fails_with(
+        &["info", big.to_str().unwrap()],
+        "67108865 bytes, more than the 67108864",
+    );
+    let out = dir.join("x.json").display().to_string();
+    let sample = |extra: &[&str], needle: &str| {
+        let mut args = vec!["sample", "--action", "walk", "--out", &out];
+        args.extend_from_slice(extra);
+        fails_with(&args, needle);
+    };
+    sample(&["--steps", "5000"], "--steps must be 1 to 1000, got 5000");
+    sample(&["--guidance", "1e9"], "--guidance must be 0 to 100");
+    sample(&["--eta", "2"], "--eta must be 0 to 1");
+    sample(&["--substeps", "1000"], "--substeps must be 1 to 64");
+    sample(&["--segments", "65"], "--segments must be 1 to 64");
+    sample(
+        &["--residual-budget", "1e39"],
+        "--residual-budget must be 0 to 100, got inf",
+    );
+    sample(
+        &["--frames", "100000"],
+        "--frames 100000 is outside the model's range",
+    );
+    assert!(!Path::new(&out).exists(), "nothing written");
+    let eval_out = dir.join("eval").display().to_string();
+    fails_with(
+        &["eval", "--seeds", "100000", "--out", &eval_out],
+        "--seeds must be 1 to 1000",
+    );
+    fails_with(
+        &[
+            "screenshot",
+            "--size",
+            "100000x10",
+            "--out",
+            &out.replace(".json", ".png"),
+        ],
+        "width and height must be 64-8192 pixels",
+    );
+    // Found while stating the limits: --loop-seconds 1e9 allocated past the memory and aborted
+    // with a backtrace (a looped clip of 3e10 frames).
+    let ds = dir.join("ds").display().to_string();
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &["project-clips", "--only", "walk", "--loop-seconds", "1e9"],
+            "--loop-seconds must be 0 (one pass) to 1200",
+        ),
+        (
+            &["project-clips", "--only", "walk", "--friction=-1"],
+            "friction must be 0 to 10",
+        ),
+        (
+            &["project-clips", "--only", "walk", "--up-fraction", "5"],
+            "residual fractions 0 to 1",
+        ),
+        (
+            &["dataset", "--out", &ds, "--loop-seconds", "1e9"],
+            "--loop-seconds must be more than 0 and at most 1200",
+        ),
+        (
+            &["dataset", "--out", &ds, "--speeds", "0.000001"],
+            "--speeds must each be 0.25 to 4",
+        ),
+    ];
+    for (args, needle) in cases {
+        fails_with(args, needle);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A model file replaced by an ONNX of another shape: every command that loads it says so in one
+/// line, naming the mismatch.
+#[test]
+fn a_model_of_another_shape_is_refused_in_one_line() {
+    let dir = common::temp_dir("cli-model-shape");
+    let assets = dir.join("assets");
+    common::copy_tree(&common::repo().join("assets"), &assets);
+    std::fs::copy(
+        common::repo().join("tests/fixtures/onnx/denoiser-61-features.onnx"),
+        assets.join("models/denoiser.onnx"),
+    )
+    .unwrap();
+    let ort = physdiff::model::library_dirs(&common::repo().join("assets"));
+    let lib = sampler::onnx::find_onnxruntime(&ort).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_physdiff"))
+        .args(["sample", "--action", "walk", "--out"])
+        .arg(dir.join("x.json"))
+        .env("PHYSDIFF_ASSETS", &assets)
+        .env(sampler::onnx::ORT_ENV, &lib)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("axis 2 (features) of input \"x\" is 61, the metadata says 62"),
+        "{stderr}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -40,7 +40,7 @@ pub fn run(a: Args) -> Result<()> {
         m.meta.class = a.class;
     }
     if a.physics {
-        let settings = a.projection.settings();
+        let settings = a.projection.settings()?;
         let (projected, report) =
             sim::physics::project(h, &m, &mut settings.policy(), &settings.config())?;
         write_motion(h, &a.out, "physics", &projected, &[("kinematic", &m)])?;

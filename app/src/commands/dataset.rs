@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use physdiff::assets::Assets;
 use sim::dataset::{DatasetOptions, build_dataset};
 
@@ -25,9 +25,6 @@ pub struct Args {
 pub fn run(a: Args) -> Result<()> {
     let assets = Assets::load()?;
     let cat = assets.catalogue()?;
-    if !(a.loop_seconds.is_finite() && a.loop_seconds > 0.0) {
-        bail!("--loop-seconds must be positive");
-    }
     let opt = DatasetOptions {
         loop_seconds: a.loop_seconds,
         mirror: !a.no_mirror,

@@ -31,7 +31,7 @@ pub fn run(a: Args) -> Result<()> {
     let assets = Assets::load()?;
     let h = &assets.humanoid;
     let m = read_motion(&a.input, h)?.motion;
-    let settings = a.projection.settings();
+    let settings = a.projection.settings()?;
     let start = std::time::Instant::now();
     let (projected, report) =
         sim::physics::project(h, &m, &mut settings.policy(), &settings.config())?;

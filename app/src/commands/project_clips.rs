@@ -46,7 +46,7 @@ pub fn run(a: Args) -> Result<()> {
     let assets = Assets::load()?;
     let h = &assets.humanoid;
     let cat = assets.catalogue()?;
-    let settings = a.projection.settings();
+    let settings = a.projection.settings()?;
     let mut cfg = settings.config();
     cfg.torque_arm = a.torque_arm;
     cfg.up_fraction = a.up_fraction;
@@ -54,6 +54,14 @@ pub fn run(a: Args) -> Result<()> {
     cfg.sim.solver_iterations = a.solver_iterations;
     cfg.sim.gain_scale = a.gain_scale;
     cfg.sim.friction = a.friction;
+    cfg.validate()?;
+    let most = sim::formats::deepmimic::MAX_DURATION_S;
+    if !(0.0..=most).contains(&f64::from(a.loop_seconds)) {
+        anyhow::bail!(
+            "--loop-seconds must be 0 (one pass) to {most:.0}, got {}",
+            a.loop_seconds
+        );
+    }
     let policy = settings.policy();
     if !a.json {
         println!(

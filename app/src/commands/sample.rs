@@ -52,8 +52,8 @@ pub fn run(a: Args) -> Result<()> {
         action: a.condition.action.clone(),
         seed: a.condition.seed,
         schedule: schedule.clone(),
-        sampling: a.sampling.settings(),
-        projection: a.projection.settings(),
+        sampling: a.sampling.settings()?,
+        projection: a.projection.settings()?,
     };
     let mut session = Session::new(&model, h, settings)?;
     let start = std::time::Instant::now();

@@ -73,7 +73,7 @@ pub fn run(a: Args) -> Result<()> {
     let (left, right, labels) = match (&a.input, &a.action) {
         (Some(p), _) => {
             let m = sim::formats::read_motion(p, hu)?.motion;
-            let settings = a.projection.settings();
+            let settings = a.projection.settings()?;
             let (phys, r) =
                 sim::physics::project(hu, &m, &mut settings.policy(), &settings.config())?;
             eprintln!(
@@ -97,7 +97,7 @@ pub fn run(a: Args) -> Result<()> {
                     action: action.clone(),
                     seed: a.seed,
                     schedule: schedule.clone(),
-                    projection: a.projection.settings(),
+                    projection: a.projection.settings()?,
                     ..Default::default()
                 };
                 let mut session = Session::new(&model, hu, settings)?;

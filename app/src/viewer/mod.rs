@@ -32,7 +32,7 @@ use bench::Bench;
 use panels::view3d::View;
 use playback::Playback;
 use run_state::RunState;
-use settings::{SETTINGS_KEY, Settings};
+use settings::{SETTINGS_KEY, Settings, settings_or_default};
 
 /// The viewer window's state.
 #[derive(Debug)]
@@ -52,11 +52,19 @@ impl ViewerApp {
     /// The app, with the settings of the last run from `storage` and the renderer installed in
     /// eframe's wgpu state; the first run starts.
     pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
-        let settings: Settings = cc
-            .storage
-            .and_then(|s| eframe::get_value(s, SETTINGS_KEY))
-            .unwrap_or_default();
-        let mut app = Self::headless(settings);
+        let stored = cc.storage.and_then(|s| s.get_string(SETTINGS_KEY));
+        Self::with(cc, physdiff::assets::Assets::load(), stored.as_deref())
+    }
+
+    /// [`ViewerApp::new`] with these assets and this stored settings text (for tests).
+    pub fn with(
+        cc: &eframe::CreationContext<'_>,
+        assets: Result<physdiff::assets::Assets, physdiff::assets::AssetError>,
+        stored: Option<&str>,
+    ) -> Self {
+        let (settings, notice) = settings_or_default(stored);
+        let mut app = Self::headless_with(settings, assets);
+        app.run.notice = notice;
         if let (Some(rs), Some(assets)) = (cc.wgpu_render_state.as_ref(), app.run.assets.as_ref()) {
             let renderer = Renderer::new(&rs.device, rs.target_format, &assets.humanoid);
             app.meshes = Some(Meshes::of(&assets.humanoid));
@@ -69,9 +77,18 @@ impl ViewerApp {
     }
 
     /// The app without a window (for tests): assets and model loaded, nothing started.
+    #[cfg(test)]
     pub fn headless(settings: Settings) -> Self {
+        Self::headless_with(settings, physdiff::assets::Assets::load())
+    }
+
+    /// [`ViewerApp::headless`] with these assets.
+    pub fn headless_with(
+        settings: Settings,
+        assets: Result<physdiff::assets::Assets, physdiff::assets::AssetError>,
+    ) -> Self {
         Self {
-            run: RunState::new(&settings.session),
+            run: RunState::with_assets(&settings.session, assets),
             settings,
             playback: Playback::default(),
             meshes: None,
@@ -195,6 +212,9 @@ impl eframe::App for ViewerApp {
         egui::Panel::bottom("bottom").show(ui, |ui| {
             if let Some(e) = &self.run.error {
                 ui.colored_label(egui::Color32::RED, e);
+            }
+            if let Some(n) = &self.run.notice {
+                ui.colored_label(egui::Color32::YELLOW, n);
             }
             panels::strip::strip_ui(ui, &mut self.settings.session, &mut self.run);
             requests = panels::timeline::timeline_ui(

@@ -61,16 +61,21 @@ pub struct RunState {
     pub status: String,
     /// What keeps the viewer from working (no assets, no model, no renderer).
     pub error: Option<String>,
+    /// A warning that stays while the viewer runs (its saved settings were not used, and why).
+    pub notice: Option<String>,
     /// Seconds of the last run or recompute.
     pub last_recompute: Option<f64>,
 }
 
 impl RunState {
-    /// The assets and the model loaded (errors are kept in [`RunState::error`]), nothing started;
-    /// the step toggles follow `settings`' schedule.
-    pub fn new(settings: &SessionSettings) -> Self {
+    /// The assets (or why there are none) and the model loaded (errors are kept in
+    /// [`RunState::error`]), nothing started; the step toggles follow `settings`' schedule.
+    pub fn with_assets(
+        settings: &SessionSettings,
+        assets: Result<Assets, physdiff::assets::AssetError>,
+    ) -> Self {
         let mut run = Self::default();
-        match Assets::load() {
+        match assets {
             Ok(a) => {
                 match physdiff::model::load_denoiser(&a.dir, &a.humanoid, 2) {
                     Ok((model, denoiser)) => {

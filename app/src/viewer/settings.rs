@@ -42,6 +42,69 @@ impl Default for Settings {
     }
 }
 
+/// Screenshot sides the viewer accepts (pixels).
+pub const SHOT_SIDE: std::ops::RangeInclusive<u32> = 64..=4096;
+/// Playback speeds the viewer accepts.
+pub const SPEED: std::ops::RangeInclusive<f32> = 0.05..=8.0;
+
+impl Settings {
+    /// An error unless every setting is within its limits: the session's
+    /// ([`SessionSettings::validate`]), a finite camera at a positive distance, a playback
+    /// speed in [`SPEED`] and screenshot sides in [`SHOT_SIDE`].
+    pub fn validate(&self) -> Result<(), String> {
+        self.session.validate().map_err(|e| e.to_string())?;
+        let c = &self.camera;
+        let finite = c.target.is_finite() && c.yaw.is_finite() && c.pitch.is_finite();
+        if !(finite && c.distance.is_finite() && c.distance > 0.0) {
+            return Err("camera: not a finite position at a positive distance".into());
+        }
+        if !SPEED.contains(&self.speed) {
+            return Err(format!(
+                "speed {} is outside {}-{}",
+                self.speed,
+                SPEED.start(),
+                SPEED.end()
+            ));
+        }
+        if !self.shot_size.iter().all(|s| SHOT_SIDE.contains(s)) {
+            return Err(format!(
+                "screenshot size {}x{} is outside {}-{} pixels a side",
+                self.shot_size[0],
+                self.shot_size[1],
+                SHOT_SIDE.start(),
+                SHOT_SIDE.end()
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The viewer's persisted settings from eframe's stored text (RON), checked
+/// ([`Settings::validate`]); an error names why (a file from a newer viewer, or a damaged one).
+pub fn read_viewer_settings(text: &str) -> Result<Settings, String> {
+    let s: Settings = ron::from_str(text).map_err(|e| format!("not readable: {e}"))?;
+    s.validate()?;
+    Ok(s)
+}
+
+/// The settings stored as `text` (none on a first run), or the defaults with a notice saying why
+/// the stored ones were not used.
+pub fn settings_or_default(text: Option<&str>) -> (Settings, Option<String>) {
+    match text.map(read_viewer_settings) {
+        None => (Settings::default(), None),
+        Some(Ok(s)) => (s, None),
+        Some(Err(e)) => {
+            let e: String = e.chars().take(200).collect();
+            (
+                Settings::default(),
+                Some(format!(
+                    "saved settings not used (from a newer viewer, or damaged: {e}); defaults instead"
+                )),
+            )
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

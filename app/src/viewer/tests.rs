@@ -5,6 +5,9 @@ use std::time::Instant;
 use eframe::egui;
 
 use super::ViewerApp;
+
+#[path = "../../../sim/tests/common/mod.rs"]
+mod common;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use sim::physics::PhysicsMetrics;
@@ -159,4 +162,131 @@ fn an_opened_clip_is_projected_off_the_ui_thread() {
         "{}",
         app.run.views.title
     );
+}
+
+/// A file dropped on the window, as the native integration hands it over (by path).
+#[derive(Debug)]
+struct Dropped(std::path::PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+fn drop_file(h: &mut Harness<'_, ViewerApp>, p: &std::path::Path) {
+    h.input_mut()
+        .dropped_files
+        .push(std::sync::Arc::new(Dropped(p.to_path_buf())));
+    h.run_steps(2);
+}
+
+/// The viewer under abuse: saved settings from a newer viewer, corrupted, huge and out-of-range
+/// files dropped on the window, and a model replaced by an ONNX of another shape. Each is a
+/// message in the window (found by its label), never a crash, and the viewer goes on working.
+#[test]
+fn abuse_is_a_message_in_the_window_never_a_crash() {
+    let dir = std::env::temp_dir().join(format!("physdiff-viewer-abuse-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let assets = || physdiff::assets::Assets::load_from(common::repo().join("assets"));
+
+    // Settings written by a newer viewer: the defaults, and a notice that says so.
+    let future = "(format:3,session:{\"action\":\"walk\",\"steps\":\"adaptive\"},hologram:true)";
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 720.0))
+        .build_eframe(|cc| ViewerApp::with(cc, assets(), Some(future)));
+    wait_idle(&mut h);
+    assert!(
+        h.query_by_label_contains("saved settings not used")
+            .is_some(),
+        "{:?}",
+        h.state().run.notice
+    );
+    assert_eq!(h.state().settings.session.sampling.steps, 50, "defaults");
+
+    // Files dropped on the window.
+    let walk = std::fs::read_to_string(common::repo().join("assets/clips/walk.json")).unwrap();
+    let mut fast: serde_json::Value = serde_json::from_str(&walk).unwrap();
+    fast["fps"] = serde_json::json!(1e9);
+    let huge = dir.join("huge.json");
+    std::fs::File::create(&huge)
+        .unwrap()
+        .set_len((64 << 20) + 1)
+        .unwrap();
+    let cases: Vec<(std::path::PathBuf, &str)> = vec![
+        (
+            write(&dir, "truncated.json", &walk[..walk.len() / 2]),
+            "not a physdiff motion file",
+        ),
+        (
+            write(&dir, "fast.json", &fast.to_string()),
+            "fps must be 1 to 1000",
+        ),
+        (huge, "more than the 67108864"),
+        (
+            write(&dir, "noise.bvh", "\u{0}\u{1}garbage"),
+            "expected \"HIERARCHY\"",
+        ),
+        (write(&dir, "motion.fbx", ""), "unknown motion file type"),
+    ];
+    for (p, needle) in &cases {
+        drop_file(&mut h, p);
+        let status = h.state().run.status.clone();
+        assert!(status.contains(needle), "{}: {status}", p.display());
+        assert!(
+            h.query_by_label_contains(needle).is_some(),
+            "{}: not in the window",
+            p.display()
+        );
+    }
+    // It goes on working: a good file dropped is shown.
+    drop_file(&mut h, &common::repo().join("assets/clips/walk.json"));
+    wait_idle(&mut h);
+    assert!(
+        h.state().run.views.title.starts_with("walk.json"),
+        "{}",
+        h.state().run.views.title
+    );
+
+    // The denoiser replaced by an ONNX of another shape (61 features for the metadata's 62).
+    let copy = dir.join("assets");
+    common::copy_tree(&common::repo().join("assets"), &copy);
+    std::fs::copy(
+        common::repo().join("tests/fixtures/onnx/denoiser-61-features.onnx"),
+        copy.join("models/denoiser.onnx"),
+    )
+    .unwrap();
+    // ONNX Runtime is looked for beside the assets folder.
+    let ort = common::repo().join(".ort");
+    if ort.exists() {
+        std::os::unix::fs::symlink(&ort, dir.join(".ort")).unwrap();
+    }
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 720.0))
+        .build_eframe(|cc| {
+            ViewerApp::with(cc, physdiff::assets::Assets::load_from(copy.clone()), None)
+        });
+    h.run_steps(3);
+    let needle = "axis 2 (features) of input \"x\" is 61, the metadata says 62";
+    let error = h.state().run.error.clone().unwrap_or_default();
+    assert!(error.contains(needle), "{error}");
+    assert!(
+        h.query_by_label_contains(needle).is_some(),
+        "not in the window"
+    );
+    // Clips still show (their projection needs no model).
+    drop_file(&mut h, &common::repo().join("assets/clips/walk.json"));
+    wait_idle(&mut h);
+    assert!(h.state().run.views.kinematic.is_some());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn write(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
 }

@@ -24,7 +24,13 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 
 /// Bumped when what a cached outcome means changes.
 /// 2: the projection plants feet and caps the upward residual at 0.3 mg (2026-12-14).
-const EVAL_VERSION: u32 = 2;
+/// 3: entries carry the SHA-256 of their outcome (`physdiff::evaluation::read_cache_entry`).
+const EVAL_VERSION: u32 = 3;
+
+/// Most seeds per class (a full run of 8 takes about 10 minutes on 2 cores).
+const MAX_SEEDS: usize = 1000;
+/// Most worker threads.
+const MAX_WORKERS: usize = 256;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -71,14 +77,19 @@ pub fn run(a: Args) -> Result<()> {
     }
     let methods = methods(&a)?;
     let settings = EvalSettings {
-        sampling: a.sampling.settings(),
+        sampling: a.sampling.settings()?,
         seeds: a.seeds.unwrap_or(if a.quick { 2 } else { 8 }),
         base_seed: 0,
-        projection: a.projection.settings(),
+        projection: a.projection.settings()?,
         reference_per_class: 24,
     };
     settings.sampling.check(&model)?;
-    settings.projection.config().validate()?;
+    if !(1..=MAX_SEEDS).contains(&settings.seeds) {
+        bail!("--seeds must be 1 to {MAX_SEEDS}, got {}", settings.seeds);
+    }
+    if !(1..=MAX_WORKERS).contains(&a.workers) {
+        bail!("--workers must be 1 to {MAX_WORKERS}, got {}", a.workers);
+    }
     let library = sampler::onnx::find_onnxruntime(&library_dirs(&assets.dir))?;
     let ctx = EvalContext {
         humanoid: h,
@@ -92,7 +103,13 @@ pub fn run(a: Args) -> Result<()> {
     let cache = a.cache.join(cache_key(&ctx, &settings)?);
 
     let data = build_dataset(&assets.catalogue()?, h, &DatasetOptions::default())?;
-    let mut evaluator = OnnxEvaluator::load(&library, &ctx.evaluator, a.workers.max(1))?;
+    let mut evaluator = OnnxEvaluator::load(
+        &library,
+        &ctx.evaluator,
+        ctx.dim,
+        info.classes.len(),
+        a.workers.max(1),
+    )?;
     let (heldout_accuracy, held) = heldout_accuracy(&mut evaluator, &data, &ctx, &info)?;
     let judge = |ev: &mut OnnxEvaluator, phase| judge_windows(ev, &data, &ctx, &settings, phase);
     let reference: Vec<Vec<f32>> = judge(&mut evaluator, 0.0)?
@@ -131,7 +148,7 @@ pub fn run(a: Args) -> Result<()> {
         );
         let _ = std::io::stderr().flush();
     };
-    let outcomes = run_eval(
+    let run = run_eval(
         &ctx,
         model.classes.len(),
         &settings,
@@ -139,8 +156,22 @@ pub fn run(a: Args) -> Result<()> {
         &cache,
         a.workers,
         &progress,
-    )?;
+    );
+    // The progress line ends here, whether the run did or failed.
     eprintln!();
+    let run = run?;
+    let outcomes = run.outcomes;
+    eprintln!(
+        "eval: {} outcomes, {} computed, {} from the cache",
+        outcomes.len(),
+        run.computed,
+        outcomes.len() - run.computed
+    );
+    if let Some(first) = run.refused.first() {
+        let n = run.refused.len();
+        let entries = if n == 1 { "entry" } else { "entries" };
+        eprintln!("eval: {n} cache {entries} refused and recomputed, e.g. {first}");
+    }
     debug_assert_eq!(outcomes.len(), jobs * methods.len());
     let rows = method_rows(&methods, &outcomes, &reference);
     report::write_report(
