@@ -69,3 +69,51 @@ impl ProjectionArgs {
         Ok(s)
     }
 }
+
+/// How a BVH of another skeleton is retargeted onto the humanoid (`info`, `view`, `project`,
+/// `export`, `metrics`, `screenshot`); each is detected when not given.
+#[derive(Debug, Clone, Default, Args)]
+pub struct MotionInputArgs {
+    /// A skeleton map (JSON, `physdiff-skeleton-map`) for a BVH whose skeleton no built-in map
+    /// (Bandai-Namco, CMU-style, Mixamo) fits.
+    #[arg(long, value_name = "FILE")]
+    pub skeleton_map: Option<std::path::PathBuf>,
+    /// The BVH's length unit: mm, cm, m or in (else detected from the body's height).
+    #[arg(long, value_parser = parse_units)]
+    pub units: Option<sim::retarget::Units>,
+    /// The BVH's up axis: y or z (else detected from where the head is relative to the feet).
+    #[arg(long, value_parser = parse_up)]
+    pub up: Option<sim::retarget::UpAxis>,
+}
+
+fn parse_units(s: &str) -> Result<sim::retarget::Units, String> {
+    sim::retarget::Units::parse(s).ok_or_else(|| format!("{s:?}: expected mm, cm, m or in"))
+}
+
+fn parse_up(s: &str) -> Result<sim::retarget::UpAxis, String> {
+    sim::retarget::UpAxis::parse(s).ok_or_else(|| format!("{s:?}: expected y or z"))
+}
+
+impl MotionInputArgs {
+    /// The retargeting options (the map file read and checked).
+    pub fn options(&self) -> sim::Result<sim::retarget::RetargetOptions> {
+        Ok(sim::retarget::RetargetOptions {
+            map: self
+                .skeleton_map
+                .as_deref()
+                .map(sim::retarget::SkeletonMap::read)
+                .transpose()?,
+            units: self.units,
+            up: self.up,
+        })
+    }
+
+    /// Reads a motion file with these options ([`sim::formats::read_motion_with`]).
+    pub fn read(
+        &self,
+        path: &std::path::Path,
+        h: &sim::Humanoid,
+    ) -> sim::Result<sim::formats::LoadedMotion> {
+        sim::formats::read_motion_with(path, h, &self.options()?)
+    }
+}

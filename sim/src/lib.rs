@@ -8,6 +8,7 @@
 //!   humanoid asset, URDF) and [`formats::read_motion`] / [`formats::write_motion`] by extension;
 //! - [`physics`]: the projection `P_pi` (the rapier character, the imitation policy, foot
 //!   planting, [`physics::project`]) and the physics metrics;
+//! - [`retarget`]: BVH of any skeleton onto the humanoid (skeleton maps, units, up axis);
 //! - [`dataset`]: the bundled clip catalogue and the training data set that `training/` reads.
 
 pub mod codec;
@@ -19,6 +20,7 @@ pub mod humanoid;
 pub mod mesh;
 pub mod motion;
 pub mod physics;
+pub mod retarget;
 
 pub use error::{Result, SimError};
 pub use humanoid::{Humanoid, Iso3};

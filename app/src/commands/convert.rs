@@ -5,13 +5,13 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use physdiff::assets::Assets;
-use sim::formats::{PROJECT_FPS, read_motion, write_motion};
+use sim::formats::{PROJECT_FPS, write_motion};
 
 use crate::args::ProjectionArgs;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Input motion (.txt or .json).
+    /// Input motion (.json, .bvh of any skeleton, or DeepMimic .txt).
     #[arg(long = "in")]
     input: PathBuf,
     /// Output file: .json, .glb or .bvh.
@@ -26,13 +26,15 @@ pub struct Args {
     physics: bool,
     #[command(flatten)]
     projection: ProjectionArgs,
+    #[command(flatten)]
+    motion_input: crate::args::MotionInputArgs,
 }
 
 pub fn run(a: Args) -> Result<()> {
     sim::formats::output_format(&a.out)?;
     let assets = Assets::load()?;
     let h = &assets.humanoid;
-    let mut m = read_motion(&a.input, h)?.motion;
+    let mut m = a.motion_input.read(&a.input, h)?.motion;
     if m.fps != PROJECT_FPS {
         m = m.resampled(PROJECT_FPS);
     }

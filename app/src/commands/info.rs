@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use physdiff::assets::Assets;
 use sim::fk::{forward_kinematics, lowest_point_of_pose};
-use sim::formats::{PROJECT_FPS, read_motion};
+use sim::formats::PROJECT_FPS;
 use sim::motion::{heading_of, wrap_angle};
 use sim::{Humanoid, Motion};
 
@@ -20,6 +20,8 @@ pub struct Args {
     /// (`{"fps", "joints": [names], "positions": [[[x, y, z], ...], ...]}`).
     #[arg(long)]
     positions: bool,
+    #[command(flatten)]
+    motion_input: crate::args::MotionInputArgs,
 }
 
 /// Facts about a motion that `info` prints.
@@ -58,7 +60,7 @@ fn summary(h: &Humanoid, m: &Motion) -> serde_json::Value {
 
 pub fn run(a: Args) -> Result<()> {
     let assets = Assets::load()?;
-    let loaded = read_motion(&a.file, &assets.humanoid)?;
+    let loaded = a.motion_input.read(&a.file, &assets.humanoid)?;
     if a.positions {
         let h = &assets.humanoid;
         let frames: Vec<Vec<[f32; 3]>> = loaded
@@ -90,6 +92,9 @@ pub fn run(a: Args) -> Result<()> {
             "resampled_to_fps": PROJECT_FPS,
         });
     }
+    if let Some(r) = &loaded.retarget {
+        s["retarget"] = serde_json::to_value(r)?;
+    }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&s)?);
         return Ok(());
@@ -102,6 +107,9 @@ pub fn run(a: Args) -> Result<()> {
         text(&s["name"]),
         text(&s["class"])
     );
+    if let Some(r) = &loaded.retarget {
+        println!("source      BVH of another skeleton: {}", r.summary());
+    }
     if let Some(d) = s.get("deepmimic") {
         println!(
             "source      DeepMimic clip: {} keyframes over {:.3} s (frame dt {:.4}-{:.4} s), {} quaternions renormalised; resampled to {} fps",

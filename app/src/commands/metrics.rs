@@ -4,23 +4,24 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use physdiff::assets::Assets;
-use sim::formats::read_motion;
 
 use crate::report::metrics_line;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The motion (.json or DeepMimic .txt).
+    /// The motion (.json, .bvh of any skeleton, or DeepMimic .txt).
     #[arg(long = "in")]
     input: PathBuf,
     /// Print JSON (keys penetrate_mm, float_mm, skate_mm, phys_err_mm).
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    motion_input: crate::args::MotionInputArgs,
 }
 
 pub fn run(a: Args) -> Result<()> {
     let assets = Assets::load()?;
-    let m = read_motion(&a.input, &assets.humanoid)?.motion;
+    let m = a.motion_input.read(&a.input, &assets.humanoid)?.motion;
     let metrics = sim::physics::physics_metrics(&assets.humanoid, &m);
     if a.json {
         println!("{}", serde_json::to_string_pretty(&metrics)?);

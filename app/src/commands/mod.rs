@@ -12,6 +12,7 @@ mod make_humanoid;
 mod metrics;
 mod project;
 mod project_clips;
+mod retarget;
 mod sample;
 mod screenshot;
 mod view;
@@ -23,7 +24,7 @@ use clap::Subcommand;
 pub enum Command {
     /// List the bundled motion clips: name, class, frames, seconds.
     Clips(clips::Args),
-    /// Summarise a motion file (.json, .bvh or DeepMimic .txt).
+    /// Summarise a motion file (.json, .bvh of any skeleton, or DeepMimic .txt).
     Info(info::Args),
     /// Convert or export a motion (.json, .bvh or DeepMimic .txt) to .json, .glb (glTF animation)
     /// or .bvh at 30 fps; --physics exports its physics projection too.
@@ -37,6 +38,9 @@ pub enum Command {
     ImportClips,
     /// Project a motion onto physics: a simulated humanoid imitates it; writes what it really did.
     Project(project::Args),
+    /// Retarget BVH files of any skeleton (or folders of them) onto the humanoid and report how
+    /// well it went (hinge loss, foot slide next to the source's, physics metrics).
+    Retarget(retarget::Args),
     /// Print PhysDiff's physics metrics of a motion (penetrate, float, skate, phys-err, in mm).
     Metrics(metrics::Args),
     /// Project every bundled clip and print a table: metrics before and after, tracking, resets.
@@ -62,6 +66,7 @@ pub fn run(cmd: Command) -> Result<()> {
         Command::ImportClips => import_clips::run(),
         Command::Project(a) => project::run(a),
         Command::Metrics(a) => metrics::run(a),
+        Command::Retarget(a) => retarget::run(a),
         Command::ProjectClips(a) => project_clips::run(a),
         Command::Sample(a) => sample::run(a),
         Command::Eval(a) => eval::run(a),

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use physdiff::assets::Assets;
-use sim::formats::{read_motion, write_motion};
+use sim::formats::write_motion;
 use sim::physics::physics_metrics;
 
 use crate::args::ProjectionArgs;
@@ -13,7 +13,7 @@ use crate::report::metrics_line;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Input motion (.json, .bvh or DeepMimic .txt).
+    /// Input motion (.json, .bvh of any skeleton, or DeepMimic .txt).
     #[arg(long = "in")]
     input: PathBuf,
     /// Output motion: .json, .bvh, or .glb (with the input motion beside it, 1 m to its right).
@@ -24,13 +24,15 @@ pub struct Args {
     /// Print the report and metrics as JSON.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    motion_input: crate::args::MotionInputArgs,
 }
 
 pub fn run(a: Args) -> Result<()> {
     sim::formats::output_format(&a.out)?;
     let assets = Assets::load()?;
     let h = &assets.humanoid;
-    let m = read_motion(&a.input, h)?.motion;
+    let m = a.motion_input.read(&a.input, h)?.motion;
     let settings = a.projection.settings()?;
     let start = std::time::Instant::now();
     let (projected, report) =

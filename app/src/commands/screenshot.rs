@@ -39,6 +39,8 @@ pub struct Args {
     out: PathBuf,
     #[command(flatten)]
     projection: ProjectionArgs,
+    #[command(flatten)]
+    motion_input: crate::args::MotionInputArgs,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32)> {
@@ -72,7 +74,7 @@ pub fn run(a: Args) -> Result<()> {
     let hu = &assets.humanoid;
     let (left, right, labels) = match (&a.input, &a.action) {
         (Some(p), _) => {
-            let m = sim::formats::read_motion(p, hu)?.motion;
+            let m = a.motion_input.read(p, hu)?.motion;
             let settings = a.projection.settings()?;
             let (phys, r) =
                 sim::physics::project(hu, &m, &mut settings.policy(), &settings.config())?;

@@ -10,10 +10,13 @@ pub struct Args {
     /// The motion to show.
     #[arg(long = "in")]
     input: PathBuf,
+    #[command(flatten)]
+    motion_input: crate::args::MotionInputArgs,
 }
 
 pub fn run(a: Args) -> Result<()> {
     // A bad file is one line on the terminal, before any window opens.
-    sim::formats::read_motion(&a.input, &Assets::load()?.humanoid)?;
-    crate::viewer::run(Some(a.input))
+    let options = a.motion_input.options()?;
+    sim::formats::read_motion_with(&a.input, &Assets::load()?.humanoid, &options)?;
+    crate::viewer::run(Some((a.input, options)))
 }

@@ -260,7 +260,9 @@ impl eframe::App for ViewerApp {
 }
 
 /// Opens the viewer window; `open` is shown first (a motion file beside its projection).
-pub fn run(open: Option<PathBuf>) -> Result<()> {
+/// Opens the viewer window, on the motion file `open` if given (a BVH of another skeleton
+/// retargeted with its options).
+pub fn run(open: Option<(PathBuf, sim::retarget::RetargetOptions)>) -> Result<()> {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("physdiff")
@@ -275,8 +277,9 @@ pub fn run(open: Option<PathBuf>) -> Result<()> {
         options,
         Box::new(move |cc| {
             let mut app = ViewerApp::new(cc);
-            if let Some(p) = &open {
-                app.open_file(p);
+            if let Some((p, options)) = open {
+                app.run.retarget_options = options;
+                app.open_file(&p);
             }
             Ok(Box::new(app))
         }),

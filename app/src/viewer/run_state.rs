@@ -63,6 +63,10 @@ pub struct RunState {
     pub error: Option<String>,
     /// A warning that stays while the viewer runs (its saved settings were not used, and why).
     pub notice: Option<String>,
+    /// How files of other skeletons are retargeted (`view --skeleton-map/--units/--up`).
+    pub retarget_options: sim::retarget::RetargetOptions,
+    /// How the shown file was retargeted onto the humanoid (a BVH of another skeleton).
+    pub retarget: Option<sim::retarget::RetargetReport>,
     /// Seconds of the last run or recompute.
     pub last_recompute: Option<f64>,
 }
@@ -403,6 +407,7 @@ impl RunState {
             ..Default::default()
         };
         self.clip = Some((name.into(), m.clone()));
+        self.retarget = None;
         self.rewind = true;
         self.project_in_background(None, m, projection);
     }
@@ -427,13 +432,14 @@ impl RunState {
         let Some(a) = self.assets.as_ref() else {
             return;
         };
-        match sim::formats::read_motion(p, &a.humanoid) {
+        match sim::formats::read_motion_with(p, &a.humanoid, &self.retarget_options) {
             Ok(l) => {
                 let name = p
                     .file_name()
                     .map(|n| n.to_string_lossy().into_owned())
                     .unwrap_or_default();
                 self.show_motion(&name, l.motion, projection);
+                self.retarget = l.retarget;
             }
             Err(e) => self.status = format!("cannot open: {e}"),
         }

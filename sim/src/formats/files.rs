@@ -2,11 +2,13 @@
 
 use std::path::Path;
 
+use super::bvh_source::SourceMotion;
 use super::deepmimic::{DeepMimicClip, read_deepmimic};
 use super::{bvh, gltf};
 use crate::error::{Result, SimError};
 use crate::humanoid::Humanoid;
 use crate::motion::{Motion, MotionMeta};
+use crate::retarget::{RetargetOptions, RetargetReport, retarget};
 
 /// The frame rate every motion is brought to on import.
 pub const PROJECT_FPS: f32 = 30.0;
@@ -42,10 +44,54 @@ pub struct LoadedMotion {
     pub motion: Motion,
     /// The source keyframes of a DeepMimic clip.
     pub deepmimic: Option<DeepMimicClip>,
+    /// How a BVH of another skeleton was retargeted onto the humanoid.
+    pub retarget: Option<RetargetReport>,
+}
+
+/// Whether BVH text is of the humanoid's own skeleton (as [`bvh::motion_to_bvh`] writes it): its
+/// `ROOT` carries the humanoid root's name.
+fn is_own_bvh(text: &str, h: &Humanoid) -> bool {
+    let mut t = text.split_whitespace();
+    t.next() == Some("HIERARCHY")
+        && t.next() == Some("ROOT")
+        && t.next() == h.joints().first().map(|j| j.name.as_str())
+}
+
+/// Reads a motion as [`read_motion`] does, a BVH of another skeleton retargeted onto the humanoid
+/// with `opt` (skeleton map, units, up axis; [`crate::retarget`]).
+pub fn read_motion_with(path: &Path, h: &Humanoid, opt: &RetargetOptions) -> Result<LoadedMotion> {
+    let is_bvh = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("bvh"));
+    if !is_bvh {
+        return read_motion(path, h);
+    }
+    let text = read_text_limited(path, MAX_MOTION_FILE_BYTES)?;
+    let explicit = opt.map.is_some() || opt.units.is_some() || opt.up.is_some();
+    let (mut motion, report) = if is_own_bvh(&text, h) && !explicit {
+        (
+            bvh::motion_from_bvh(&text, h).map_err(|m| SimError::format(path, m))?,
+            None,
+        )
+    } else {
+        let src = SourceMotion::parse(&text).map_err(|m| SimError::format(path, m))?;
+        drop(text);
+        let (m, r) = retarget(&src, h, opt).map_err(|m| SimError::format(path, m))?;
+        (m, Some(r))
+    };
+    motion.meta.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+    motion.meta.source = Some(path.display().to_string());
+    Ok(LoadedMotion {
+        motion,
+        deepmimic: None,
+        retarget: report,
+    })
 }
 
 /// Reads `.json` (the project's format), `.txt` (DeepMimic, resampled to 30 fps by slerp) or
-/// `.bvh` (this humanoid's skeleton, as [`bvh::motion_to_bvh`] writes it). Files over
+/// `.bvh` (this humanoid's skeleton, as [`bvh::motion_to_bvh`] writes it, or any other skeleton,
+/// retargeted with the detected map, units and up axis: [`read_motion_with`]). Files over
 /// [`MAX_MOTION_FILE_BYTES`] are refused unread; what is read is checked by [`Motion::validate`]
 /// (frame rate, length, finite unit values).
 pub fn read_motion(path: &Path, h: &Humanoid) -> Result<LoadedMotion> {
@@ -61,6 +107,7 @@ pub fn read_motion(path: &Path, h: &Humanoid) -> Result<LoadedMotion> {
             Ok(LoadedMotion {
                 motion,
                 deepmimic: None,
+                retarget: None,
             })
         }
         Some("txt") => {
@@ -77,19 +124,10 @@ pub fn read_motion(path: &Path, h: &Humanoid) -> Result<LoadedMotion> {
             Ok(LoadedMotion {
                 motion,
                 deepmimic: Some(clip),
+                retarget: None,
             })
         }
-        Some("bvh") => {
-            let text = read_text_limited(path, MAX_MOTION_FILE_BYTES)?;
-            let mut motion =
-                bvh::motion_from_bvh(&text, h).map_err(|m| SimError::format(path, m))?;
-            motion.meta.name = name;
-            motion.meta.source = Some(path.display().to_string());
-            Ok(LoadedMotion {
-                motion,
-                deepmimic: None,
-            })
-        }
+        Some("bvh") => read_motion_with(path, h, &RetargetOptions::default()),
         _ => Err(SimError::format(
             path,
             "unknown motion file type (expected .json, .bvh or DeepMimic .txt)",

@@ -4,6 +4,7 @@
 //! - [`json`]: the project's own motion file (`physdiff-motion`);
 //! - [`deepmimic`]: DeepMimic's `.txt` clips (input);
 //! - [`bvh`]: BVH, written and read back;
+//! - [`bvh_source`]: BVH of any skeleton (input to [`crate::retarget`]);
 //! - [`gltf`]: glTF 2.0 (`.glb`) with the motion as an animation (export);
 //! - [`asset`]: the humanoid asset (`assets/humanoid.glb`), on the small [`glb`] writer;
 //! - [`urdf`]: the URDF importer behind the asset.
@@ -15,6 +16,7 @@ mod files;
 
 pub mod asset;
 pub mod bvh;
+pub mod bvh_source;
 pub mod deepmimic;
 pub(crate) mod glb;
 pub mod gltf;
@@ -24,5 +26,5 @@ pub mod urdf;
 pub use atomic::write_atomic;
 pub use files::{
     LoadedMotion, MAX_MOTION_FILE_BYTES, OutputFormat, PROJECT_FPS, output_format, read_limited,
-    read_motion, read_text_limited, write_motion,
+    read_motion, read_motion_with, read_text_limited, write_motion,
 };

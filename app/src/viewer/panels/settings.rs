@@ -134,9 +134,50 @@ pub fn motion_source_ui(
             run.open_file(&PathBuf::from(file_path.trim()), &s.projection);
         }
     });
+    if let Some(r) = &run.retarget {
+        retarget_report_ui(ui, r);
+    }
     if run.clip.is_some() && ui.button("Back to diffusion").clicked() {
         run.back_to_diffusion(&s.projection);
     }
+}
+
+/// How the shown BVH was retargeted onto the humanoid: map, units, up axis, scale, hinge loss,
+/// foot contacts.
+fn retarget_report_ui(ui: &mut egui::Ui, r: &sim::retarget::RetargetReport) {
+    egui::CollapsingHeader::new("Retargeted BVH")
+        .default_open(true)
+        .show(ui, |ui| {
+            let detected = |d: bool| if d { " (detected)" } else { "" };
+            ui.label(format!("skeleton map: {}", r.map));
+            ui.label(format!(
+                "units {}{}, +{} up{}",
+                r.units.name(),
+                detected(r.units_detected),
+                match r.up {
+                    sim::retarget::UpAxis::Y => "Y",
+                    sim::retarget::UpAxis::Z => "Z",
+                },
+                detected(r.up_detected)
+            ));
+            ui.label(format!(
+                "{} frames at {:.0} fps, body {:.2} m, leg scale {:.3}",
+                r.source_frames, r.source_fps, r.source_height_m, r.leg_scale
+            ));
+            ui.label(format!(
+                "hinge loss (knees, elbows): mean {:.1}, max {:.1} deg",
+                r.hinge_loss_mean_deg, r.hinge_loss_max_deg
+            ))
+            .on_hover_text("the part of the source's knee and elbow motion a hinge cannot make");
+            ui.label(format!(
+                "foot slide {:.1} mm/frame (source {:.1}); float {:.1} mm",
+                r.retargeted_foot_slide_mm, r.source_foot_slide_mm, r.metrics.float_mm
+            ));
+            ui.label(format!(
+                "{} of {} source joints ignored",
+                r.ignored_joints, r.source_joints
+            ));
+        });
 }
 
 /// One row of a settings grid: a label with its hover text and a slider; `true` when a drag of

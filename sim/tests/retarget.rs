@@ -1,0 +1,336 @@
+//! Retargeting BVH of other skeletons: real Bandai-Namco takes, a round trip through this
+//! project's own BVH with its joints renamed, its rest pose changed, in centimetres and +Z up, and
+//! bad input.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::path::PathBuf;
+
+use glam::{EulerRot, Quat, Vec3};
+use sim::fk::{forward_kinematics, joint_positions};
+use sim::formats::bvh_source::SourceMotion;
+use sim::formats::read_motion_with;
+use sim::humanoid::{Humanoid, JointKind};
+use sim::motion::{JointValue, Motion};
+use sim::retarget::{RetargetOptions, SkeletonMap, Units, UpAxis, retarget};
+
+fn bandai(name: &str) -> PathBuf {
+    let set = if name.starts_with("dataset-1") { 1 } else { 2 };
+    common::repo().join(format!(
+        "sim/tests/fixtures/bandai-namco/Bandai-Namco-Research-Motiondataset-{set}/data/{name}.bvh"
+    ))
+}
+
+const TAKES: [&str; 4] = [
+    "dataset-1_walk_normal_001",
+    "dataset-1_kick_normal_001",
+    "dataset-2_wave-left-hand_normal_001",
+    "dataset-2_walk-turn-left_normal_001",
+];
+
+#[test]
+fn bandai_namco_takes_retarget_upright_on_the_ground() {
+    let h = common::humanoid();
+    for take in TAKES {
+        let loaded = read_motion_with(&bandai(take), &h, &RetargetOptions::default()).unwrap();
+        let r = loaded.retarget.expect("a foreign skeleton is retargeted");
+        let m = loaded.motion;
+        eprintln!("{take}: {} {:?}", r.summary(), r.metrics);
+        let mut low = sim::physics::metrics::lowest_heights(&h, &m);
+        low.sort_by(f32::total_cmp);
+        eprintln!(
+            "lowest heights: {:?}",
+            [0, 5, 10, 25, 50, 75, 90].map(|q| low[q * (low.len() - 1) / 100])
+        );
+        assert_eq!(r.map, "bandai-namco", "{take}");
+        assert_eq!((r.units, r.up), (Units::Cm, UpAxis::Y), "{take}");
+        assert!(r.units_detected && r.up_detected);
+        assert!(
+            (1.4..2.0).contains(&r.source_height_m),
+            "{take}: height {}",
+            r.source_height_m
+        );
+        assert_eq!(m.fps, 30.0);
+        let src_seconds = (r.source_frames - 1) as f32 / r.source_fps as f32;
+        assert!((m.duration() - src_seconds).abs() < 0.04, "{take}");
+        // Upright: the head above the pelvis above the feet, in every frame.
+        let neck = h.joint_index("neck").unwrap();
+        let ankle = h.joint_index("right_ankle").unwrap();
+        let left_ankle = h.joint_index("left_ankle").unwrap();
+        for (i, f) in m.frames.iter().enumerate() {
+            let p = joint_positions(&h, f);
+            assert!(
+                p[neck].y > p[0].y + 0.3 && p[0].y > p[ankle].y.min(p[left_ankle].y) + 0.5,
+                "{take} frame {i}: neck {} root {} ankle {}",
+                p[neck].y,
+                p[0].y,
+                p[ankle].y
+            );
+        }
+        // On the ground, not in it; the feet keep the source's contacts.
+        assert!(r.metrics.penetrate_mm < 0.5, "{take}: {:?}", r.metrics);
+        assert!(r.metrics.float_mm < 40.0, "{take}: {:?}", r.metrics);
+        assert!(
+            r.retargeted_foot_slide_mm < r.source_foot_slide_mm * 1.5 + 1.0,
+            "{take}: {}",
+            r.summary()
+        );
+        assert!(r.hinge_loss_mean_deg < 5.0, "{take}: {}", r.summary());
+        // Deterministic.
+        let again = read_motion_with(&bandai(take), &h, &RetargetOptions::default()).unwrap();
+        assert_eq!(m.to_json(&h).unwrap(), again.motion.to_json(&h).unwrap());
+    }
+}
+
+/// A foreign BVH of a humanoid motion: joints renamed (`Bone0`, `Bone1`, ...), every joint's
+/// frame turned by its own rotation `C_j` (offsets `C_p^-1 o_j`, rotations `C_p^-1 R_j C_j`, so
+/// the posed positions are unchanged), channels `Xrotation Yrotation Zrotation` on every joint and
+/// positions on the root, centimetres, +Z up.
+fn foreign_bvh(h: &Humanoid, m: &Motion) -> (String, SkeletonMap) {
+    let joints = h.joints();
+    let n = joints.len();
+    let c: Vec<Quat> = (0..n)
+        .map(|j| {
+            let a = j as f32;
+            Quat::from_euler(EulerRot::XYZ, 0.7 * a + 0.3, 1.3 - 0.4 * a, 0.2 * a - 1.0)
+        })
+        .collect();
+    let up = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2); // +Y -> +Z
+    let name = |j: usize| format!("Bone{j}");
+    let mut children = vec![Vec::new(); n];
+    for (i, j) in joints.iter().enumerate() {
+        if let Some(p) = j.parent {
+            children[p].push(i);
+        }
+    }
+    let mut out = String::from("HIERARCHY\n");
+    let mut order = Vec::new();
+    fn write(
+        j: usize,
+        h: &Humanoid,
+        c: &[Quat],
+        children: &[Vec<usize>],
+        name: &dyn Fn(usize) -> String,
+        out: &mut String,
+        order: &mut Vec<usize>,
+    ) {
+        let joint = &h.joints()[j];
+        let (kw, o) = match joint.parent {
+            None => ("ROOT", Vec3::ZERO),
+            Some(p) => ("JOINT", c[p].inverse() * joint.offset * 100.0),
+        };
+        out.push_str(&format!(
+            "{kw} {}\n{{\nOFFSET {} {} {}\n",
+            name(j),
+            o.x,
+            o.y,
+            o.z
+        ));
+        if joint.parent.is_none() {
+            out.push_str(
+                "CHANNELS 6 Xposition Yposition Zposition Xrotation Yrotation Zrotation\n",
+            );
+        } else {
+            out.push_str("CHANNELS 3 Xrotation Yrotation Zrotation\n");
+        }
+        order.push(j);
+        if children[j].is_empty() {
+            // The tip: past the body's farthest shape centre, as motion_to_bvh writes it.
+            let tip = joint
+                .body
+                .shapes
+                .iter()
+                .map(|s| s.body_from_shape.translation * 2.0)
+                .max_by(|a, b| a.length().total_cmp(&b.length()))
+                .unwrap_or(Vec3::Y * 0.05);
+            let t = c[j].inverse() * tip * 100.0;
+            out.push_str(&format!(
+                "End Site\n{{\nOFFSET {} {} {}\n}}\n",
+                t.x, t.y, t.z
+            ));
+        }
+        for &k in &children[j] {
+            write(k, h, c, children, name, out, order);
+        }
+        out.push_str("}\n");
+    }
+    write(0, h, &c, &children, &name, &mut out, &mut order);
+    out.push_str(&format!(
+        "MOTION\nFrames: {}\nFrame Time: {}\n",
+        m.frames.len(),
+        1.0 / m.fps
+    ));
+    let deg = |q: Quat| {
+        let (x, y, z) = q.to_euler(EulerRot::XYZ);
+        [x.to_degrees(), y.to_degrees(), z.to_degrees()]
+    };
+    for f in &m.frames {
+        let w = forward_kinematics(h, f);
+        let mut vals: Vec<f32> = (up * f.root_pos * 100.0).to_array().to_vec();
+        for &j in &order {
+            let world_new = (match joints[j].parent {
+                None => up,
+                Some(_) => Quat::IDENTITY,
+            }) * w[j].rotation
+                * c[j];
+            let local = match joints[j].parent {
+                None => world_new,
+                Some(p) => (w[p].rotation * c[p]).inverse() * (w[j].rotation * c[j]),
+            };
+            vals.extend(deg(local));
+        }
+        let line: Vec<String> = vals.iter().map(|v| format!("{v:.6}")).collect();
+        out.push_str(&line.join(" "));
+        out.push('\n');
+    }
+    let mut map = serde_json::Map::new();
+    map.insert("root".into(), name(0).into());
+    for (j, joint) in joints.iter().enumerate().skip(1) {
+        if !matches!(joint.kind, JointKind::Fixed) {
+            map.insert(joint.name.clone(), name(j).into());
+        }
+    }
+    for side in ["right", "left"] {
+        let w = h.joint_index(&format!("{side}_wrist")).unwrap();
+        map.insert(format!("{side}_wrist"), name(w).into());
+    }
+    let text = serde_json::json!({"format": "physdiff-skeleton-map", "version": 1, "joints": map});
+    let map = SkeletonMap::from_json(&text.to_string(), "round trip").unwrap();
+    (out, map)
+}
+
+/// The clip with its lowest point on the ground over the whole motion, as retargeting leaves it.
+fn grounded(h: &Humanoid, mut m: Motion) -> Motion {
+    let low = sim::physics::metrics::lowest_heights(h, &m)
+        .into_iter()
+        .fold(f32::INFINITY, f32::min);
+    for f in &mut m.frames {
+        f.root_pos.y -= low;
+    }
+    m
+}
+
+#[test]
+fn own_export_renamed_reposed_in_cm_and_z_up_comes_back_within_a_millimetre() {
+    let h = common::humanoid();
+    for clip in ["walk", "dance_a", "cartwheel"] {
+        let m = grounded(&h, common::clip(clip));
+        let (text, map) = foreign_bvh(&h, &m);
+        let src = SourceMotion::parse(&text).unwrap();
+        // Detected: cm and +Z up from the motion; the map given.
+        let (back, r) = retarget(
+            &src,
+            &h,
+            &RetargetOptions {
+                map: Some(map),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert_eq!((r.units, r.up), (Units::Cm, UpAxis::Z), "{clip}");
+        assert!((r.leg_scale - 1.0).abs() < 1e-4, "{clip}: {}", r.leg_scale);
+        assert_eq!(back.frames.len(), m.frames.len());
+        let mut worst = 0.0f32;
+        for (a, b) in m.frames.iter().zip(&back.frames) {
+            for (p, q) in joint_positions(&h, a).iter().zip(joint_positions(&h, b)) {
+                worst = worst.max((*p - q).length());
+            }
+        }
+        let dy = back.frames[0].root_pos.y - m.frames[0].root_pos.y;
+        let mut worst_xz = 0.0f32;
+        for (a, b) in m.frames.iter().zip(&back.frames) {
+            for (p, q) in joint_positions(&h, a).iter().zip(joint_positions(&h, b)) {
+                worst_xz = worst_xz.max((*p - q + Vec3::Y * dy).length());
+            }
+        }
+        eprintln!(
+            "{clip}: joint positions within {worst_xz} m after a ground height difference of {dy} m ({worst} m with it)"
+        );
+        // The joints come back within a millimetre; the height at which the motion is put on the
+        // ground follows from the foot's pitch, which is calibrated from where the source's foot
+        // is planted (DeepMimic's planted feet are not quite flat): within 1 cm.
+        assert!(
+            worst_xz < 1e-3,
+            "{clip}: joint positions differ by {worst_xz} m"
+        );
+        assert!(dy.abs() < 1e-2, "{clip}: ground height differs by {dy} m");
+        // The knees and elbows come back as they were.
+        for (a, b) in m.frames.iter().zip(&back.frames) {
+            for (x, y) in a.joints.iter().zip(&b.joints) {
+                if let (JointValue::Angle(x), JointValue::Angle(y)) = (x, y) {
+                    assert!((x - y).abs() < 0.02, "{clip}: hinge {x} vs {y}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_input_is_one_line() {
+    let h = common::humanoid();
+    let walk = std::fs::read_to_string(bandai(TAKES[0])).unwrap();
+    let no_legs = {
+        // Rename the leg joints: a skeleton without legs for every built-in map.
+        walk.replace("UpperLeg_L", "Thing_L")
+            .replace("UpperLeg_R", "Thing_R")
+            .replace("LowerLeg_L", "Other_L")
+    };
+    let src = SourceMotion::parse(&no_legs).unwrap();
+    let e = retarget(&src, &h, &RetargetOptions::default()).unwrap_err();
+    assert!(e.contains("right_hip") && e.contains("left_knee"), "{e}");
+    assert!(e.contains("--skeleton-map"), "{e}");
+    // A map naming joints the file lacks.
+    let mut map = sim::retarget::detect_map(&SourceMotion::parse(&walk).unwrap()).unwrap();
+    map.joints
+        .insert("right_knee".into(), vec!["Knee_Nowhere".into()]);
+    let e = retarget(
+        &SourceMotion::parse(&walk).unwrap(),
+        &h,
+        &RetargetOptions {
+            map: Some(map),
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.contains("Knee_Nowhere") && e.contains("lacks"), "{e}");
+    // A map whose chain does not follow the tree.
+    let mut map = sim::retarget::detect_map(&SourceMotion::parse(&walk).unwrap()).unwrap();
+    map.joints
+        .insert("right_knee".into(), vec!["LowerArm_R".into()]);
+    let e = retarget(
+        &SourceMotion::parse(&walk).unwrap(),
+        &h,
+        &RetargetOptions {
+            map: Some(map),
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.contains("not below"), "{e}");
+    // Files: truncated, wrong counts, NaN, zero frames, frame time 0; one line each.
+    let dir = common::temp_dir("retarget-bad");
+    let frames_line = walk.lines().find(|l| l.starts_with("Frames:")).unwrap();
+    let cases = [
+        ("truncated", walk[..walk.len() / 2].to_string()),
+        ("channels", walk.replacen("CHANNELS 6", "CHANNELS 3", 1)),
+        ("nan", walk.replacen(" 0 ", " nan ", 200)),
+        ("zero-frames", walk.replace(frames_line, "Frames: 0")),
+        (
+            "frame-time",
+            walk.replace("Frame Time:\t0.0333333", "Frame Time:\t0"),
+        ),
+    ];
+    for (tag, text) in cases {
+        let p = dir.join(format!("{tag}.bvh"));
+        std::fs::write(&p, text).unwrap();
+        let e = read_motion_with(&p, &h, &RetargetOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            !e.contains('\n') && e.contains(&format!("{tag}.bvh")),
+            "{tag}: {e}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
