@@ -645,3 +645,116 @@ fn a_model_of_another_shape_is_refused_in_one_line() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A Bandai-Namco fixture take.
+fn bandai(name: &str) -> String {
+    let set = if name.starts_with("dataset-1") { 1 } else { 2 };
+    common::repo()
+        .join(format!(
+            "sim/tests/fixtures/bandai-namco/Bandai-Namco-Research-Motiondataset-{set}/data/{name}.bvh"
+        ))
+        .display()
+        .to_string()
+}
+
+#[test]
+fn foreign_bvh_is_retargeted_by_every_command_that_reads_motions() {
+    let walk = bandai("dataset-1_walk_normal_001");
+    let out = physdiff(&["info", &walk, "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["retarget"]["map"], "bandai-namco");
+    assert_eq!(v["retarget"]["units"], "cm");
+    assert_eq!(v["frames"], 195);
+    let out = physdiff(&["metrics", "--in", &walk, "--json"]);
+    assert!(out.status.success());
+    let dir = common::temp_dir("cli-foreign-bvh");
+    let glb = dir.join("walk.glb").display().to_string();
+    let out = physdiff(&["export", "--in", &walk, "--out", &glb]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Overrides: given units and up axis are used (and the report says they were given).
+    let out = physdiff(&["info", &walk, "--json", "--units", "cm", "--up", "y"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["retarget"]["units_detected"], false);
+    // A map file in the documented form.
+    let map = write(
+        &dir,
+        "map.json",
+        r#"{ "format": "physdiff-skeleton-map", "version": 1,
+             "joints": { "root": "Hips", "chest": ["Spine", "Chest"], "neck": "Neck",
+                         "right_hip": "UpperLeg_R", "right_knee": "LowerLeg_R", "right_ankle": "Foot_R",
+                         "right_shoulder": "UpperArm_R", "right_elbow": "LowerArm_R",
+                         "left_hip": "UpperLeg_L", "left_knee": "LowerLeg_L", "left_ankle": "Foot_L",
+                         "left_shoulder": "UpperArm_L", "left_elbow": "LowerArm_L" } }"#,
+    );
+    let out = physdiff(&["info", &walk, "--skeleton-map", &map, "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["retarget"]["map"].as_str().unwrap().ends_with("map.json"));
+    // The set at once.
+    let fixtures = common::repo().join("sim/tests/fixtures/bandai-namco");
+    let out = physdiff(&["retarget", &fixtures.display().to_string(), "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["retargeted"], 4);
+    // Bad input: one line each, nothing written.
+    let bad_map = write(
+        &dir,
+        "bad-map.json",
+        r#"{"format": "other", "version": 1, "joints": {}}"#,
+    );
+    fails_with(&["info", &walk, "--skeleton-map", &bad_map], "format");
+    let lacking = write(
+        &dir,
+        "lacking.json",
+        &std::fs::read_to_string(&map)
+            .unwrap()
+            .replace("LowerLeg_R", "Shin_R"),
+    );
+    fails_with(&["info", &walk, "--skeleton-map", &lacking], "Shin_R");
+    let text = std::fs::read_to_string(&walk).unwrap();
+    let no_legs = write(
+        &dir,
+        "no-legs.bvh",
+        &text
+            .replace("UpperLeg", "Thing")
+            .replace("LowerLeg", "Other"),
+    );
+    fails_with(&["info", &no_legs], "right_hip");
+    let out_glb = dir.join("never.glb");
+    fails_with(
+        &[
+            "export",
+            "--in",
+            &no_legs,
+            "--out",
+            &out_glb.display().to_string(),
+        ],
+        "--skeleton-map",
+    );
+    assert!(!out_glb.exists());
+    // A bad flag value is clap's usage error (its first line says what is wrong).
+    let out = physdiff(&["info", &walk, "--units", "furlong"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success()
+            && stderr
+                .lines()
+                .next()
+                .unwrap()
+                .contains("expected mm, cm, m or in")
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -138,6 +138,36 @@ pub fn targets() -> Vec<Target> {
             },
         },
         Target {
+            name: "foreign-bvh",
+            ext: "bvh",
+            about: "a BVH of another skeleton (read_motion on .bvh: parsed, skeleton map detected, retargeted), then its metrics; corpus: the Bandai-Namco fixture takes, each whole and cut to 40 frames",
+            corpus: foreign_bvh_corpus,
+            run: |c, p| motion_then_use(c, p),
+        },
+        Target {
+            name: "skeleton-map",
+            ext: "json",
+            about: "a skeleton map file (SkeletonMap::read), then a Bandai-Namco take (40 frames) retargeted with it",
+            corpus: |c| {
+                files(
+                    &c.crate_dir.join("corpus").join("skeleton-map"),
+                    "json",
+                    &[],
+                )
+            },
+            run: |c, p| {
+                let map = sim::retarget::SkeletonMap::read(p).map_err(|e| e.to_string())?;
+                let src = short_take(c)?;
+                let opt = sim::retarget::RetargetOptions {
+                    map: Some(map),
+                    ..Default::default()
+                };
+                let (m, _) = sim::retarget::retarget(src, &c.humanoid, &opt)?;
+                m.to_json(&c.humanoid).map_err(|e| e.to_string())?;
+                Ok(())
+            },
+        },
+        Target {
             name: "urdf",
             ext: "urdf",
             about: "the character's source (load_urdf: DeepMimic's humanoid URDF)",
@@ -211,6 +241,70 @@ fn one(path: &Path) -> Result<Vec<Vec<u8>>> {
     Ok(vec![
         std::fs::read(path).with_context(|| format!("corpus {}", path.display()))?,
     ])
+}
+
+/// The Bandai-Namco fixture takes of `sim/tests/fixtures/bandai-namco`.
+fn bandai_takes(c: &Ctx) -> Result<Vec<String>> {
+    let root = c
+        .crate_dir
+        .parent()
+        .unwrap_or(&c.crate_dir)
+        .join("sim/tests/fixtures/bandai-namco");
+    let mut out = Vec::new();
+    for set in [
+        "Bandai-Namco-Research-Motiondataset-1",
+        "Bandai-Namco-Research-Motiondataset-2",
+    ] {
+        for f in files(&root.join(set).join("data"), "bvh", &[])? {
+            out.push(String::from_utf8(f)?);
+        }
+    }
+    Ok(out)
+}
+
+/// A BVH cut to its first `n` frames.
+fn cut(text: &str, n: usize) -> Option<String> {
+    let at = text.find("MOTION")?;
+    let mut lines = text[at..].lines();
+    let mut out = text[..at].to_string();
+    out.push_str(lines.next()?);
+    out.push('\n');
+    lines.next()?; // Frames:
+    out.push_str(&format!("Frames: {n}\n"));
+    for l in lines.take(n + 1) {
+        out.push_str(l);
+        out.push('\n');
+    }
+    Some(out)
+}
+
+/// The fixture takes whole and cut to 40 frames.
+fn foreign_bvh_corpus(c: &Ctx) -> Result<Vec<Vec<u8>>> {
+    let mut out = Vec::new();
+    for t in bandai_takes(c)? {
+        out.push(
+            cut(&t, 40)
+                .context("a fixture take without MOTION")?
+                .into_bytes(),
+        );
+        out.push(t.into_bytes());
+    }
+    Ok(out)
+}
+
+/// The walk take, 40 frames, parsed once.
+fn short_take(c: &Ctx) -> Result<&'static sim::formats::bvh_source::SourceMotion, String> {
+    static TAKE: OnceLock<Result<sim::formats::bvh_source::SourceMotion, String>> = OnceLock::new();
+    TAKE.get_or_init(|| {
+        let takes = bandai_takes(c).map_err(|e| e.to_string())?;
+        let walk = takes
+            .iter()
+            .find(|t| t.contains("UpperLeg_R"))
+            .ok_or("no fixture take")?;
+        sim::formats::bvh_source::SourceMotion::parse(&cut(walk, 40).ok_or("no MOTION")?)
+    })
+    .as_ref()
+    .map_err(Clone::clone)
 }
 
 /// The 20 clips as BVH, as `physdiff export` writes them.

@@ -103,3 +103,111 @@ fn dataset_is_deterministic_and_numpy_reads_it() {
     let _ = std::fs::remove_dir_all(&a);
     let _ = std::fs::remove_dir_all(&b);
 }
+
+/// The Bandai-Namco fixtures (four takes of both sets, in the data set's folder layout).
+fn bandai_fixtures() -> std::path::PathBuf {
+    common::repo().join("sim/tests/fixtures/bandai-namco")
+}
+
+#[test]
+fn bandai_namco_takes_join_the_clips_with_contents_styles_and_mirrored_labels() {
+    let h = common::humanoid();
+    let cat = common::catalogue();
+    let opt = DatasetOptions {
+        bandai_namco: vec![bandai_fixtures()],
+        ..Default::default()
+    };
+    let ds = build_dataset(&cat, &h, &opt).expect("builds");
+    assert_eq!(
+        ds,
+        build_dataset(&cat, &h, &opt).expect("builds again"),
+        "deterministic"
+    );
+    // 20 clips and 4 takes, each mirrored.
+    assert_eq!(ds.sequences.len(), 48);
+    // The DeepMimic classes stay first, in their order; new contents follow, with mirrors.
+    assert_eq!(ds.classes[..cat.classes().len()], cat.classes()[..]);
+    for c in [
+        "wave-left-hand",
+        "wave-right-hand",
+        "walk-turn-left",
+        "walk-turn-right",
+    ] {
+        assert!(ds.classes.iter().any(|x| x == c), "{c} in {:?}", ds.classes);
+    }
+    assert_eq!(ds.styles, ["normal"]);
+    let takes: Vec<_> = ds
+        .sequences
+        .iter()
+        .filter(|s| s.source.starts_with("bandai-namco"))
+        .collect();
+    assert_eq!(takes.len(), 8);
+    for s in &takes {
+        assert_eq!(s.style.as_deref(), Some("normal"));
+        assert_eq!(s.style_id, 0);
+        assert_eq!(ds.classes[s.class_id], s.class);
+        // One take per group: nothing to hold out.
+        assert!(!s.held_out);
+    }
+    let wave = |mirrored: bool| {
+        takes
+            .iter()
+            .find(|s| s.clip == "dataset-2_wave-left-hand_normal_001" && s.mirrored == mirrored)
+            .map(|s| s.class.clone())
+    };
+    assert_eq!(wave(false).as_deref(), Some("wave-left-hand"));
+    assert_eq!(wave(true).as_deref(), Some("wave-right-hand"));
+    // Walk and kick merge with the DeepMimic contents of the same name.
+    let walk = ds.classes.iter().position(|c| c == "walk").unwrap();
+    assert!(takes.iter().any(|s| s.class_id == walk));
+    for s in ds.sequences.iter().filter(|s| s.source == "deepmimic") {
+        assert_eq!(s.style, None);
+        assert_eq!(s.style_id, ds.styles.len());
+    }
+    // Written and read back by the Python reader, hash checked.
+    let dir = common::temp_dir("dataset-bandai");
+    ds.write(&dir, &h, &opt).expect("writes");
+    let out = std::process::Command::new("python3")
+        .arg(common::repo().join("training/physdiff_data.py"))
+        .arg(&dir)
+        .output()
+        .expect("python3 runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && stdout.contains("48 sequences") && stdout.contains("1 styles"),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_bandai_namco_label_is_one_line() {
+    let h = common::humanoid();
+    let cat = common::catalogue();
+    let dir = common::temp_dir("dataset-bandai-bad");
+    common::copy_tree(&bandai_fixtures(), &dir);
+    let label =
+        dir.join("Bandai-Namco-Research-Motiondataset-1/data/dataset-1_walk_normal_001.json");
+    for (text, want) in [
+        (r#"{"content": 99, "style": 0}"#, "outside"),
+        (r#"{"content": 0}"#, "label"),
+    ] {
+        std::fs::write(&label, text).unwrap();
+        let opt = DatasetOptions {
+            bandai_namco: vec![dir.clone()],
+            ..Default::default()
+        };
+        let e = build_dataset(&cat, &h, &opt).unwrap_err().to_string();
+        assert!(
+            e.contains(want) && e.contains("dataset-1_walk_normal_001.json") && !e.contains('\n'),
+            "{e}"
+        );
+    }
+    let opt = DatasetOptions {
+        bandai_namco: vec![dir.join("nowhere")],
+        ..Default::default()
+    };
+    assert!(build_dataset(&cat, &h, &opt).is_err());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -88,6 +88,15 @@ fn bandai_namco_takes_retarget_upright_on_the_ground() {
 /// the posed positions are unchanged), channels `Xrotation Yrotation Zrotation` on every joint and
 /// positions on the root, centimetres, +Z up.
 fn foreign_bvh(h: &Humanoid, m: &Motion) -> (String, SkeletonMap) {
+    foreign_bvh_named(h, m, &|j| format!("Bone{j}"))
+}
+
+/// [`foreign_bvh`] with the joints named by `name` (joint index -> name).
+fn foreign_bvh_named(
+    h: &Humanoid,
+    m: &Motion,
+    name: &dyn Fn(usize) -> String,
+) -> (String, SkeletonMap) {
     let joints = h.joints();
     let n = joints.len();
     let c: Vec<Quat> = (0..n)
@@ -97,7 +106,6 @@ fn foreign_bvh(h: &Humanoid, m: &Motion) -> (String, SkeletonMap) {
         })
         .collect();
     let up = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2); // +Y -> +Z
-    let name = |j: usize| format!("Bone{j}");
     let mut children = vec![Vec::new(); n];
     for (i, j) in joints.iter().enumerate() {
         if let Some(p) = j.parent {
@@ -155,7 +163,7 @@ fn foreign_bvh(h: &Humanoid, m: &Motion) -> (String, SkeletonMap) {
         }
         out.push_str("}\n");
     }
-    write(0, h, &c, &children, &name, &mut out, &mut order);
+    write(0, h, &c, &children, name, &mut out, &mut order);
     out.push_str(&format!(
         "MOTION\nFrames: {}\nFrame Time: {}\n",
         m.frames.len(),
@@ -333,4 +341,44 @@ fn bad_input_is_one_line() {
         );
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn cmu_and_mixamo_names_are_detected_without_a_map() {
+    let h = common::humanoid();
+    let m = grounded(&h, common::clip("walk"));
+    let cmu = |j: usize| -> String {
+        let n = h.joints()[j].name.as_str();
+        let side = |s: &str| {
+            if n.starts_with("right") {
+                format!("Right{s}")
+            } else {
+                format!("Left{s}")
+            }
+        };
+        match n {
+            "root" => "Hips".into(),
+            "chest" => "Spine".into(),
+            "neck" => "Neck".into(),
+            _ if n.ends_with("_hip") => side("UpLeg"),
+            _ if n.ends_with("_knee") => side("Leg"),
+            _ if n.ends_with("_ankle") => side("Foot"),
+            _ if n.ends_with("_shoulder") => side("Arm"),
+            _ if n.ends_with("_elbow") => side("ForeArm"),
+            _ if n.ends_with("_wrist") => side("Hand"),
+            other => other.to_string(),
+        }
+    };
+    for (prefix, want) in [("", "cmu"), ("mixamorig:", "mixamo")] {
+        let (text, _) = foreign_bvh_named(&h, &m, &|j| format!("{prefix}{}", cmu(j)));
+        let src = SourceMotion::parse(&text).unwrap();
+        let (back, r) = retarget(&src, &h, &RetargetOptions::default()).unwrap();
+        assert_eq!(r.map, want);
+        let dy = back.frames[0].root_pos.y - m.frames[0].root_pos.y;
+        for (a, b) in m.frames.iter().zip(&back.frames) {
+            for (p, q) in joint_positions(&h, a).iter().zip(joint_positions(&h, b)) {
+                assert!((*p - q + Vec3::Y * dy).length() < 1e-3, "{want}");
+            }
+        }
+    }
 }

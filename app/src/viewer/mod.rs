@@ -202,6 +202,9 @@ impl eframe::App for ViewerApp {
                     panels::settings::settings_ui(ui, session, run);
                     ui.separator();
                     panels::metrics::metrics_ui(ui, &run.views);
+                    if let Some(r) = &run.retarget {
+                        panels::settings::retarget_report_ui(ui, r);
+                    }
                     ui.separator();
                     panels::metrics::plots_ui(ui, &run.step_errors, &run.views);
                     ui.separator();

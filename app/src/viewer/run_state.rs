@@ -210,6 +210,7 @@ impl RunState {
         };
         if !(self.clip.is_some() && resume.is_none() && self.history.is_none()) {
             self.clip = None;
+            self.retarget = None;
         }
         let request = Request {
             sampler: session.sampler,
@@ -448,6 +449,7 @@ impl RunState {
     /// Back from a shown motion to the diffusion run.
     pub fn back_to_diffusion(&mut self, projection: &ProjectionSettings) {
         self.clip = None;
+        self.retarget = None;
         self.show_step(self.selected, projection);
     }
 

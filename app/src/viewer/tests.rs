@@ -232,6 +232,16 @@ fn abuse_is_a_message_in_the_window_never_a_crash() {
             "expected \"HIERARCHY\"",
         ),
         (write(&dir, "motion.fbx", ""), "unknown motion file type"),
+        (
+            write(
+                &dir,
+                "no-legs.bvh",
+                &std::fs::read_to_string(bandai_kick())
+                    .unwrap()
+                    .replace("UpperLeg", "Thing"),
+            ),
+            "no built-in skeleton map fits",
+        ),
     ];
     for (p, needle) in &cases {
         drop_file(&mut h, p);
@@ -250,6 +260,24 @@ fn abuse_is_a_message_in_the_window_never_a_crash() {
         h.state().run.views.title.starts_with("walk.json"),
         "{}",
         h.state().run.views.title
+    );
+    // A BVH of another skeleton is retargeted, and the side panel says how.
+    drop_file(&mut h, &bandai_kick());
+    wait_idle(&mut h);
+    assert_eq!(
+        h.state().run.retarget.as_ref().map(|r| r.map.as_str()),
+        Some("bandai-namco")
+    );
+    assert!(
+        h.query_by_label_contains("skeleton map: bandai-namco")
+            .is_some(),
+        "the retargeting report is not in the window"
+    );
+    drop_file(&mut h, &common::repo().join("assets/clips/walk.json"));
+    wait_idle(&mut h);
+    assert!(
+        h.state().run.retarget.is_none(),
+        "the report goes with its file"
     );
 
     // The denoiser replaced by an ONNX of another shape (61 features for the metadata's 62).
@@ -283,6 +311,13 @@ fn abuse_is_a_message_in_the_window_never_a_crash() {
     wait_idle(&mut h);
     assert!(h.state().run.views.kinematic.is_some());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A Bandai-Namco take of the test fixtures.
+fn bandai_kick() -> std::path::PathBuf {
+    common::repo().join(
+        "sim/tests/fixtures/bandai-namco/Bandai-Namco-Research-Motiondataset-1/data/dataset-1_kick_normal_001.bvh",
+    )
 }
 
 fn write(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {

@@ -134,9 +134,6 @@ pub fn motion_source_ui(
             run.open_file(&PathBuf::from(file_path.trim()), &s.projection);
         }
     });
-    if let Some(r) = &run.retarget {
-        retarget_report_ui(ui, r);
-    }
     if run.clip.is_some() && ui.button("Back to diffusion").clicked() {
         run.back_to_diffusion(&s.projection);
     }
@@ -144,7 +141,7 @@ pub fn motion_source_ui(
 
 /// How the shown BVH was retargeted onto the humanoid: map, units, up axis, scale, hinge loss,
 /// foot contacts.
-fn retarget_report_ui(ui: &mut egui::Ui, r: &sim::retarget::RetargetReport) {
+pub fn retarget_report_ui(ui: &mut egui::Ui, r: &sim::retarget::RetargetReport) {
     egui::CollapsingHeader::new("Retargeted BVH")
         .default_open(true)
         .show(ui, |ui| {
@@ -161,7 +158,7 @@ fn retarget_report_ui(ui: &mut egui::Ui, r: &sim::retarget::RetargetReport) {
                 detected(r.up_detected)
             ));
             ui.label(format!(
-                "{} frames at {:.0} fps, body {:.2} m, leg scale {:.3}",
+                "{} frames at {:.0} fps, body about {:.2} m, leg scale {:.3}",
                 r.source_frames, r.source_fps, r.source_height_m, r.leg_scale
             ));
             ui.label(format!(

@@ -1,5 +1,11 @@
-//! The bundled clip catalogue and the training data set that `training/` reads with numpy alone.
+//! The bundled clip catalogue and the training data set that `training/` reads with numpy alone:
+//! the DeepMimic clips and, when given, the Bandai-Namco takes ([`bandai_namco`]), retargeted,
+//! each sequence with a content label (the class) and a style label (null for DeepMimic), split
+//! into training and held-out takes.
 
+pub mod bandai_namco;
+
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -11,6 +17,8 @@ use crate::formats::deepmimic::read_deepmimic;
 use crate::formats::write_atomic;
 use crate::humanoid::Humanoid;
 use crate::motion::{Motion, MotionMeta, mirror_class};
+use crate::retarget::{RetargetOptions, retarget};
+use bandai_namco::{Take, find_takes};
 
 /// One bundled clip.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -98,6 +106,9 @@ pub struct DatasetOptions {
     pub mirror: bool,
     /// Time-warp factors (1.0 = as captured); each adds a copy of every sequence.
     pub speeds: Vec<f32>,
+    /// Folders of the Bandai-Namco Research Motion Dataset (a set folder or one above the sets)
+    /// whose takes are added.
+    pub bandai_namco: Vec<PathBuf>,
 }
 
 impl DatasetOptions {
@@ -140,6 +151,7 @@ impl Default for DatasetOptions {
             seam_blend: 0.3,
             mirror: true,
             speeds: vec![1.0],
+            bandai_namco: Vec::new(),
         }
     }
 }
@@ -147,12 +159,20 @@ impl Default for DatasetOptions {
 /// One sequence of the data set, described in `meta.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SequenceInfo {
-    /// The clip it comes from.
+    /// The clip or take it comes from.
     pub clip: String,
-    /// Its class name.
+    /// Where that is from: `deepmimic` or `bandai-namco-N`.
+    pub source: String,
+    /// Its class (content) name.
     pub class: String,
-    /// Index into the class list.
+    /// Index into the class (content) list.
     pub class_id: usize,
+    /// Its style (none for DeepMimic).
+    pub style: Option<String>,
+    /// Index into the style list; the null style (`styles.len()`) for none.
+    pub style_id: usize,
+    /// Held out of training (see [`bandai_namco::split_takes`]; DeepMimic clips all train).
+    pub held_out: bool,
     /// Mirrored left/right.
     pub mirrored: bool,
     /// Time-warp factor.
@@ -170,8 +190,10 @@ pub struct Dataset {
     pub features: Vec<f32>,
     /// The sequences in order.
     pub sequences: Vec<SequenceInfo>,
-    /// Class names; the null class (classifier-free guidance) is index `classes.len()`.
+    /// Class (content) names; the null class (classifier-free guidance) is index `classes.len()`.
     pub classes: Vec<String>,
+    /// Style names; the null style is index `styles.len()`.
+    pub styles: Vec<String>,
     /// Per-feature mean over all frames.
     pub mean: Vec<f32>,
     /// Per-feature standard deviation over all frames, floored at 1e-3.
@@ -180,13 +202,120 @@ pub struct Dataset {
     pub fps: f32,
 }
 
-/// The per-sequence motions of the data set (before encoding), with their descriptions.
+/// The content and style lists: the catalogue's classes, then the takes' contents (with their
+/// left/right mirrors) that are new, sorted; the takes' styles, sorted.
+pub fn labels(cat: &Catalogue, takes: &[Take]) -> (Vec<String>, Vec<String>) {
+    let mut contents = cat.classes();
+    let mut extra: Vec<String> = takes
+        .iter()
+        .flat_map(|t| [t.content.clone(), mirror_class(&t.content)])
+        .filter(|c| !contents.contains(c))
+        .collect();
+    extra.sort();
+    extra.dedup();
+    contents.extend(extra);
+    let mut styles: Vec<String> = takes.iter().map(|t| t.style.clone()).collect();
+    styles.sort();
+    styles.dedup();
+    (contents, styles)
+}
+
+/// A motion time-warped by each speed and mirrored as asked, with its descriptions.
+fn variants(
+    base: &Motion,
+    h: &Humanoid,
+    opt: &DatasetOptions,
+    describe: &dyn Fn(&Motion, bool, f32) -> SequenceInfo,
+    out: &mut Vec<(Motion, SequenceInfo)>,
+) -> Result<()> {
+    for &speed in &opt.speeds {
+        if !(speed.is_finite() && speed > 0.0) {
+            return Err(SimError::Invalid(format!(
+                "speed factor must be positive, got {speed}"
+            )));
+        }
+        let warped = if speed == 1.0 {
+            base.clone()
+        } else {
+            Motion {
+                fps: opt.fps * speed,
+                ..base.clone()
+            }
+            .resampled(opt.fps)
+        };
+        let mut v = vec![(warped.clone(), false)];
+        if opt.mirror {
+            v.push((warped.mirrored(h)?, true));
+        }
+        for (m, mirrored) in v {
+            let info = describe(&m, mirrored, speed);
+            out.push((m, info));
+        }
+    }
+    Ok(())
+}
+
+/// The takes retargeted onto the humanoid, on up to two threads, in the takes' order.
+fn retarget_takes(takes: &[Take], h: &Humanoid) -> Result<Vec<Motion>> {
+    let one = |t: &Take| -> Result<Motion> {
+        let text =
+            crate::formats::read_text_limited(&t.path, crate::formats::MAX_MOTION_FILE_BYTES)?;
+        let src = crate::formats::bvh_source::SourceMotion::parse(&text)
+            .map_err(|m| SimError::format(&t.path, m))?;
+        let (mut m, _) = retarget(&src, h, &RetargetOptions::default())
+            .map_err(|m| SimError::format(&t.path, m))?;
+        m.meta = MotionMeta {
+            name: Some(t.name.clone()),
+            class: Some(t.content.clone()),
+            source: Some(t.path.display().to_string()),
+        };
+        Ok(m)
+    };
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, 2);
+    let chunk = takes.len().div_ceil(threads).max(1);
+    let parts: Vec<Result<Vec<Motion>>> = std::thread::scope(|s| {
+        let handles: Vec<_> = takes
+            .chunks(chunk)
+            .map(|c| s.spawn(move || c.iter().map(one).collect::<Result<Vec<Motion>>>()))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(SimError::Invalid("a retargeting thread panicked".into()))
+                })
+            })
+            .collect()
+    });
+    let mut out = Vec::with_capacity(takes.len());
+    for p in parts {
+        out.extend(p?);
+    }
+    Ok(out)
+}
+
+/// The per-sequence motions of a data set (before encoding) with their descriptions, and its
+/// content and style lists ([`labels`]).
+pub(crate) struct DatasetMotions {
+    pub motions: Vec<(Motion, SequenceInfo)>,
+    pub classes: Vec<String>,
+    pub styles: Vec<String>,
+}
+
+/// The data set's motions (see [`DatasetMotions`]).
 pub(crate) fn dataset_motions(
     cat: &Catalogue,
     h: &Humanoid,
     opt: &DatasetOptions,
-) -> Result<Vec<(Motion, SequenceInfo)>> {
-    let classes = cat.classes();
+) -> Result<DatasetMotions> {
+    let mut takes = Vec::new();
+    for root in &opt.bandai_namco {
+        takes.extend(find_takes(root)?);
+    }
+    let (classes, styles) = labels(cat, &takes);
+    let class_id = |c: &str| classes.iter().position(|x| x == c).unwrap_or(classes.len());
     let mut out = Vec::new();
     for clip in &cat.clips {
         let src = read_deepmimic(&cat.source_path(clip), h)?;
@@ -206,71 +335,92 @@ pub(crate) fn dataset_motions(
         } else {
             src.to_motion(opt.fps, meta)
         };
-        for &speed in &opt.speeds {
-            if !(speed.is_finite() && speed > 0.0) {
-                return Err(SimError::Invalid(format!(
-                    "speed factor must be positive, got {speed}"
-                )));
+        let describe = |m: &Motion, mirrored: bool, speed: f32| {
+            let class = m.meta.class.clone().unwrap_or_default();
+            SequenceInfo {
+                clip: clip.name.clone(),
+                source: "deepmimic".into(),
+                class_id: class_id(&class),
+                class,
+                style: None,
+                style_id: styles.len(),
+                held_out: false,
+                mirrored,
+                speed,
+                frames: m.frames.len(),
             }
-            let warped = if speed == 1.0 {
-                base.clone()
-            } else {
-                Motion {
-                    fps: opt.fps * speed,
-                    ..base.clone()
-                }
-                .resampled(opt.fps)
-            };
-            let mut variants = vec![(warped.clone(), false)];
-            if opt.mirror {
-                variants.push((warped.mirrored(h)?, true));
-            }
-            for (m, mirrored) in variants {
-                let class = m.meta.class.clone().unwrap_or_default();
-                let class_id = classes
-                    .iter()
-                    .position(|c| *c == class)
-                    .unwrap_or(classes.len());
-                let info = SequenceInfo {
-                    clip: clip.name.clone(),
-                    class,
-                    class_id,
-                    mirrored,
-                    speed,
-                    frames: m.frames.len(),
-                };
-                out.push((m, info));
-            }
-        }
+        };
+        variants(&base, h, opt, &describe, &mut out)?;
     }
-    Ok(out)
+    for (t, base) in takes.iter().zip(retarget_takes(&takes, h)?) {
+        let describe = |m: &Motion, mirrored: bool, speed: f32| {
+            let class = m.meta.class.clone().unwrap_or_default();
+            SequenceInfo {
+                clip: t.name.clone(),
+                source: t.set.clone(),
+                class_id: class_id(&class),
+                class,
+                style: Some(t.style.clone()),
+                style_id: styles
+                    .iter()
+                    .position(|s| *s == t.style)
+                    .unwrap_or(styles.len()),
+                held_out: t.held_out,
+                mirrored,
+                speed,
+                frames: m.frames.len(),
+            }
+        };
+        variants(&base, h, opt, &describe, &mut out)?;
+    }
+    Ok(DatasetMotions {
+        motions: out,
+        classes,
+        styles,
+    })
 }
 
-/// Builds the data set: every clip (looped when cyclic), time-warped and mirrored as asked,
-/// encoded by the codec, with normalisation statistics.
+/// Builds the data set: every clip (looped when cyclic) and take (retargeted), time-warped and
+/// mirrored as asked, encoded by the codec, with normalisation statistics over the training
+/// sequences (the held-out takes are not in them).
 pub fn build_dataset(cat: &Catalogue, h: &Humanoid, opt: &DatasetOptions) -> Result<Dataset> {
     opt.validate()?;
     let dim = feature_dim(h);
     let mut features = Vec::new();
     let mut sequences = Vec::new();
-    for (m, info) in dataset_motions(cat, h, opt)? {
+    let DatasetMotions {
+        motions,
+        classes,
+        styles,
+    } = dataset_motions(cat, h, opt)?;
+    for (m, info) in motions {
         features.extend(encode(h, &m)?.0.data);
         sequences.push(info);
     }
-    let n = (features.len() / dim).max(1) as f64;
+    // The rows of the training sequences.
+    let mut train: Vec<&[f32]> = Vec::with_capacity(features.len() / dim.max(1));
+    let mut offset = 0;
+    for s in &sequences {
+        if !s.held_out {
+            train.extend(features[offset * dim..(offset + s.frames) * dim].chunks(dim));
+        }
+        offset += s.frames;
+    }
+    let n = train.len().max(1) as f64;
     let mut mean = vec![0.0f64; dim];
-    for row in features.chunks(dim) {
-        for (m, x) in mean.iter_mut().zip(row) {
+    for row in &train {
+        for (m, x) in mean.iter_mut().zip(row.iter()) {
             *m += *x as f64;
         }
     }
     mean.iter_mut().for_each(|m| *m /= n);
     let mut var = vec![0.0f64; dim];
-    for row in features.chunks(dim) {
-        for ((v, x), m) in var.iter_mut().zip(row).zip(&mean) {
+    for row in &train {
+        for ((v, x), m) in var.iter_mut().zip(row.iter()).zip(&mean) {
             *v += (*x as f64 - m).powi(2);
         }
     }
+    drop(train);
     let std = var
         .iter()
         .map(|v| ((v / n).sqrt() as f32).max(1e-3))
@@ -279,7 +429,8 @@ pub fn build_dataset(cat: &Catalogue, h: &Humanoid, opt: &DatasetOptions) -> Res
         dim,
         features,
         sequences,
-        classes: cat.classes(),
+        classes,
+        styles,
         mean: mean.into_iter().map(|m| m as f32).collect(),
         std,
         fps: opt.fps,
@@ -317,15 +468,53 @@ fn le_i64(v: impl Iterator<Item = usize>) -> Vec<u8> {
 }
 
 impl Dataset {
+    /// Frames, hours and sequences in all, per content, per style and per split.
+    pub fn summary(&self) -> serde_json::Value {
+        let mut by_content: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
+        let mut by_style: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
+        let mut by_split: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
+        for s in &self.sequences {
+            let add = |m: &mut BTreeMap<_, (usize, usize)>, k| {
+                let e = m.entry(k).or_insert((0, 0));
+                e.0 += 1;
+                e.1 += s.frames;
+            };
+            add(&mut by_content, s.class.as_str());
+            add(&mut by_style, s.style.as_deref().unwrap_or("(none)"));
+            add(&mut by_split, if s.held_out { "held_out" } else { "train" });
+        }
+        let table = |m: BTreeMap<&str, (usize, usize)>| {
+            m.into_iter()
+                .map(|(k, (n, f))| {
+                    (
+                        k.to_string(),
+                        serde_json::json!({"sequences": n, "frames": f}),
+                    )
+                })
+                .collect::<serde_json::Map<_, _>>()
+        };
+        serde_json::json!({
+            "sequences": self.sequences.len(),
+            "frames": self.frames(),
+            "hours": self.frames() as f64 / f64::from(self.fps) / 3600.0,
+            "per_split": table(by_split),
+            "per_content": table(by_content),
+            "per_style": table(by_style),
+        })
+    }
+
     /// Total frames.
     pub fn frames(&self) -> usize {
         self.features.len() / self.dim.max(1)
     }
 
     /// Writes `features.npy` (float32, frames x dim), `lengths.npy`, `offsets.npy`, `class_ids.npy`
-    /// (int64, one per sequence), `mean.npy`, `std.npy` (float32, dim) and `meta.json` (fps, codec
-    /// version, feature names, classes with the null class, sequences, the content hash) into
-    /// `dir`, each file atomically. Returns the content hash (SHA-256 of the arrays and classes).
+    /// (int64, one per sequence), `mean.npy`, `std.npy` (float32, dim), `style_ids.npy`,
+    /// `held_out.npy` (int64, one per sequence, 1 = held out) and `meta.json` (fps, codec
+    /// version, feature names, classes (contents) and styles with their null ids, sequences, a
+    /// summary, the content hash) into `dir`, each file atomically. Returns the content hash:
+    /// SHA-256 of the codec version, each array's name and bytes, the class names and then the
+    /// style names (each followed by a NUL byte, the styles after the bytes `styles\0`).
     pub fn write(&self, dir: &Path, h: &Humanoid, options: &DatasetOptions) -> Result<String> {
         std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
         let mut offsets = Vec::with_capacity(self.sequences.len());
@@ -365,6 +554,22 @@ impl Dataset {
                 npy_bytes("<f4", &[self.dim], &le_f32(&self.mean)),
             ),
             ("std.npy", npy_bytes("<f4", &[self.dim], &le_f32(&self.std))),
+            (
+                "style_ids.npy",
+                npy_bytes(
+                    "<i8",
+                    &[n],
+                    &le_i64(self.sequences.iter().map(|s| s.style_id)),
+                ),
+            ),
+            (
+                "held_out.npy",
+                npy_bytes(
+                    "<i8",
+                    &[n],
+                    &le_i64(self.sequences.iter().map(|s| usize::from(s.held_out))),
+                ),
+            ),
         ];
         let mut hasher = Sha256::new();
         hasher.update(CODEC_VERSION.to_le_bytes());
@@ -373,6 +578,11 @@ impl Dataset {
             hasher.update(bytes);
         }
         for c in &self.classes {
+            hasher.update(c.as_bytes());
+            hasher.update([0u8]);
+        }
+        hasher.update(b"styles\0");
+        for c in &self.styles {
             hasher.update(c.as_bytes());
             hasher.update([0u8]);
         }
@@ -392,6 +602,10 @@ impl Dataset {
             "feature_names": feature_names(h),
             "classes": self.classes,
             "null_class_id": self.classes.len(),
+            "styles": self.styles,
+            "null_style_id": self.styles.len(),
+            "split": "by take: within every (set, content, style) group, in file-name order, the last take of a group of at least two and every tenth take are held out; DeepMimic clips all train; mirrored copies follow their take",
+            "summary": self.summary(),
             "num_sequences": n,
             "num_frames": self.frames(),
             "seconds": self.frames() as f32 / self.fps,
