@@ -37,12 +37,6 @@ fn bandai_namco_takes_retarget_upright_on_the_ground() {
         let r = loaded.retarget.expect("a foreign skeleton is retargeted");
         let m = loaded.motion;
         eprintln!("{take}: {} {:?}", r.summary(), r.metrics);
-        let mut low = sim::physics::metrics::lowest_heights(&h, &m);
-        low.sort_by(f32::total_cmp);
-        eprintln!(
-            "lowest heights: {:?}",
-            [0, 5, 10, 25, 50, 75, 90].map(|q| low[q * (low.len() - 1) / 100])
-        );
         assert_eq!(r.map, "bandai-namco", "{take}");
         assert_eq!((r.units, r.up), (Units::Cm, UpAxis::Y), "{take}");
         assert!(r.units_detected && r.up_detected);
@@ -69,8 +63,8 @@ fn bandai_namco_takes_retarget_upright_on_the_ground() {
             );
         }
         // On the ground, not in it; the feet keep the source's contacts.
-        assert!(r.metrics.penetrate_mm < 0.5, "{take}: {:?}", r.metrics);
-        assert!(r.metrics.float_mm < 40.0, "{take}: {:?}", r.metrics);
+        assert!(r.metrics.penetrate_mm < 2.0, "{take}: {:?}", r.metrics);
+        assert!(r.metrics.float_mm < 5.0, "{take}: {:?}", r.metrics);
         assert!(
             r.retargeted_foot_slide_mm < r.source_foot_slide_mm * 1.5 + 1.0,
             "{take}: {}",
@@ -255,14 +249,15 @@ fn own_export_renamed_reposed_in_cm_and_z_up_comes_back_within_a_millimetre() {
         eprintln!(
             "{clip}: joint positions within {worst_xz} m after a ground height difference of {dy} m ({worst} m with it)"
         );
-        // The joints come back within a millimetre; the height at which the motion is put on the
-        // ground follows from the foot's pitch, which is calibrated from where the source's foot
-        // is planted (DeepMimic's planted feet are not quite flat): within 1 cm.
+        // The joints come back within a millimetre, up to the height at which the motion is put
+        // on the ground: the original stands on its lowest point over the motion, the
+        // retargeted motion on its planted feet (the foot's pitch calibrated where the source's
+        // foot is planted; DeepMimic's planted feet are neither flat nor at one height).
         assert!(
             worst_xz < 1e-3,
             "{clip}: joint positions differ by {worst_xz} m"
         );
-        assert!(dy.abs() < 1e-2, "{clip}: ground height differs by {dy} m");
+        assert!(dy.abs() < 3e-2, "{clip}: ground height differs by {dy} m");
         // The knees and elbows come back as they were.
         for (a, b) in m.frames.iter().zip(&back.frames) {
             for (x, y) in a.joints.iter().zip(&b.joints) {
@@ -341,6 +336,34 @@ fn bad_input_is_one_line() {
         );
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_120_fps_source_comes_back_at_30_fps() {
+    let h = common::humanoid();
+    let m = grounded(&h, common::clip("walk"));
+    let fast = m.resampled(120.0);
+    let (text, map) = foreign_bvh(&h, &fast);
+    let src = SourceMotion::parse(&text).unwrap();
+    assert!((src.fps() - 120.0).abs() < 1e-3);
+    let (back, r) = retarget(
+        &src,
+        &h,
+        &RetargetOptions {
+            map: Some(map),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(back.fps, 30.0);
+    assert_eq!(back.frames.len(), m.frames.len());
+    assert!((r.source_fps - 120.0).abs() < 1e-3);
+    let dy = back.frames[0].root_pos.y - m.frames[0].root_pos.y;
+    for (a, b) in m.frames.iter().zip(&back.frames) {
+        for (p, q) in joint_positions(&h, a).iter().zip(joint_positions(&h, b)) {
+            assert!((*p - q + Vec3::Y * dy).length() < 1e-3);
+        }
+    }
 }
 
 #[test]

@@ -30,15 +30,16 @@
 //!    minima plus 0.05 s times their speed), so a flat source foot is a flat humanoid foot,
 //!    twist from the shin's hinge axis;
 //! 5. the root is placed at the midpoint of the source's hips, the path scaled by the ratio of
-//!    leg lengths (humanoid thigh + shin over the source's median), and the whole motion is put on
-//!    the ground by its lowest point (the minimum over frames of the lowest collision shape).
+//!    leg lengths (humanoid thigh + shin over the source's median), and the motion is put on the
+//!    ground where its feet are planted, a rigid foot that would go under it at toe-off turned
+//!    toward level instead ([`ground_and_settle`]).
 
 pub mod map;
 
 use glam::{DMat3, DQuat, DVec3};
 use serde::Serialize;
 
-use crate::fk::{forward_kinematics, lowest_point_of_pose};
+use crate::fk::forward_kinematics;
 use crate::formats::bvh_source::SourceMotion;
 use crate::humanoid::{Humanoid, JointKind};
 use crate::motion::{JointValue, Motion, MotionMeta, Pose, make_sign_continuous, wrap_angle};
@@ -461,42 +462,46 @@ pub fn retarget(
     }
     let scale = h_leg / src_leg;
 
-    // The toe's elevation where each foot is lowest: the source's flat foot.
+    // How planted each foot is in each frame (small = planted): the heights of its toe and ankle
+    // above their minima over the motion plus 0.05 s times their speed (m).
     let has = |k: usize| slots[k].is_some();
+    let most_planted: [Vec<usize>; 2] = [0, 1].map(|side| {
+        let b = SIDE[side];
+        let pts: Vec<usize> = if has(b + TOE) {
+            vec![b + ANKLE, b + TOE]
+        } else {
+            vec![b + ANKLE]
+        };
+        let lows: Vec<f64> = pts
+            .iter()
+            .map(|&k| pos.iter().map(|p| p[k].y).fold(f64::INFINITY, f64::min))
+            .collect();
+        let score = |f: usize| -> f64 {
+            let g = if f == 0 { 1.min(n - 1) } else { f - 1 };
+            pts.iter()
+                .zip(&lows)
+                .map(|(&k, low)| {
+                    (pos[f][k].y - low) + 0.05 * (pos[f][k] - pos[g][k]).length() * RETARGET_FPS
+                })
+                .sum()
+        };
+        let mut order: Vec<(f64, usize)> = (0..n).map(|f| (score(f), f)).collect();
+        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        order.truncate((n / 5).max(1));
+        order.into_iter().map(|x| x.1).collect()
+    });
+    // The toe's median elevation where the foot is most planted: the source's flat foot.
     let toe_pitch: [Option<f64>; 2] = [0, 1].map(|side| {
         let b = SIDE[side];
         if !has(b + TOE) {
             return None;
         }
-        // Frames where the foot is planted: toe and ankle near their lowest and still.
-        let dt = 1.0 / RETARGET_FPS;
-        let low_toe = pos
+        let e: Vec<f64> = most_planted[side]
             .iter()
-            .map(|p| p[b + TOE].y)
-            .fold(f64::INFINITY, f64::min);
-        let low_ankle = pos
-            .iter()
-            .map(|p| p[b + ANKLE].y)
-            .fold(f64::INFINITY, f64::min);
-        let mut planted: Vec<(f64, f64)> = pos
-            .windows(2)
-            .filter_map(|w| {
-                let (p, q) = (&w[0], &w[1]);
-                let d = (q[b + TOE] - q[b + ANKLE]).try_normalize()?;
-                let speed = ((q[b + TOE] - p[b + TOE]).length()
-                    + (q[b + ANKLE] - p[b + ANKLE]).length())
-                    / dt;
-                let lift = (q[b + TOE].y - low_toe) + (q[b + ANKLE].y - low_ankle);
-                Some((lift + 0.05 * speed, d.y.clamp(-1.0, 1.0).asin()))
-            })
+            .filter_map(|&f| (pos[f][b + TOE] - pos[f][b + ANKLE]).try_normalize())
+            .map(|d| d.y.clamp(-1.0, 1.0).asin())
             .collect();
-        if planted.is_empty() {
-            let d = (pos[0][b + TOE] - pos[0][b + ANKLE]).try_normalize()?;
-            return Some(d.y.clamp(-1.0, 1.0).asin());
-        }
-        planted.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let keep = (planted.len() / 5).max(1);
-        Some(median(planted.iter().take(keep).map(|x| x.1).collect()))
+        (!e.is_empty()).then(|| median(e))
     });
 
     // Rest directions of the humanoid's segments (local frames).
@@ -646,17 +651,8 @@ pub fn retarget(
             joints: joints_v,
         });
     }
+    ground_and_settle(h, &targets, &most_planted, &mut frames);
     make_sign_continuous(&mut frames);
-    // On the ground by the lowest point over the whole motion.
-    let lowest = frames
-        .iter()
-        .filter_map(|f| lowest_point_of_pose(h, &forward_kinematics(h, f)).map(|l| l.0.y))
-        .fold(f32::INFINITY, f32::min);
-    if lowest.is_finite() {
-        for f in &mut frames {
-            f.root_pos.y -= lowest;
-        }
-    }
     let motion = Motion {
         fps: RETARGET_FPS as f32,
         looping: false,
@@ -716,6 +712,107 @@ pub fn retarget(
         metrics: physics_metrics(h, &motion),
     };
     Ok((motion, report))
+}
+
+/// Puts the motion on the ground and its feet on it, not in it:
+/// 1. the ground is the median height of the feet's lowest points in the frames where the source's
+///    foot is most planted (or the lowest point of any other body over the motion, if lower), so
+///    a flat foot in stance stands on it;
+/// 2. a foot whose lowest point is then under the ground (a rigid box foot at toe-off or heel
+///    strike, where the source's foot rolls over its toes or heel) is turned about its lateral
+///    axis toward level, by the smallest fraction of the way (bisection, 20 steps) that brings its
+///    lowest point up to the ground; a foot that is under the ground even when level stays so.
+fn ground_and_settle(
+    h: &Humanoid,
+    targets: &Targets,
+    most_planted: &[Vec<usize>; 2],
+    frames: &mut [Pose],
+) {
+    let feet = [targets.limbs[0][2], targets.limbs[1][2]];
+    let lows: Vec<Vec<Option<glam::Vec3>>> = frames
+        .iter()
+        .map(|f| crate::fk::body_lowest_points(h, &forward_kinematics(h, f)))
+        .collect();
+    let mut planted: Vec<f64> = Vec::new();
+    for (side, ids) in most_planted.iter().enumerate() {
+        planted.extend(
+            ids.iter()
+                .filter_map(|&f| lows.get(f).and_then(|l| l[feet[side]]))
+                .map(|p| f64::from(p.y)),
+        );
+    }
+    let others = lows
+        .iter()
+        .flat_map(|l| {
+            l.iter()
+                .enumerate()
+                .filter(|(b, _)| !feet.contains(b))
+                .filter_map(|(_, p)| p.map(|p| p.y))
+        })
+        .fold(f32::INFINITY, f32::min);
+    let mut ground = if planted.is_empty() {
+        f32::INFINITY
+    } else {
+        median(planted) as f32
+    };
+    ground = ground.min(others);
+    if !ground.is_finite() {
+        return;
+    }
+    for f in frames.iter_mut() {
+        f.root_pos.y -= ground;
+    }
+    let joints = h.joints();
+    for f in frames.iter_mut() {
+        for (side, &foot) in feet.iter().enumerate() {
+            let axis = match joints[targets.limbs[side][1]].kind {
+                JointKind::Revolute { axis, .. } => axis,
+                _ => glam::Vec3::Z,
+            };
+            let Some(slot) = h.motion_joints().iter().position(|&j| j == foot) else {
+                continue;
+            };
+            let Some(shin) = joints[foot].parent else {
+                continue;
+            };
+            let w = forward_kinematics(h, f);
+            let lowest_with = |r: glam::Quat| {
+                let t = crate::humanoid::Iso3::new(r, w[foot].translation);
+                joints[foot]
+                    .body
+                    .shapes
+                    .iter()
+                    .map(|s| crate::fk::lowest_point(&s.geometry, &(t * s.body_from_shape)).y)
+                    .fold(f32::INFINITY, f32::min)
+            };
+            let r = w[foot].rotation;
+            if lowest_with(r) >= 0.0 {
+                continue;
+            }
+            // The lateral axis and the turn that levels the sole about it.
+            let lateral = r * axis;
+            let up = r * glam::Vec3::Y;
+            let level = glam::Vec3::Y - lateral * glam::Vec3::Y.dot(lateral);
+            let delta = lateral.dot(up.cross(level)).atan2(up.dot(level));
+            let turned = |x: f32| glam::Quat::from_axis_angle(lateral, x * delta) * r;
+            let (mut lo, mut hi) = (0.0f32, 1.0f32);
+            if lowest_with(turned(1.0)) < 0.0 {
+                lo = 1.0;
+            } else {
+                for _ in 0..20 {
+                    let mid = 0.5 * (lo + hi);
+                    if lowest_with(turned(mid)) < 0.0 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                lo = hi;
+            }
+            let local = (w[shin].rotation.inverse() * turned(lo)).normalize();
+            f.joints[slot] = JointValue::Rot(local);
+        }
+    }
 }
 
 /// Foot slide of foot points (per frame, per foot, a few points; metres, +Y up), in mm per frame:
