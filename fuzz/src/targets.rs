@@ -114,13 +114,7 @@ pub fn targets() -> Vec<Target> {
             name: "viewer-settings",
             ext: "ron",
             about: "the settings the viewer persists (read_viewer_settings: RON, then checked)",
-            corpus: |c| {
-                files(
-                    &c.crate_dir.join("corpus").join("viewer-settings"),
-                    "ron",
-                    &[],
-                )
-            },
+            corpus: |c| own_corpus(c, "viewer-settings", "ron"),
             run: |_, p| {
                 let text = std::fs::read_to_string(p).map_err(|e| e.to_string())?;
                 physdiff_app::read_viewer_settings(&text).map(|_| ())
@@ -148,13 +142,7 @@ pub fn targets() -> Vec<Target> {
             name: "skeleton-map",
             ext: "json",
             about: "a skeleton map file (SkeletonMap::read), then a Bandai-Namco take (40 frames) retargeted with it",
-            corpus: |c| {
-                files(
-                    &c.crate_dir.join("corpus").join("skeleton-map"),
-                    "json",
-                    &[],
-                )
-            },
+            corpus: |c| own_corpus(c, "skeleton-map", "json"),
             run: |c, p| {
                 let map = sim::retarget::SkeletonMap::read(p).map_err(|e| e.to_string())?;
                 let src = short_take(c)?;
@@ -235,6 +223,11 @@ fn files(dir: &Path, ext: &str, skip: &[&str]) -> Result<Vec<Vec<u8>>> {
         .collect::<Result<Vec<_>>>()?;
     anyhow::ensure!(!out.is_empty(), "corpus {} is empty", dir.display());
     Ok(out)
+}
+
+/// The files of `fuzz/corpus/<name>/` ending in `.ext`.
+fn own_corpus(c: &Ctx, name: &str, ext: &str) -> Result<Vec<Vec<u8>>> {
+    files(&c.crate_dir.join("corpus").join(name), ext, &[])
 }
 
 fn one(path: &Path) -> Result<Vec<Vec<u8>>> {

@@ -213,41 +213,51 @@ fn grounded(h: &Humanoid, mut m: Motion) -> Motion {
     m
 }
 
+/// Retargets `text` with `map`, everything else detected.
+fn retarget_with(
+    text: &str,
+    h: &Humanoid,
+    map: Option<SkeletonMap>,
+) -> (Motion, sim::retarget::RetargetReport) {
+    let src = SourceMotion::parse(text).unwrap();
+    retarget(
+        &src,
+        h,
+        &RetargetOptions {
+            map,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+/// The largest distance between the joints of `a` and `b` frame by frame once `b` is moved by one
+/// height for the whole motion (that of the first frame's root), and that height.
+fn joint_gap(h: &Humanoid, a: &Motion, b: &Motion) -> (f32, f32) {
+    let dy = b.frames[0].root_pos.y - a.frames[0].root_pos.y;
+    let mut worst = 0.0f32;
+    for (fa, fb) in a.frames.iter().zip(&b.frames) {
+        for (p, q) in joint_positions(h, fa).iter().zip(joint_positions(h, fb)) {
+            worst = worst.max((*p - q + Vec3::Y * dy).length());
+        }
+    }
+    (worst, dy)
+}
+
 #[test]
 fn own_export_renamed_reposed_in_cm_and_z_up_comes_back_within_a_millimetre() {
     let h = common::humanoid();
     for clip in ["walk", "dance_a", "cartwheel"] {
         let m = grounded(&h, common::clip(clip));
         let (text, map) = foreign_bvh(&h, &m);
-        let src = SourceMotion::parse(&text).unwrap();
         // Detected: cm and +Z up from the motion; the map given.
-        let (back, r) = retarget(
-            &src,
-            &h,
-            &RetargetOptions {
-                map: Some(map),
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let (back, r) = retarget_with(&text, &h, Some(map));
         assert_eq!((r.units, r.up), (Units::Cm, UpAxis::Z), "{clip}");
         assert!((r.leg_scale - 1.0).abs() < 1e-4, "{clip}: {}", r.leg_scale);
         assert_eq!(back.frames.len(), m.frames.len());
-        let mut worst = 0.0f32;
-        for (a, b) in m.frames.iter().zip(&back.frames) {
-            for (p, q) in joint_positions(&h, a).iter().zip(joint_positions(&h, b)) {
-                worst = worst.max((*p - q).length());
-            }
-        }
-        let dy = back.frames[0].root_pos.y - m.frames[0].root_pos.y;
-        let mut worst_xz = 0.0f32;
-        for (a, b) in m.frames.iter().zip(&back.frames) {
-            for (p, q) in joint_positions(&h, a).iter().zip(joint_positions(&h, b)) {
-                worst_xz = worst_xz.max((*p - q + Vec3::Y * dy).length());
-            }
-        }
+        let (worst_xz, dy) = joint_gap(&h, &m, &back);
         eprintln!(
-            "{clip}: joint positions within {worst_xz} m after a ground height difference of {dy} m ({worst} m with it)"
+            "{clip}: joint positions within {worst_xz} m after a ground height difference of {dy} m"
         );
         // The joints come back within a millimetre, up to the height at which the motion is put
         // on the ground: the original stands on its lowest point over the motion, the
@@ -283,33 +293,20 @@ fn bad_input_is_one_line() {
     let e = retarget(&src, &h, &RetargetOptions::default()).unwrap_err();
     assert!(e.contains("right_hip") && e.contains("left_knee"), "{e}");
     assert!(e.contains("--skeleton-map"), "{e}");
-    // A map naming joints the file lacks.
-    let mut map = sim::retarget::detect_map(&SourceMotion::parse(&walk).unwrap()).unwrap();
-    map.joints
-        .insert("right_knee".into(), vec!["Knee_Nowhere".into()]);
-    let e = retarget(
-        &SourceMotion::parse(&walk).unwrap(),
-        &h,
-        &RetargetOptions {
+    // A map naming for the right knee a joint the file lacks, or one not below the hip.
+    let knee_at = |joint: &str| {
+        let src = SourceMotion::parse(&walk).unwrap();
+        let mut map = sim::retarget::detect_map(&src).unwrap();
+        map.joints.insert("right_knee".into(), vec![joint.into()]);
+        let opt = RetargetOptions {
             map: Some(map),
             ..Default::default()
-        },
-    )
-    .unwrap_err();
+        };
+        retarget(&src, &h, &opt).unwrap_err()
+    };
+    let e = knee_at("Knee_Nowhere");
     assert!(e.contains("Knee_Nowhere") && e.contains("lacks"), "{e}");
-    // A map whose chain does not follow the tree.
-    let mut map = sim::retarget::detect_map(&SourceMotion::parse(&walk).unwrap()).unwrap();
-    map.joints
-        .insert("right_knee".into(), vec!["LowerArm_R".into()]);
-    let e = retarget(
-        &SourceMotion::parse(&walk).unwrap(),
-        &h,
-        &RetargetOptions {
-            map: Some(map),
-            ..Default::default()
-        },
-    )
-    .unwrap_err();
+    let e = knee_at("LowerArm_R");
     assert!(e.contains("not below"), "{e}");
     // Files: truncated, wrong counts, NaN, zero frames, frame time 0; one line each.
     let dir = common::temp_dir("retarget-bad");
@@ -344,26 +341,11 @@ fn a_120_fps_source_comes_back_at_30_fps() {
     let m = grounded(&h, common::clip("walk"));
     let fast = m.resampled(120.0);
     let (text, map) = foreign_bvh(&h, &fast);
-    let src = SourceMotion::parse(&text).unwrap();
-    assert!((src.fps() - 120.0).abs() < 1e-3);
-    let (back, r) = retarget(
-        &src,
-        &h,
-        &RetargetOptions {
-            map: Some(map),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let (back, r) = retarget_with(&text, &h, Some(map));
     assert_eq!(back.fps, 30.0);
     assert_eq!(back.frames.len(), m.frames.len());
     assert!((r.source_fps - 120.0).abs() < 1e-3);
-    let dy = back.frames[0].root_pos.y - m.frames[0].root_pos.y;
-    for (a, b) in m.frames.iter().zip(&back.frames) {
-        for (p, q) in joint_positions(&h, a).iter().zip(joint_positions(&h, b)) {
-            assert!((*p - q + Vec3::Y * dy).length() < 1e-3);
-        }
-    }
+    assert!(joint_gap(&h, &m, &back).0 < 1e-3);
 }
 
 #[test]
@@ -394,14 +376,8 @@ fn cmu_and_mixamo_names_are_detected_without_a_map() {
     };
     for (prefix, want) in [("", "cmu"), ("mixamorig:", "mixamo")] {
         let (text, _) = foreign_bvh_named(&h, &m, &|j| format!("{prefix}{}", cmu(j)));
-        let src = SourceMotion::parse(&text).unwrap();
-        let (back, r) = retarget(&src, &h, &RetargetOptions::default()).unwrap();
+        let (back, r) = retarget_with(&text, &h, None);
         assert_eq!(r.map, want);
-        let dy = back.frames[0].root_pos.y - m.frames[0].root_pos.y;
-        for (a, b) in m.frames.iter().zip(&back.frames) {
-            for (p, q) in joint_positions(&h, a).iter().zip(joint_positions(&h, b)) {
-                assert!((*p - q + Vec3::Y * dy).length() < 1e-3, "{want}");
-            }
-        }
+        assert!(joint_gap(&h, &m, &back).0 < 1e-3, "{want}");
     }
 }
