@@ -32,6 +32,7 @@ struct Cli {
 /// The `physdiff` binary: parses the command line, runs the subcommand or the viewer, prints an
 /// error on one line (exit 1); clap's own errors exit 2.
 pub fn main() -> ExitCode {
+    quiet_broken_pipe();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -54,6 +55,24 @@ pub fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// A closed standard output (`physdiff clips | head -1`) ends the program quietly with status 141
+/// (128 + SIGPIPE), as a Unix tool does, instead of with `println!`'s panic and a backtrace.
+fn quiet_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let msg = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.starts_with("failed printing to stdout") && msg.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
 }
 
 /// The error and its causes on one line (`outer: inner: root cause`), without repeats.

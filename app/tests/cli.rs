@@ -758,3 +758,22 @@ fn foreign_bvh_is_retargeted_by_every_command_that_reads_motions() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    // `physdiff info --positions FILE | head -c 1`: the reader goes away before the output is
+    // written (more than a pipe's 64 KiB buffer, so the write cannot be done before).
+    let mut child = Command::new(env!("CARGO_BIN_EXE_physdiff"))
+        .args(["info", "--positions"])
+        .arg(bandai("dataset-1_walk_normal_001"))
+        .env("PHYSDIFF_ASSETS", common::repo().join("assets"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("physdiff runs");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("physdiff ends");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.is_empty(), "{stderr}");
+    assert_eq!(out.status.code(), Some(141));
+}
