@@ -123,7 +123,7 @@ fn bad_motion_files_give_one_line() {
     fails_with(&["info", &zero_q], "zero quaternion");
     fails_with(
         &["info", &write(&dir, "motion.bvh", "HIERARCHY")],
-        "no MOTION section",
+        "the file ends where a joint or MOTION should be",
     );
     fails_with(
         &["info", &write(&dir, "motion.fbx", "")],
