@@ -144,6 +144,12 @@ impl SkeletonMap {
     pub fn resolve(&self, src: &SourceMotion) -> std::result::Result<ResolvedMap, String> {
         let mut out = BTreeMap::new();
         for (k, chain) in &self.joints {
+            if chain.is_empty() {
+                return Err(format!(
+                    "the skeleton map ({}) names no joint for {k}",
+                    self.name
+                ));
+            }
             let ids =
                 chain
                     .iter()
@@ -182,10 +188,13 @@ impl SkeletonMap {
             let (Some(c), Some(p)) = (r.joints.get(child), r.joints.get(parent)) else {
                 continue;
             };
-            if !is_below(src, c[0], p[0]) {
+            let (Some(&c), Some(&p)) = (c.first(), p.first()) else {
+                continue;
+            };
+            if !is_below(src, c, p) {
                 return Err(format!(
                     "the skeleton map ({}) puts {child} ({}) where it is not below {parent} ({}) in the file's joint tree",
-                    self.name, src.joints[c[0]].name, src.joints[p[0]].name
+                    self.name, src.joints[c].name, src.joints[p].name
                 ));
             }
         }
@@ -210,14 +219,15 @@ fn is_below(src: &SourceMotion, c: usize, p: usize) -> bool {
 pub struct ResolvedMap {
     /// The map's name.
     pub name: String,
-    /// Humanoid joint -> source joint indices.
-    pub joints: BTreeMap<String, Vec<usize>>,
+    /// Humanoid joint -> source joint indices (valid indices into the file it was resolved
+    /// against, every chain non-empty).
+    pub(crate) joints: BTreeMap<String, Vec<usize>>,
 }
 
 impl ResolvedMap {
     /// The source joint at the humanoid joint `key`'s place.
     pub fn at(&self, key: &str) -> Option<usize> {
-        self.joints.get(key).map(|c| c[0])
+        self.joints.get(key).and_then(|c| c.first().copied())
     }
 
     /// The source joint that ends the chain of `key` (its last element).
