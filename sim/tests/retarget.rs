@@ -381,3 +381,38 @@ fn cmu_and_mixamo_names_are_detected_without_a_map() {
         assert!(joint_gap(&h, &m, &back).0 < 1e-3, "{want}");
     }
 }
+
+#[test]
+fn biped_names_with_spaces_are_detected_without_a_map() {
+    let h = common::humanoid();
+    let m = grounded(&h, common::clip("walk"));
+    // 3ds Max Biped: names of several words under a `Bip01 ` prefix.
+    let biped = |j: usize| -> String {
+        let n = h.joints()[j].name.as_str();
+        let side = if n.starts_with("right") { "R" } else { "L" };
+        let part = match n {
+            "root" => return "Bip01 Pelvis".into(),
+            "chest" => return "Bip01 Spine".into(),
+            "neck" => return "Bip01 Neck".into(),
+            _ if n.ends_with("_hip") => "Thigh",
+            _ if n.ends_with("_knee") => "Calf",
+            _ if n.ends_with("_ankle") => "Foot",
+            _ if n.ends_with("_shoulder") => "UpperArm",
+            _ if n.ends_with("_elbow") => "Forearm",
+            _ => "Hand",
+        };
+        format!("Bip01 {side} {part}")
+    };
+    let (text, _) = foreign_bvh_named(&h, &m, &biped);
+    assert!(text.contains("JOINT Bip01 L Thigh"));
+    let (back, r) = retarget_with(&text, &h, None);
+    assert_eq!(r.map, "biped");
+    assert!(joint_gap(&h, &m, &back).0 < 1e-3);
+    // A name that never ends is one line.
+    let e =
+        SourceMotion::parse(&text.replacen("Bip01 L Thigh\n{", "Bip01 L Thigh", 1)).unwrap_err();
+    assert_eq!(
+        e,
+        "expected \"{\" after joint \"Bip01 L Thigh\", found \"OFFSET\""
+    );
+}

@@ -1,6 +1,7 @@
-//! BVH of any skeleton, as other tools write it: the joint tree with its rest offsets, any order
-//! of 0 to 6 channels per joint (`Xposition`..`Zrotation`, each at most once), `End Site`s, any
-//! frame time, in the file's own units and axes. Nothing here knows the humanoid: the
+//! BVH of any skeleton, as other tools write it: the joint tree with its rest offsets, joint
+//! names of one or more words (3ds Max's `Bip01 L Thigh`), any order of 0 to 6 channels per joint
+//! (`Xposition`..`Zrotation`, each at most once), `End Site`s, any frame time, in the file's own
+//! units and axes. Nothing here knows the humanoid: the
 //! retargeting (`crate::retarget`) turns such a file into a motion of it.
 //!
 //! Forward kinematics follows the BVH convention: a joint's local transform is
@@ -16,6 +17,8 @@ use crate::motion::{MAX_FPS, MAX_FRAMES, MIN_FPS};
 pub const MAX_SOURCE_JOINTS: usize = 2048;
 /// Deepest nesting of joints.
 pub const MAX_SOURCE_DEPTH: usize = 256;
+/// Most words in a joint name (names may hold spaces: `Bip01 L Thigh`).
+pub const MAX_NAME_WORDS: usize = 16;
 /// Longest source motion (s): what [`MAX_FRAMES`] frames last at 30 fps.
 pub const MAX_SOURCE_SECONDS: f64 = (MAX_FRAMES - 1) as f64 / 30.0;
 
@@ -108,18 +111,43 @@ impl SourceMotion {
                         if s != "Site" {
                             return Err(format!("expected \"Site\", found {s:?}"));
                         }
+                        if next("{")? != "{" {
+                            return Err("expected \"{\" after End Site".into());
+                        }
                         let p = stack.last().copied().unwrap_or(0);
                         format!("{} End Site", joints[p].name)
                     } else {
-                        let n = next("a joint name")?;
+                        // A name is every word up to the "{" (3ds Max writes "Bip01 L Thigh").
+                        let mut words: Vec<&str> = Vec::new();
+                        loop {
+                            let w = next("a joint name and \"{\"")?;
+                            if w == "{" {
+                                break;
+                            }
+                            if matches!(w, "}" | "OFFSET" | "CHANNELS" | "JOINT" | "End" | "MOTION")
+                            {
+                                return Err(format!(
+                                    "expected \"{{\" after joint {:?}, found {w:?}",
+                                    words.join(" ")
+                                ));
+                            }
+                            if words.len() == MAX_NAME_WORDS {
+                                return Err(format!(
+                                    "a joint name of more than {MAX_NAME_WORDS} words, or no \"{{\" after {:?}",
+                                    words.join(" ")
+                                ));
+                            }
+                            words.push(w);
+                        }
+                        if words.is_empty() {
+                            return Err(format!("{t} without a name"));
+                        }
+                        let n = words.join(" ");
                         if joints.iter().any(|j| j.name == n) {
                             return Err(format!("joint {n:?} is listed twice"));
                         }
-                        n.to_string()
+                        n
                     };
-                    if next("{")? != "{" {
-                        return Err(format!("expected \"{{\" after joint {name:?}"));
-                    }
                     if next("OFFSET")? != "OFFSET" {
                         return Err(format!("expected OFFSET in joint {name:?}"));
                     }

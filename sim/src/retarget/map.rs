@@ -5,7 +5,8 @@
 //! "chest": ["Spine", "Chest"], ...}}`. Keys are the humanoid's joint names as in the JSON motion
 //! format plus `root`; a value is the source joint at the humanoid joint's place, or a list naming
 //! the chain of source joints that the one humanoid joint stands for, the first at its place.
-//! Built-in maps cover the Bandai-Namco skeleton, CMU-style names and Mixamo (`mixamorig:`).
+//! Built-in maps cover the Bandai-Namco skeleton, CMU-style names, Mixamo (`mixamorig:`) and 3ds
+//! Max Biped (`Bip01 L Thigh`).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -285,6 +286,29 @@ const CMU: Builtin = Builtin {
     ],
 };
 
+/// 3ds Max Biped names after their `Bip01 ` (or `Bip001 `) prefix: `Bip01 Pelvis`,
+/// `Bip01 L Thigh`, ... (the `Bip01` bone above the pelvis is ignored).
+const BIPED: Builtin = Builtin {
+    name: "biped",
+    joints: &[
+        ("root", &["Pelvis"]),
+        ("chest", &["Spine", "Spine1", "Spine2", "Spine3"]),
+        ("neck", &["Neck", "Neck1"]),
+        ("right_hip", &["R Thigh"]),
+        ("right_knee", &["R Calf"]),
+        ("right_ankle", &["R Foot"]),
+        ("right_shoulder", &["R UpperArm"]),
+        ("right_elbow", &["R Forearm"]),
+        ("right_wrist", &["R Hand"]),
+        ("left_hip", &["L Thigh"]),
+        ("left_knee", &["L Calf"]),
+        ("left_ankle", &["L Foot"]),
+        ("left_shoulder", &["L UpperArm"]),
+        ("left_elbow", &["L Forearm"]),
+        ("left_wrist", &["L Hand"]),
+    ],
+};
+
 impl Builtin {
     /// The map with every name prefixed by `prefix`, keeping the optional chain elements the file
     /// has; `Err` lists the required keys whose first joint the file lacks.
@@ -321,8 +345,8 @@ impl Builtin {
 }
 
 /// The built-in map that fits the file's joint names (Bandai-Namco, CMU-style, Mixamo with a
-/// `mixamorig...:` prefix); else one line naming the humanoid joints the closest one could not
-/// match.
+/// `mixamorig...:` prefix, 3ds Max Biped with its `Bip01 ` prefix); else one line naming the
+/// humanoid joints the closest one could not match.
 pub fn detect_map(src: &SourceMotion) -> std::result::Result<SkeletonMap, String> {
     // A namespace prefix (`mixamorig:`, `Character1:`) taken from the joint called `...:Hips`.
     let prefix = src
@@ -339,12 +363,24 @@ pub fn detect_map(src: &SourceMotion) -> std::result::Result<SkeletonMap, String
     } else {
         format!("cmu ({prefix} prefix)")
     };
+    // Biped's prefix from the joint called `... Pelvis`.
+    let biped_prefix = src
+        .joints
+        .iter()
+        .filter_map(|j| j.name.strip_suffix("Pelvis"))
+        .find(|p| p.ends_with(' '))
+        .unwrap_or("Bip01 ")
+        .to_string();
     let tries = [
         BANDAI_NAMCO.fit("bandai-namco".into(), "", src),
         CMU.fit(cmu_name, &prefix, src),
+        BIPED.fit("biped".into(), &biped_prefix, src),
     ];
     let mut closest: Option<(&str, Vec<String>)> = None;
-    for (t, b) in tries.into_iter().zip([BANDAI_NAMCO.name, CMU.name]) {
+    for (t, b) in tries
+        .into_iter()
+        .zip([BANDAI_NAMCO.name, CMU.name, BIPED.name])
+    {
         match t {
             Ok(m) => return Ok(m),
             Err(missing) => {
