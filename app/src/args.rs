@@ -75,7 +75,7 @@ impl ProjectionArgs {
 #[derive(Debug, Clone, Default, Args)]
 pub struct MotionInputArgs {
     /// A skeleton map (JSON, `physdiff-skeleton-map`) for a BVH whose skeleton no built-in map
-    /// (Bandai-Namco, CMU-style, Mixamo) fits.
+    /// (Bandai-Namco, CMU-style, Mixamo, 3ds Max Biped) fits.
     #[arg(long, value_name = "FILE")]
     pub skeleton_map: Option<std::path::PathBuf>,
     /// The BVH's length unit: mm, cm, m or in (else detected from the body's height).

@@ -63,7 +63,7 @@ pub fn run(a: Args) -> Result<()> {
                         format!(
                             "{k} {} ({:.1} min)",
                             v["sequences"],
-                            v["frames"].as_f64().unwrap_or(0.0) / 30.0 / 60.0
+                            v["frames"].as_f64().unwrap_or(0.0) / f64::from(ds.fps) / 60.0
                         )
                     })
                     .collect::<Vec<_>>()

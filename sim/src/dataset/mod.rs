@@ -17,7 +17,7 @@ use crate::formats::deepmimic::read_deepmimic;
 use crate::formats::write_atomic;
 use crate::humanoid::Humanoid;
 use crate::motion::{Motion, MotionMeta, mirror_class};
-use crate::retarget::{RetargetOptions, retarget};
+use crate::retarget::RetargetOptions;
 use bandai_namco::{Take, find_takes};
 
 /// One bundled clip.
@@ -194,9 +194,9 @@ pub struct Dataset {
     pub classes: Vec<String>,
     /// Style names; the null style is index `styles.len()`.
     pub styles: Vec<String>,
-    /// Per-feature mean over all frames.
+    /// Per-feature mean over the training sequences' frames.
     pub mean: Vec<f32>,
-    /// Per-feature standard deviation over all frames, floored at 1e-3.
+    /// Per-feature standard deviation over the training sequences' frames, floored at 1e-3.
     pub std: Vec<f32>,
     /// Frame rate.
     pub fps: f32,
@@ -260,10 +260,8 @@ fn retarget_takes(takes: &[Take], h: &Humanoid) -> Result<Vec<Motion>> {
     let one = |t: &Take| -> Result<Motion> {
         let text =
             crate::formats::read_text_limited(&t.path, crate::formats::MAX_MOTION_FILE_BYTES)?;
-        let src = crate::formats::bvh_source::SourceMotion::parse(&text)
-            .map_err(|m| SimError::format(&t.path, m))?;
-        let (mut m, _) = retarget(&src, h, &RetargetOptions::default())
-            .map_err(|m| SimError::format(&t.path, m))?;
+        let (mut m, _) =
+            crate::formats::retarget_bvh(&t.path, text, h, &RetargetOptions::default())?;
         m.meta = MotionMeta {
             name: Some(t.name.clone()),
             class: Some(t.content.clone()),

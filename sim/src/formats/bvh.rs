@@ -10,12 +10,11 @@ use std::path::Path;
 use glam::{EulerRot, Quat, Vec3};
 
 use super::atomic::write_atomic;
+use super::bvh_source::{check_frame_time, finite};
 use crate::error::Result;
 use crate::fk::local_rotations;
 use crate::humanoid::{Humanoid, JointKind};
-use crate::motion::{
-    JointValue, MAX_FPS, MAX_FRAMES, MIN_FPS, Motion, MotionMeta, Pose, make_sign_continuous,
-};
+use crate::motion::{JointValue, MAX_FRAMES, Motion, MotionMeta, Pose, make_sign_continuous};
 
 /// `R = Rz(z) Rx(x) Ry(y)` -> (z, x, y) in degrees.
 fn zxy_degrees(q: Quat) -> [f64; 3] {
@@ -223,19 +222,12 @@ pub fn motion_from_bvh(text: &str, h: &Humanoid) -> std::result::Result<Motion, 
         .and_then(|n| n.parse().ok())
         .filter(|d: &f64| d.is_finite() && *d > 0.0)
         .ok_or("bad Frame Time")?;
-    if !(1.0 / MAX_FPS as f64..=1.0 / MIN_FPS as f64).contains(&dt) {
-        return Err(format!(
-            "Frame Time {dt} s is outside {MIN_FPS}-{MAX_FPS} fps"
-        ));
-    }
+    check_frame_time(dt)?;
     let per_frame: usize = order.iter().map(|o| o.1.len()).sum();
     let expected = frames * per_frame;
     let mut values: Vec<f64> = Vec::with_capacity(expected);
     for t in tokens {
-        let v = t.parse::<f64>().map_err(|_| format!("bad number {t:?}"))?;
-        if v.is_nan() || v.abs() > f32::MAX as f64 {
-            return Err(format!("value {t} is not a finite 32-bit number"));
-        }
+        let v = finite(t)?;
         if values.len() == expected {
             return Err(format!(
                 "more numbers than {frames} frames of {per_frame} channels"

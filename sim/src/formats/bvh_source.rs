@@ -222,11 +222,7 @@ impl SourceMotion {
         let dt: f64 = next("the frame time")?
             .parse()
             .map_err(|_| "bad Frame Time".to_string())?;
-        if !(dt.is_finite() && (1.0 / MAX_FPS as f64..=1.0 / MIN_FPS as f64).contains(&dt)) {
-            return Err(format!(
-                "Frame Time {dt} s is outside {MIN_FPS}-{MAX_FPS} fps"
-            ));
-        }
+        check_frame_time(dt)?;
         if (frames - 1) as f64 * dt > MAX_SOURCE_SECONDS {
             return Err(format!(
                 "{frames} frames of {dt} s, longer than the {MAX_SOURCE_SECONDS:.0} s a motion may last"
@@ -321,8 +317,19 @@ impl SourceMotion {
     }
 }
 
+/// A BVH Frame Time (s) within [`MIN_FPS`]-[`MAX_FPS`] frames per second.
+pub(crate) fn check_frame_time(dt: f64) -> Result<(), String> {
+    if (1.0 / MAX_FPS as f64..=1.0 / MIN_FPS as f64).contains(&dt) {
+        Ok(())
+    } else {
+        Err(format!(
+            "Frame Time {dt} s is outside {MIN_FPS}-{MAX_FPS} fps"
+        ))
+    }
+}
+
 /// A number that is finite as a 32-bit float.
-fn finite(s: &str) -> Result<f64, String> {
+pub(crate) fn finite(s: &str) -> Result<f64, String> {
     let v: f64 = s.parse().map_err(|_| format!("bad number {s:?}"))?;
     if !v.is_finite() || v.abs() > f64::from(f32::MAX) {
         return Err(format!("value {s} is not a finite 32-bit number"));

@@ -57,6 +57,19 @@ fn is_own_bvh(text: &str, h: &Humanoid) -> bool {
         && t.next() == h.joints().first().map(|j| j.name.as_str())
 }
 
+/// The BVH text of another skeleton, read from `path`, parsed and retargeted onto `h` with `opt`;
+/// errors name `path`.
+pub(crate) fn retarget_bvh(
+    path: &Path,
+    text: String,
+    h: &Humanoid,
+    opt: &RetargetOptions,
+) -> Result<(Motion, RetargetReport)> {
+    let src = SourceMotion::parse(&text).map_err(|m| SimError::format(path, m))?;
+    drop(text);
+    retarget(&src, h, opt).map_err(|m| SimError::format(path, m))
+}
+
 /// Reads a motion as [`read_motion`] does, a BVH of another skeleton retargeted onto the humanoid
 /// with `opt` (skeleton map, units, up axis; [`crate::retarget`]).
 pub fn read_motion_with(path: &Path, h: &Humanoid, opt: &RetargetOptions) -> Result<LoadedMotion> {
@@ -75,9 +88,7 @@ pub fn read_motion_with(path: &Path, h: &Humanoid, opt: &RetargetOptions) -> Res
             None,
         )
     } else {
-        let src = SourceMotion::parse(&text).map_err(|m| SimError::format(path, m))?;
-        drop(text);
-        let (m, r) = retarget(&src, h, opt).map_err(|m| SimError::format(path, m))?;
+        let (m, r) = retarget_bvh(path, text, h, opt)?;
         (m, Some(r))
     };
     motion.meta.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());

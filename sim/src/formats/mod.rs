@@ -24,6 +24,7 @@ pub mod json;
 pub mod urdf;
 
 pub use atomic::write_atomic;
+pub(crate) use files::retarget_bvh;
 pub use files::{
     LoadedMotion, MAX_MOTION_FILE_BYTES, OutputFormat, PROJECT_FPS, output_format, read_limited,
     read_motion, read_motion_with, read_text_limited, write_motion,

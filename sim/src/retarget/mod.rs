@@ -334,7 +334,7 @@ fn slot_joints(src: &SourceMotion, m: &ResolvedMap) -> [Option<usize>; SLOTS] {
     s
 }
 
-/// Reads and retargets a BVH of any skeleton onto `h` (see the module docs): the motion at 30 fps
+/// Retargets a parsed BVH of any skeleton onto `h` (see the module docs): the motion at 30 fps
 /// and the report; one line saying what is wrong otherwise.
 pub fn retarget(
     src: &SourceMotion,
@@ -425,17 +425,10 @@ pub fn retarget(
         }
     };
     let s = units.metres();
-    let pos: Vec<[DVec3; SLOTS]> = raw
-        .iter()
-        .map(|p| {
-            let mut q = [DVec3::ZERO; SLOTS];
-            for k in 0..SLOTS {
-                q[k] = up.to_y_up(p[k]) * s;
-            }
-            q
-        })
-        .collect();
-    drop(raw);
+    let mut pos = raw;
+    for q in pos.iter_mut().flatten() {
+        *q = up.to_y_up(*q) * s;
+    }
 
     // Leg scale: the humanoid's thigh + shin over the source's median.
     let joints = h.joints();
@@ -763,19 +756,24 @@ fn ground_and_settle(
         f.root_pos.y -= ground;
     }
     let joints = h.joints();
-    for f in frames.iter_mut() {
-        for (side, &foot) in feet.iter().enumerate() {
+    // Per foot: its joint, its slot in a pose, its shin, and its knee's hinge (lateral) axis.
+    let settled: Vec<(usize, usize, usize, glam::Vec3)> = feet
+        .iter()
+        .enumerate()
+        .filter_map(|(side, &foot)| {
+            let slot = h.motion_joints().iter().position(|&j| j == foot)?;
+            let shin = joints[foot].parent?;
             let axis = match joints[targets.limbs[side][1]].kind {
                 JointKind::Revolute { axis, .. } => axis,
                 _ => glam::Vec3::Z,
             };
-            let Some(slot) = h.motion_joints().iter().position(|&j| j == foot) else {
-                continue;
-            };
-            let Some(shin) = joints[foot].parent else {
-                continue;
-            };
-            let w = forward_kinematics(h, f);
+            Some((foot, slot, shin, axis))
+        })
+        .collect();
+    for f in frames.iter_mut() {
+        // Turning one foot moves nothing else: one forward kinematics serves both feet.
+        let w = forward_kinematics(h, f);
+        for &(foot, slot, shin, axis) in &settled {
             let lowest_with = |r: glam::Quat| {
                 let t = crate::humanoid::Iso3::new(r, w[foot].translation);
                 joints[foot]
@@ -795,10 +793,10 @@ fn ground_and_settle(
             let level = glam::Vec3::Y - lateral * glam::Vec3::Y.dot(lateral);
             let delta = lateral.dot(up.cross(level)).atan2(up.dot(level));
             let turned = |x: f32| glam::Quat::from_axis_angle(lateral, x * delta) * r;
-            let (mut lo, mut hi) = (0.0f32, 1.0f32);
-            if lowest_with(turned(1.0)) < 0.0 {
-                lo = 1.0;
+            let fraction = if lowest_with(turned(1.0)) < 0.0 {
+                1.0
             } else {
+                let (mut lo, mut hi) = (0.0f32, 1.0f32);
                 for _ in 0..20 {
                     let mid = 0.5 * (lo + hi);
                     if lowest_with(turned(mid)) < 0.0 {
@@ -807,9 +805,9 @@ fn ground_and_settle(
                         hi = mid;
                     }
                 }
-                lo = hi;
-            }
-            let local = (w[shin].rotation.inverse() * turned(lo)).normalize();
+                hi
+            };
+            let local = (w[shin].rotation.inverse() * turned(fraction)).normalize();
             f.joints[slot] = JointValue::Rot(local);
         }
     }
