@@ -620,13 +620,7 @@ fn inputs_beyond_the_limits_are_refused_in_one_line() {
 #[test]
 fn a_model_of_another_shape_is_refused_in_one_line() {
     let dir = common::temp_dir("cli-model-shape");
-    let assets = dir.join("assets");
-    common::copy_tree(&common::repo().join("assets"), &assets);
-    std::fs::copy(
-        common::repo().join("tests/fixtures/onnx/denoiser-61-features.onnx"),
-        assets.join("models/denoiser.onnx"),
-    )
-    .unwrap();
+    let assets = common::assets_with_a_61_feature_denoiser(&dir);
     let ort = physdiff::model::library_dirs(&common::repo().join("assets"));
     let lib = sampler::onnx::find_onnxruntime(&ort).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_physdiff"))
@@ -648,13 +642,7 @@ fn a_model_of_another_shape_is_refused_in_one_line() {
 
 /// A Bandai-Namco fixture take.
 fn bandai(name: &str) -> String {
-    let set = if name.starts_with("dataset-1") { 1 } else { 2 };
-    common::repo()
-        .join(format!(
-            "sim/tests/fixtures/bandai-namco/Bandai-Namco-Research-Motiondataset-{set}/data/{name}.bvh"
-        ))
-        .display()
-        .to_string()
+    common::bandai_take(name).display().to_string()
 }
 
 #[test]
@@ -704,7 +692,7 @@ fn foreign_bvh_is_retargeted_by_every_command_that_reads_motions() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["retarget"]["map"].as_str().unwrap().ends_with("map.json"));
     // The set at once.
-    let fixtures = common::repo().join("sim/tests/fixtures/bandai-namco");
+    let fixtures = common::bandai_fixtures();
     let out = physdiff(&["retarget", &fixtures.display().to_string(), "--json"]);
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();

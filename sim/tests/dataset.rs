@@ -84,18 +84,7 @@ fn dataset_is_deterministic_and_numpy_reads_it() {
         );
     }
     // The Python side reads it with numpy alone and checks the hash.
-    let out = std::process::Command::new("python3")
-        .arg(common::repo().join("training/physdiff_data.py"))
-        .arg(&a)
-        .output()
-        .expect("python3 runs (the data set reader needs python3 with numpy: pip install numpy)");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "python reader failed: {}{}",
-        stdout,
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = python_reader(&a);
     assert!(
         stdout.contains("80 sequences") && stdout.contains("hash") && stdout.ends_with("ok\n"),
         "{stdout}"
@@ -104,9 +93,22 @@ fn dataset_is_deterministic_and_numpy_reads_it() {
     let _ = std::fs::remove_dir_all(&b);
 }
 
-/// The Bandai-Namco fixtures (four takes of both sets, in the data set's folder layout).
-fn bandai_fixtures() -> std::path::PathBuf {
-    common::repo().join("sim/tests/fixtures/bandai-namco")
+/// What `training/physdiff_data.py DIR` prints (it reads the data set with numpy alone and checks
+/// its hash); the test fails if it does not succeed.
+fn python_reader(dir: &std::path::Path) -> String {
+    let out = std::process::Command::new("python3")
+        .arg(common::repo().join("training/physdiff_data.py"))
+        .arg(dir)
+        .output()
+        .expect("python3 runs (the data set reader needs python3 with numpy: pip install numpy)");
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "python reader failed: {}{}",
+        stdout,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
 }
 
 #[test]
@@ -114,7 +116,7 @@ fn bandai_namco_takes_join_the_clips_with_contents_styles_and_mirrored_labels() 
     let h = common::humanoid();
     let cat = common::catalogue();
     let opt = DatasetOptions {
-        bandai_namco: vec![bandai_fixtures()],
+        bandai_namco: vec![common::bandai_fixtures()],
         ..Default::default()
     };
     let ds = build_dataset(&cat, &h, &opt).expect("builds");
@@ -167,16 +169,10 @@ fn bandai_namco_takes_join_the_clips_with_contents_styles_and_mirrored_labels() 
     // Written and read back by the Python reader, hash checked.
     let dir = common::temp_dir("dataset-bandai");
     ds.write(&dir, &h, &opt).expect("writes");
-    let out = std::process::Command::new("python3")
-        .arg(common::repo().join("training/physdiff_data.py"))
-        .arg(&dir)
-        .output()
-        .expect("python3 runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = python_reader(&dir);
     assert!(
-        out.status.success() && stdout.contains("48 sequences") && stdout.contains("1 styles"),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
+        stdout.contains("48 sequences") && stdout.contains("1 styles"),
+        "{stdout}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -186,7 +182,7 @@ fn a_bad_bandai_namco_label_is_one_line() {
     let h = common::humanoid();
     let cat = common::catalogue();
     let dir = common::temp_dir("dataset-bandai-bad");
-    common::copy_tree(&bandai_fixtures(), &dir);
+    common::copy_tree(&common::bandai_fixtures(), &dir);
     let label =
         dir.join("Bandai-Namco-Research-Motiondataset-1/data/dataset-1_walk_normal_001.json");
     for (text, want) in [

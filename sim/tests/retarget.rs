@@ -5,8 +5,6 @@
 
 mod common;
 
-use std::path::PathBuf;
-
 use glam::{EulerRot, Quat, Vec3};
 use sim::fk::{forward_kinematics, joint_positions};
 use sim::formats::bvh_source::SourceMotion;
@@ -14,13 +12,6 @@ use sim::formats::read_motion_with;
 use sim::humanoid::{Humanoid, JointKind};
 use sim::motion::{JointValue, Motion};
 use sim::retarget::{RetargetOptions, SkeletonMap, Units, UpAxis, retarget};
-
-fn bandai(name: &str) -> PathBuf {
-    let set = if name.starts_with("dataset-1") { 1 } else { 2 };
-    common::repo().join(format!(
-        "sim/tests/fixtures/bandai-namco/Bandai-Namco-Research-Motiondataset-{set}/data/{name}.bvh"
-    ))
-}
 
 const TAKES: [&str; 4] = [
     "dataset-1_walk_normal_001",
@@ -33,7 +24,8 @@ const TAKES: [&str; 4] = [
 fn bandai_namco_takes_retarget_upright_on_the_ground() {
     let h = common::humanoid();
     for take in TAKES {
-        let loaded = read_motion_with(&bandai(take), &h, &RetargetOptions::default()).unwrap();
+        let loaded =
+            read_motion_with(&common::bandai_take(take), &h, &RetargetOptions::default()).unwrap();
         let r = loaded.retarget.expect("a foreign skeleton is retargeted");
         let m = loaded.motion;
         eprintln!("{take}: {} {:?}", r.summary(), r.metrics);
@@ -72,7 +64,8 @@ fn bandai_namco_takes_retarget_upright_on_the_ground() {
         );
         assert!(r.hinge_loss_mean_deg < 5.0, "{take}: {}", r.summary());
         // Deterministic.
-        let again = read_motion_with(&bandai(take), &h, &RetargetOptions::default()).unwrap();
+        let again =
+            read_motion_with(&common::bandai_take(take), &h, &RetargetOptions::default()).unwrap();
         assert_eq!(m.to_json(&h).unwrap(), again.motion.to_json(&h).unwrap());
     }
 }
@@ -282,7 +275,7 @@ fn own_export_renamed_reposed_in_cm_and_z_up_comes_back_within_a_millimetre() {
 #[test]
 fn bad_input_is_one_line() {
     let h = common::humanoid();
-    let walk = std::fs::read_to_string(bandai(TAKES[0])).unwrap();
+    let walk = std::fs::read_to_string(common::bandai_take(TAKES[0])).unwrap();
     let no_legs = {
         // Rename the leg joints: a skeleton without legs for every built-in map.
         walk.replace("UpperLeg_L", "Thing_L")

@@ -281,13 +281,7 @@ fn abuse_is_a_message_in_the_window_never_a_crash() {
     );
 
     // The denoiser replaced by an ONNX of another shape (61 features for the metadata's 62).
-    let copy = dir.join("assets");
-    common::copy_tree(&common::repo().join("assets"), &copy);
-    std::fs::copy(
-        common::repo().join("tests/fixtures/onnx/denoiser-61-features.onnx"),
-        copy.join("models/denoiser.onnx"),
-    )
-    .unwrap();
+    let copy = common::assets_with_a_61_feature_denoiser(&dir);
     // ONNX Runtime is looked for beside the assets folder.
     let ort = common::repo().join(".ort");
     if ort.exists() {
@@ -315,9 +309,7 @@ fn abuse_is_a_message_in_the_window_never_a_crash() {
 
 /// A Bandai-Namco take of the test fixtures.
 fn bandai_kick() -> std::path::PathBuf {
-    common::repo().join(
-        "sim/tests/fixtures/bandai-namco/Bandai-Namco-Research-Motiondataset-1/data/dataset-1_kick_normal_001.bvh",
-    )
+    common::bandai_take("dataset-1_kick_normal_001")
 }
 
 fn write(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {

@@ -41,6 +41,33 @@ pub fn deepmimic(name: &str) -> PathBuf {
         .join(format!("{name}.txt"))
 }
 
+/// The Bandai-Namco fixtures (`sim/tests/fixtures/bandai-namco`: four takes of both sets, in the
+/// data set's folder layout).
+pub fn bandai_fixtures() -> PathBuf {
+    repo().join("sim/tests/fixtures/bandai-namco")
+}
+
+/// A Bandai-Namco fixture take's BVH, by file stem (`dataset-1_walk_normal_001`).
+pub fn bandai_take(name: &str) -> PathBuf {
+    let set = if name.starts_with("dataset-1") { 1 } else { 2 };
+    bandai_fixtures().join(format!(
+        "Bandai-Namco-Research-Motiondataset-{set}/data/{name}.bvh"
+    ))
+}
+
+/// A copy of the assets at `dir/assets` whose denoiser is replaced by an ONNX of another shape
+/// (`tests/fixtures/onnx/denoiser-61-features.onnx`: 61 features for the metadata's 62).
+pub fn assets_with_a_61_feature_denoiser(dir: &Path) -> PathBuf {
+    let assets = dir.join("assets");
+    copy_tree(&repo().join("assets"), &assets);
+    std::fs::copy(
+        repo().join("tests/fixtures/onnx/denoiser-61-features.onnx"),
+        assets.join("models/denoiser.onnx"),
+    )
+    .unwrap();
+    assets
+}
+
 /// A fresh temporary directory for one test.
 pub fn temp_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("physdiff-test-{tag}-{}", std::process::id()));
