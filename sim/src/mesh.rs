@@ -15,50 +15,58 @@ pub struct TriMesh {
     pub indices: Vec<u32>,
 }
 
-/// Segments around a sphere's or capsule's axis.
+/// Segments around a sphere's or capsule's axis (of [`TriMesh::of`]).
 const SEGMENTS: u32 = 20;
-/// Rings from the equator to a pole.
+/// Rings from the equator to a pole (of [`TriMesh::of`]).
 const RINGS: u32 = 8;
 
 impl TriMesh {
     /// Tessellates a shape: spheres and capsules as latitude/longitude grids (the capsule's two
     /// hemispheres pulled apart by its segment along Y), boxes as 6 faces of 4 vertices.
     pub fn of(geometry: &Geometry) -> Self {
+        Self::with_detail(geometry, SEGMENTS, RINGS)
+    }
+
+    /// [`TriMesh::of`] with `segments` around the axis and `rings` from the equator to each
+    /// pole (at least 3 and 1): `2 segments (2 rings + 1)` triangles a capsule, `4 segments
+    /// rings` a sphere. The viewer draws coarser meshes than the asset file holds.
+    pub fn with_detail(geometry: &Geometry, segments: u32, rings: u32) -> Self {
+        let (segments, rings) = (segments.max(3), rings.max(1));
         match *geometry {
-            Geometry::Sphere { radius } => Self::capsule(radius, 0.0),
+            Geometry::Sphere { radius } => Self::capsule(radius, 0.0, segments, rings),
             Geometry::Capsule {
                 radius,
                 half_height,
-            } => Self::capsule(radius, half_height),
+            } => Self::capsule(radius, half_height, segments, rings),
             Geometry::Cuboid { half_extents } => Self::cuboid(half_extents),
         }
     }
 
-    fn capsule(radius: f32, half_height: f32) -> Self {
+    fn capsule(radius: f32, half_height: f32, segments: u32, rings: u32) -> Self {
         use std::f32::consts::{FRAC_PI_2, TAU};
         let mut m = TriMesh::default();
         // Latitudes from the top pole to the bottom pole; for a capsule the equator appears twice
         // (once per cap) so that the cylinder in between is a band of its own.
         let mut lats: Vec<(f32, f32)> = Vec::new(); // (latitude, y shift)
-        for r in 0..=RINGS {
-            lats.push((FRAC_PI_2 * (1.0 - r as f32 / RINGS as f32), half_height));
+        for r in 0..=rings {
+            lats.push((FRAC_PI_2 * (1.0 - r as f32 / rings as f32), half_height));
         }
         // A sphere needs the equator once.
         let first = if half_height > 0.0 { 0 } else { 1 };
-        for r in first..=RINGS {
-            lats.push((-FRAC_PI_2 * (r as f32 / RINGS as f32), -half_height));
+        for r in first..=rings {
+            lats.push((-FRAC_PI_2 * (r as f32 / rings as f32), -half_height));
         }
         for &(lat, shift) in &lats {
-            for s in 0..=SEGMENTS {
-                let lon = TAU * s as f32 / SEGMENTS as f32;
+            for s in 0..=segments {
+                let lon = TAU * s as f32 / segments as f32;
                 let n = Vec3::new(lat.cos() * lon.cos(), lat.sin(), -lat.cos() * lon.sin());
                 m.positions.push((n * radius + Vec3::Y * shift).to_array());
                 m.normals.push(n.to_array());
             }
         }
-        let row = SEGMENTS + 1;
+        let row = segments + 1;
         for r in 0..(lats.len() as u32 - 1) {
-            for s in 0..SEGMENTS {
+            for s in 0..segments {
                 let (a, b) = (r * row + s, (r + 1) * row + s);
                 m.indices.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
             }
@@ -132,8 +140,23 @@ mod tests {
                 half_extents: Vec3::new(0.1, 0.02, 0.05),
             },
         ];
-        for g in shapes {
-            let m = TriMesh::of(&g);
+        for (g, detail) in shapes
+            .into_iter()
+            .flat_map(|g| [(g, None), (g, Some((12, 4)))])
+        {
+            let m = match detail {
+                None => TriMesh::of(&g),
+                Some((segments, rings)) => {
+                    let m = TriMesh::with_detail(&g, segments, rings);
+                    let triangles = match g {
+                        Geometry::Sphere { .. } => 4 * segments * rings,
+                        Geometry::Capsule { .. } => 2 * segments * (2 * rings + 1),
+                        Geometry::Cuboid { .. } => 12,
+                    };
+                    assert_eq!(m.indices.len() as u32, 3 * triangles, "{g:?}");
+                    m
+                }
+            };
             assert_outward(&m);
             let (lo, hi) = m.bounds();
             let expect = match g {

@@ -1,7 +1,8 @@
 //! The 3D renderer: the humanoid's collision shapes (one mesh each, placed per frame by forward
-//! kinematics) and a ground plane with a grid, in wgpu. The same renderer draws into eframe's
+//! kinematics) over a sky and a ground plane with a grid, in wgpu. The same renderer draws into eframe's
 //! render pass (a paint callback per view) and into an offscreen texture (headless screenshots).
 
+pub mod film;
 pub mod offscreen;
 pub mod scene;
 
@@ -12,6 +13,12 @@ use sim::fk::forward_kinematics;
 use sim::mesh::TriMesh;
 use sim::motion::Pose;
 use wgpu::util::DeviceExt;
+
+/// Segments around a drawn sphere or capsule, and rings from its equator to a pole: 12 and 4 draw
+/// a capsule with 216 triangles (the asset's 20 and 8: 680). A CPU renderer pays per triangle, and
+/// at the viewer's sizes the coarser outline is hard to tell apart.
+const SEGMENTS: u32 = 12;
+const RINGS: u32 = 4;
 
 /// Depth format of every pipeline (eframe's `depth_buffer = 32`).
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -34,6 +41,7 @@ struct Instance {
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 struct Uniforms {
     view_proj: [[f32; 4]; 4],
+    world_from_clip: [[f32; 4]; 4],
     eye: [f32; 4],
     light: [f32; 4],
 }
@@ -102,16 +110,6 @@ pub fn body_colour(name: &str) -> [f32; 3] {
 }
 
 impl DrawList {
-    /// The ground: a 60 m square centred under `centre`.
-    pub fn ground(&mut self, mesh: usize, centre: Vec3) {
-        let c = Vec3::new(centre.x.round(), 0.0, centre.z.round());
-        self.items.push((
-            mesh,
-            Mat4::from_scale_rotation_translation(Vec3::splat(30.0), glam::Quat::IDENTITY, c),
-            [0.86, 0.87, 0.89, 2.0],
-        ));
-    }
-
     /// Every shape of the humanoid in `pose`; `alpha` < 1 draws a ghost.
     pub fn character(&mut self, h: &Humanoid, pose: &Pose, alpha: f32, tint: Option<[f32; 3]>) {
         let world_from_body = forward_kinematics(h, pose);
@@ -165,18 +163,16 @@ struct ViewGpu {
     bind_group: wgpu::BindGroup,
     instances: wgpu::Buffer,
     capacity: usize,
-    /// (mesh, instance index) of what to draw: the ground first, then opaque shapes, ghosts.
+    /// (mesh, instance index) of what to draw: opaque shapes first, then ghosts.
     draws: Vec<(usize, u32)>,
-    /// How many of `draws` are ground (drawn without depth writes).
-    ground_draws: usize,
+    /// How many of `draws` are opaque (drawn without blending).
+    opaque_draws: usize,
 }
 
 /// Mesh indices the scene needs. The renderer uploads one mesh per shape of the humanoid, in
-/// joint order, then the ground quad, then the unit box.
+/// joint order, then the unit box.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Meshes {
-    /// The ground quad.
-    pub ground: usize,
     /// The unit box.
     pub unit_box: usize,
 }
@@ -185,10 +181,7 @@ impl Meshes {
     /// The layout for `h`'s shapes.
     pub fn of(h: &Humanoid) -> Self {
         let shapes: usize = h.joints().iter().map(|j| j.body.shapes.len()).sum();
-        Self {
-            ground: shapes,
-            unit_box: shapes + 1,
-        }
+        Self { unit_box: shapes }
     }
 }
 
@@ -202,8 +195,12 @@ struct MeshRange {
 
 /// The renderer: pipeline, meshes, per-view buffers.
 pub struct Renderer {
+    /// Opaque shapes: depth written, no blending.
     pipeline: wgpu::RenderPipeline,
-    ground_pipeline: wgpu::RenderPipeline,
+    /// Ghosts: alpha-blended.
+    ghost_pipeline: wgpu::RenderPipeline,
+    /// The sky and the ground: one full-viewport triangle, no depth test.
+    sky_pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
@@ -221,9 +218,8 @@ impl std::fmt::Debug for Renderer {
 }
 
 impl Renderer {
-    /// Builds the pipeline for `color_format` (depth [`DEPTH_FORMAT`]) and uploads the meshes of
-    /// every shape of `h`, then a ground quad and a unit box (the layout of
-    /// [`Meshes::of`]).
+    /// Builds the pipelines for `color_format` (depth [`DEPTH_FORMAT`]) and uploads the meshes
+    /// of every shape of `h`, then a unit box (the layout of [`Meshes::of`]).
     pub fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat, h: &Humanoid) -> Self {
         let mut meshes = Vec::new();
         let mut verts: Vec<Vertex> = Vec::new();
@@ -242,21 +238,13 @@ impl Renderer {
         };
         for j in h.joints() {
             for s in &j.body.shapes {
-                add(&TriMesh::of(&s.geometry), &mut meshes);
+                add(
+                    &TriMesh::with_detail(&s.geometry, SEGMENTS, RINGS),
+                    &mut meshes,
+                );
             }
         }
-        let ground = TriMesh {
-            positions: vec![
-                [-1.0, 0.0, -1.0],
-                [1.0, 0.0, -1.0],
-                [1.0, 0.0, 1.0],
-                [-1.0, 0.0, 1.0],
-            ],
-            normals: vec![[0.0, 1.0, 0.0]; 4],
-            indices: vec![0, 2, 1, 0, 3, 2],
-        };
-        debug_assert_eq!(meshes.len(), Meshes::of(h).ground);
-        add(&ground, &mut meshes);
+        debug_assert_eq!(meshes.len(), Meshes::of(h).unit_box);
         add(
             &TriMesh::of(&sim::humanoid::Geometry::Cuboid {
                 half_extents: Vec3::ONE,
@@ -299,7 +287,7 @@ impl Renderer {
         let instance_attrs = wgpu::vertex_attr_array![
             2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4
         ];
-        let make = |depth_write: bool| {
+        let make = |blend: bool| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("physdiff pipeline"),
                 layout: Some(&pipeline_layout),
@@ -320,13 +308,14 @@ impl Renderer {
                         }),
                     ],
                 },
+                // The meshes face outward, counter-clockwise (`TriMesh`): back faces are culled.
                 primitive: wgpu::PrimitiveState {
-                    cull_mode: None,
+                    cull_mode: Some(wgpu::Face::Back),
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(depth_write),
+                    depth_write_enabled: Some(true),
                     depth_compare: Some(wgpu::CompareFunction::Less),
                     stencil: Default::default(),
                     bias: Default::default(),
@@ -338,7 +327,7 @@ impl Renderer {
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {
                         format: color_format,
-                        blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                        blend: blend.then_some(wgpu::BlendState::ALPHA_BLENDING),
                         write_mask: wgpu::ColorWrites::ALL,
                     })],
                 }),
@@ -346,11 +335,48 @@ impl Renderer {
                 cache: None,
             })
         };
-        let pipeline = make(true);
-        let ground_pipeline = make(false);
+        let pipeline = make(false);
+        let ghost_pipeline = make(true);
+        let sky_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("physdiff sky and ground"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_sky"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
+            // Drawn first and behind everything: parts of the body under the ground are drawn
+            // over it (tinted red by the shader).
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_sky"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: color_format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
         Self {
             pipeline,
-            ground_pipeline,
+            ghost_pipeline,
+            sky_pipeline,
             layout,
             vertices,
             indices,
@@ -390,31 +416,26 @@ impl Renderer {
                 instances: instance_buffer(device, 64),
                 capacity: 64,
                 draws: Vec::new(),
-                ground_draws: 0,
+                opaque_draws: 0,
             });
         }
         let eye = camera.eye();
+        let clip_from_world = camera.clip_from_world(aspect);
         let u = Uniforms {
-            view_proj: camera.clip_from_world(aspect).to_cols_array_2d(),
+            view_proj: clip_from_world.to_cols_array_2d(),
+            world_from_clip: clip_from_world.inverse().to_cols_array_2d(),
             eye: [eye.x, eye.y, eye.z, 1.0],
             light: [0.4, 1.0, 0.6, 0.0],
         };
         let v = &mut self.views[view];
         queue.write_buffer(&v.uniforms, 0, bytemuck::bytes_of(&u));
-        // The ground first, without writing depth, so that parts under it are drawn over it
-        // (tinted red by the shader); then the opaque shapes, then ghosts.
+        // The opaque shapes first, then ghosts (blended over them).
         let mut order: Vec<usize> = (0..list.items.len()).collect();
-        order.sort_by_key(|&i| {
-            let a = list.items[i].2[3];
-            if a > 1.5 {
-                0u8
-            } else if a < 0.99 {
-                2
-            } else {
-                1
-            }
-        });
-        v.ground_draws = order.iter().filter(|&&i| list.items[i].2[3] > 1.5).count();
+        order.sort_by_key(|&i| list.items[i].2[3] < 0.99);
+        v.opaque_draws = order
+            .iter()
+            .filter(|&&i| list.items[i].2[3] >= 0.99)
+            .count();
         let instances: Vec<Instance> = order
             .iter()
             .map(|&i| Instance {
@@ -435,21 +456,24 @@ impl Renderer {
             .collect();
     }
 
-    /// Draws view `view` into `pass` (its viewport already set).
+    /// Draws view `view` into `pass` (its viewport already set): the sky and the ground over
+    /// every pixel of the viewport, then the shapes.
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>, view: usize) {
         let Some(v) = self.views.get(view) else {
             return;
         };
         pass.set_bind_group(0, &v.bind_group, &[]);
+        pass.set_pipeline(&self.sky_pipeline);
+        pass.draw(0..3, 0..1);
         pass.set_vertex_buffer(0, self.vertices.slice(..));
         pass.set_vertex_buffer(1, v.instances.slice(..));
         pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
         for (k, &(mesh, instance)) in v.draws.iter().enumerate() {
             if k == 0 {
-                pass.set_pipeline(&self.ground_pipeline);
-            }
-            if k == v.ground_draws {
                 pass.set_pipeline(&self.pipeline);
+            }
+            if k == v.opaque_draws {
+                pass.set_pipeline(&self.ghost_pipeline);
             }
             let m = self.meshes[mesh];
             pass.draw_indexed(

@@ -1,4 +1,5 @@
-//! What a view shows of a motion at one frame: the character, the ground, and its artifacts made
+//! What a view shows of a motion at one frame: the character (over the renderer's sky and
+//! ground), and its artifacts made
 //! visible (parts below the ground are tinted red by the shader; the gap under a floating body is a
 //! blue bar; feet in contact get a green mark, feet sliding while in contact an orange one).
 
@@ -26,7 +27,6 @@ pub fn scene(
     else {
         return list;
     };
-    list.ground(meshes.ground, pose.root_pos);
     list.character(h, pose, 1.0, None);
     if let Some(g) = ghost
         && let Some(p) = g.frames.get(frame.min(g.frames.len().saturating_sub(1)))
