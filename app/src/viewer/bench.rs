@@ -1,7 +1,19 @@
 //! `PHYSDIFF_VIEWER_BENCH=1`: the viewer toggles a projection step every few seconds and prints
 //! its frame rates to stderr, idle and during a recompute.
+//!
+//! `PHYSDIFF_VIEWER_BENCH=bare`: the yardstick, a plain eframe window of the same size with one 3D
+//! callback (the walk clip playing, through the same renderer) and nothing else, measured and
+//! printed the same way (it never recomputes).
 
 use std::time::Instant;
+
+use anyhow::{Result, anyhow};
+use eframe::{egui, egui_wgpu};
+
+use super::panels::view3d::ViewCallback;
+use super::playback::Playback;
+use crate::render::scene::scene;
+use crate::render::{Camera, Meshes, Renderer};
 
 /// Frame-rate bookkeeping of the benchmark mode.
 #[derive(Debug, Default)]
@@ -51,4 +63,72 @@ impl Bench {
         );
         true
     }
+}
+
+/// Whether `PHYSDIFF_VIEWER_BENCH=bare` asks for the bare window.
+pub fn bare_requested() -> bool {
+    std::env::var_os("PHYSDIFF_VIEWER_BENCH").is_some_and(|v| v == "bare")
+}
+
+/// The bare window: one central panel, one 3D view of the walk clip.
+struct BareApp {
+    bench: Bench,
+    playback: Playback,
+    humanoid: sim::Humanoid,
+    motion: sim::Motion,
+    meshes: Meshes,
+}
+
+impl eframe::App for BareApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let len = self.motion.frames.len();
+        if let Some(dt) = self.playback.tick(len, 1.0, true) {
+            self.bench.tick(dt, false, true, None);
+        }
+        egui::CentralPanel::default().show(ui, |ui| {
+            let rect = ui.available_rect_before_wrap();
+            let list = scene(
+                &self.humanoid,
+                self.meshes,
+                &self.motion,
+                self.playback.index(),
+                None,
+                false,
+            );
+            let camera = Camera::default();
+            ui.painter().add(egui_wgpu::Callback::new_paint_callback(
+                rect,
+                ViewCallback::new(0, camera, rect, list),
+            ));
+        });
+        ui.ctx().request_repaint();
+    }
+}
+
+/// Opens the bare window (`PHYSDIFF_VIEWER_BENCH=bare`).
+pub fn run_bare(options: eframe::NativeOptions) -> Result<()> {
+    let assets = physdiff::assets::Assets::load()?;
+    let cat = assets.catalogue()?;
+    let clip = cat
+        .get("walk")
+        .ok_or_else(|| anyhow!("the bundled clips have no walk"))?;
+    let motion = cat.load_motion(clip, &assets.humanoid)?;
+    let humanoid = assets.humanoid;
+    eframe::run_native(
+        "physdiff (bare bench)",
+        options,
+        Box::new(move |cc| {
+            let rs = cc.wgpu_render_state.as_ref().ok_or("no wgpu renderer")?;
+            let renderer = Renderer::new(&rs.device, rs.target_format, &humanoid);
+            rs.renderer.write().callback_resources.insert(renderer);
+            Ok(Box::new(BareApp {
+                bench: Bench::default(),
+                playback: Playback::default(),
+                meshes: Meshes::of(&humanoid),
+                humanoid,
+                motion,
+            }))
+        }),
+    )
+    .map_err(|e| anyhow!("cannot open the bench window: {e}"))
 }

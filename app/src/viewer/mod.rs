@@ -62,6 +62,7 @@ impl ViewerApp {
         assets: Result<physdiff::assets::Assets, physdiff::assets::AssetError>,
         stored: Option<&str>,
     ) -> Self {
+        square_widgets(&cc.egui_ctx);
         let (settings, notice) = settings_or_default(stored);
         let mut app = Self::headless_with(settings, assets);
         app.run.notice = notice;
@@ -166,7 +167,11 @@ impl ViewerApp {
             let t = glam::Vec3::new(p.root_pos.x, 0.8, p.root_pos.z);
             self.settings.camera.target = self.settings.camera.target.lerp(t, 0.2);
         }
-        if self.playback.playing || self.run.busy() || self.run.projecting() {
+        if self.playback.playing
+            || self.run.busy()
+            || self.run.projecting()
+            || self.run.video_progress().is_some()
+        {
             ctx.request_repaint();
         }
     }
@@ -194,7 +199,12 @@ impl eframe::App for ViewerApp {
             self.screenshot(frame);
         }
         let (session, run) = (&mut self.settings.session, &mut self.run);
+        // On a CPU renderer every filled pixel costs: the panels are not filled (the window is
+        // cleared to their colour, see `clear_color`) and the 3D views shade each of their pixels
+        // once (sky and ground included), over no background.
+        let panel = egui::Frame::side_top_panel(ui.style()).fill(egui::Color32::TRANSPARENT);
         egui::Panel::left("side")
+            .frame(panel)
             .default_size(330.0)
             .resizable(true)
             .show(ui, |ui| {
@@ -212,7 +222,7 @@ impl eframe::App for ViewerApp {
                 });
             });
         let mut requests = panels::timeline::TimelineRequests::default();
-        egui::Panel::bottom("bottom").show(ui, |ui| {
+        egui::Panel::bottom("bottom").frame(panel).show(ui, |ui| {
             if let Some(e) = &self.run.error {
                 ui.colored_label(egui::Color32::RED, e);
             }
@@ -229,28 +239,40 @@ impl eframe::App for ViewerApp {
         });
         self.shot_requested |= requests.screenshot;
         self.help ^= requests.toggle_help;
-        egui::CentralPanel::default().show(ui, |ui| {
-            let r = ui.available_rect_before_wrap();
-            let left =
-                egui::Rect::from_min_size(r.min, egui::vec2(r.width() / 2.0 - 2.0, r.height()));
-            let right =
-                egui::Rect::from_min_size(egui::pos2(r.center().x + 2.0, r.min.y), left.size());
-            let frame = self.playback.index();
-            for (view, rect) in [(View::Kinematic, left), (View::Physics, right)] {
-                ui.painter()
-                    .rect_filled(rect, 0.0, egui::Color32::from_rgb(237, 240, 245));
-                panels::view3d::view_ui(
-                    ui,
-                    view,
-                    rect,
-                    &mut self.settings,
-                    &self.run,
-                    self.meshes,
-                    frame,
-                );
-            }
-        });
+        egui::CentralPanel::default()
+            .frame(egui::Frame::NONE)
+            .show(ui, |ui| {
+                let r = ui.available_rect_before_wrap();
+                let shown: &[View] = if self.settings.three_views {
+                    &[View::Noisy, View::Kinematic, View::Physics]
+                } else {
+                    &[View::Kinematic, View::Physics]
+                };
+                let n = shown.len() as f32;
+                let w = (r.width() - 4.0 * (n - 1.0)) / n;
+                let frame = self.playback.index();
+                for (i, &view) in shown.iter().enumerate() {
+                    let rect = egui::Rect::from_min_size(
+                        egui::pos2(r.min.x + i as f32 * (w + 4.0), r.min.y),
+                        egui::vec2(w, r.height()),
+                    );
+                    panels::view3d::view_ui(
+                        ui,
+                        view,
+                        rect,
+                        &mut self.settings,
+                        &self.run,
+                        self.meshes,
+                        frame,
+                    );
+                }
+            });
         panels::help::help_ui(ui, &mut self.help);
+    }
+
+    /// The window is cleared to the panels' colour; the panels themselves are not filled.
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        visuals.panel_fill.to_normalized_gamma_f32()
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
@@ -262,7 +284,24 @@ impl eframe::App for ViewerApp {
     }
 }
 
-/// Opens the viewer window; `open` is shown first (a motion file beside its projection).
+/// Widgets with square corners: a CPU renderer pays per triangle, and a rounded button, slider or
+/// combo box is several times the triangles of a square one (measured: 33 -> 38 fps while playing
+/// under Xvfb + lavapipe at 1280x720).
+fn square_widgets(ctx: &egui::Context) {
+    ctx.global_style_mut(|s| {
+        let w = &mut s.visuals.widgets;
+        for v in [
+            &mut w.noninteractive,
+            &mut w.inactive,
+            &mut w.hovered,
+            &mut w.active,
+            &mut w.open,
+        ] {
+            v.corner_radius = egui::CornerRadius::ZERO;
+        }
+    });
+}
+
 /// Opens the viewer window, on the motion file `open` if given (a BVH of another skeleton
 /// retargeted with its options).
 pub fn run(open: Option<(PathBuf, sim::retarget::RetargetOptions)>) -> Result<()> {
@@ -275,6 +314,9 @@ pub fn run(open: Option<(PathBuf, sim::retarget::RetargetOptions)>) -> Result<()
         renderer: eframe::Renderer::Wgpu,
         ..Default::default()
     };
+    if bench::bare_requested() {
+        return bench::run_bare(options);
+    }
     eframe::run_native(
         "physdiff",
         options,

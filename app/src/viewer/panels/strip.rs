@@ -31,6 +31,7 @@ pub fn strip_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunState) 
         }
         ui.label(format!("schedule: {}", s.schedule));
     });
+    step_line_ui(ui, run);
     let width = ((ui.available_width() - 110.0) / n.max(1) as f32 - 1.0).clamp(3.0, 22.0);
     let select = show_row_ui(ui, n, run.selected, width);
     let toggle = projection_row_ui(ui, &run.mask, !run.busy(), width);
@@ -43,37 +44,108 @@ pub fn strip_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunState) 
     }
 }
 
+/// "What happens at this step", in words: the noise level, whether x^ replaces x~ before the next
+/// step, and the phys-err of both.
+fn step_line_ui(ui: &mut egui::Ui, run: &RunState) {
+    let v = &run.views;
+    let text = match (v.step, &run.clip) {
+        (_, Some((name, _))) => {
+            format!("{name}: a motion shown beside its projection, no diffusion")
+        }
+        (None, None) => format!("{}: what sampling produced", v.title),
+        (Some(s), None) => {
+            let e = run.step_errors.get(s.k).copied();
+            let kin = e.map_or("-".into(), |e| format!("{:.1} mm", e.0));
+            let what = if s.projected {
+                let phys = e
+                    .and_then(|e| e.1)
+                    .map_or("-".into(), |p| format!("{p:.1} mm"));
+                format!(
+                    "projected: the simulation's x^ replaces x~ before the next step (phys-err x~ {kin} -> x^ {phys})"
+                )
+            } else {
+                format!(
+                    "not projected: x~ goes on to the next step as it is (phys-err x~ {kin}; x^ is a preview)"
+                )
+            };
+            format!(
+                "step {} of {}: t = {} (training timestep {}), noise sigma = {:.3}; {what}",
+                s.k + 1,
+                s.steps,
+                s.steps - 1 - s.k,
+                s.t,
+                s.sigma
+            )
+        }
+    };
+    ui.label(text);
+}
+
+/// A step cell: a square-cornered rectangle (a CPU renderer pays per triangle, and a rounded
+/// button is about ten times the triangles of a plain one) that reads as a button to AccessKit.
+fn cell_ui(
+    ui: &mut egui::Ui,
+    size: egui::Vec2,
+    fill: egui::Color32,
+    name: &str,
+    enabled: bool,
+) -> egui::Response {
+    let sense = if enabled {
+        egui::Sense::click()
+    } else {
+        egui::Sense::hover()
+    };
+    let (rect, r) = ui.allocate_exact_size(size, sense);
+    r.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, enabled, name));
+    if ui.is_rect_visible(rect) {
+        let fill = if r.hovered() && enabled {
+            fill.gamma_multiply(1.4)
+        } else {
+            fill
+        };
+        ui.painter().rect_filled(rect, 0.0, fill);
+    }
+    r
+}
+
 /// One cell per step and one for the end; the clicked one.
 fn show_row_ui(ui: &mut egui::Ui, n: usize, selected: usize, width: f32) -> Option<usize> {
     let mut select = None;
     ui.horizontal(|ui| {
         ui.spacing_mut().item_spacing.x = 1.0;
         ui.label("show ");
-        for k in 0..=n {
+        for k in 0..n {
             let fill = if k == selected {
                 egui::Color32::from_rgb(60, 110, 200)
             } else {
                 egui::Color32::from_gray(90)
             };
-            let end = k == n;
-            let b = egui::Button::new(if end { "end" } else { "" })
-                .fill(fill)
-                .min_size(egui::vec2(if end { 30.0 } else { width }, 16.0));
-            let name = if end {
-                "show the final motion".to_string()
-            } else {
-                format!("show step {}", k + 1)
-            };
-            let r = ui.add(b);
-            r.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, &name));
-            let r = r.on_hover_text(if end {
-                "the final motion".to_string()
-            } else {
-                format!("step {}: t = {}", k + 1, n - 1 - k)
-            });
-            if r.clicked() {
+            let r = cell_ui(
+                ui,
+                egui::vec2(width, 16.0),
+                fill,
+                &format!("show step {}", k + 1),
+                true,
+            );
+            if r.on_hover_text(format!("step {}: t = {}", k + 1, n - 1 - k))
+                .clicked()
+            {
                 select = Some(k);
             }
+        }
+        let end = egui::Button::new("end")
+            .fill(if selected >= n {
+                egui::Color32::from_rgb(60, 110, 200)
+            } else {
+                egui::Color32::from_gray(90)
+            })
+            .min_size(egui::vec2(30.0, 16.0));
+        let r = ui.add(end);
+        r.widget_info(|| {
+            egui::WidgetInfo::labeled(egui::Role::Button, true, "show the final motion")
+        });
+        if r.on_hover_text("the final motion").clicked() {
+            select = Some(n);
         }
     });
     select
@@ -87,19 +159,13 @@ fn projection_row_ui(ui: &mut egui::Ui, mask: &[bool], enabled: bool, width: f32
         ui.spacing_mut().item_spacing.x = 1.0;
         ui.label("proj ");
         for (k, &on) in mask.iter().enumerate() {
-            let fill = if on {
-                egui::Color32::from_rgb(230, 140, 30)
-            } else {
-                egui::Color32::from_gray(50)
+            let fill = match (on, enabled) {
+                (true, true) => egui::Color32::from_rgb(230, 140, 30),
+                (true, false) => egui::Color32::from_rgb(150, 100, 45),
+                (false, _) => egui::Color32::from_gray(50),
             };
-            let r = ui.add_enabled(
-                enabled,
-                egui::Button::new("")
-                    .fill(fill)
-                    .min_size(egui::vec2(width, 12.0)),
-            );
             let name = format!("projection at step {}", k + 1);
-            r.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, enabled, &name));
+            let r = cell_ui(ui, egui::vec2(width, 12.0), fill, &name, enabled);
             if r.on_hover_text(format!(
                 "projection at t = {}: {}",
                 n - 1 - k,

@@ -12,6 +12,8 @@ use crate::viewer::settings::Settings;
 /// Which view.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum View {
+    /// The noisy input x_t of the selected step.
+    Noisy,
     /// The kinematic motion x~ (or a motion file).
     Kinematic,
     /// Its physics projection x^.
@@ -37,10 +39,10 @@ pub fn view_ui(
     camera_controls(ui, &response, settings);
     let views = &run.views;
     let physics = view == View::Physics;
-    let motion = if physics {
-        &views.physics
-    } else {
-        &views.kinematic
+    let motion = match view {
+        View::Noisy => &views.noisy,
+        View::Kinematic => &views.kinematic,
+        View::Physics => &views.physics,
     };
     let (Some(meshes), Some(a)) = (meshes, run.assets.as_ref()) else {
         ui.painter().text(
@@ -56,18 +58,25 @@ pub fn view_ui(
         let ghost = (physics && settings.ghost)
             .then_some(views.kinematic.as_ref())
             .flatten();
-        let cb = ViewCallback {
-            view: id,
-            camera: settings.camera,
-            aspect: rect.width() / rect.height().max(1.0),
-            list: scene(&a.humanoid, meshes, m, frame, ghost, physics),
-        };
+        let cb = ViewCallback::new(
+            id,
+            settings.camera,
+            rect,
+            scene(&a.humanoid, meshes, m, frame, ghost, physics),
+        );
         ui.painter()
             .add(egui_wgpu::Callback::new_paint_callback(rect, cb));
     }
     let label = match (view, &run.clip, views.preview) {
+        (View::Noisy, _, _) => match views.step {
+            Some(s) => format!("noisy input x_t (sigma = {:.3})", s.sigma),
+            None => "noisy input x_t".to_string(),
+        },
         (View::Kinematic, Some((name, _)), _) => format!("the motion: {name}"),
         (View::Kinematic, None, _) => "kinematic x~ (the denoiser's estimate)".to_string(),
+        (View::Physics, _, true) if settings.three_views => {
+            "physics x^: PREVIEW (not projected)".to_string()
+        }
         (View::Physics, _, true) => {
             "physics x^: PREVIEW, not fed back (this step is not projected)".to_string()
         }
@@ -84,7 +93,9 @@ pub fn view_ui(
         ui.painter().text(
             rect.center(),
             egui::Align2::CENTER_CENTER,
-            if run.busy() || run.projecting() {
+            if view == View::Noisy && !run.busy() {
+                "no x_t: the final motion or a file is shown (pick a step)"
+            } else if run.busy() || run.projecting() {
                 "computing..."
             } else {
                 "nothing to show"
@@ -118,11 +129,23 @@ fn camera_controls(ui: &egui::Ui, response: &egui::Response, settings: &mut Sett
 }
 
 /// The paint callback of one 3D view.
-struct ViewCallback {
+pub struct ViewCallback {
     view: usize,
     camera: Camera,
     aspect: f32,
     list: DrawList,
+}
+
+impl ViewCallback {
+    /// View number `view` (each has its own GPU buffers) of `list` through `camera`, in `rect`.
+    pub fn new(view: usize, camera: Camera, rect: egui::Rect, list: DrawList) -> Self {
+        Self {
+            view,
+            camera,
+            aspect: rect.width() / rect.height().max(1.0),
+            list,
+        }
+    }
 }
 
 impl egui_wgpu::CallbackTrait for ViewCallback {
