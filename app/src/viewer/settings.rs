@@ -23,6 +23,8 @@ pub struct Settings {
     pub ghost: bool,
     /// Screenshot size.
     pub shot_size: [u32; 2],
+    /// Three views (x_t, x~, x^) instead of two (x~, x^).
+    pub three_views: bool,
 }
 
 /// The storage key of [`Settings`].
@@ -38,6 +40,7 @@ impl Default for Settings {
             looping: true,
             ghost: true,
             shot_size: [1600, 800],
+            three_views: false,
         }
     }
 }

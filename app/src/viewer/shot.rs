@@ -1,4 +1,4 @@
-//! The viewer's screenshot button (and key P): both views at the current frame, rendered
+//! The viewer's screenshot button (and key P): the views shown (two or three) at the current frame, rendered
 //! offscreen at the chosen size into a PNG in the working directory.
 
 use std::path::PathBuf;
@@ -12,7 +12,7 @@ use crate::render::Meshes;
 use crate::render::offscreen::{ShotView, render_views, save_png};
 use crate::render::scene::scene;
 
-/// Renders both views of `run` at `frame` and writes `physdiff-<action>-seed<S>-frame<F>.png`.
+/// Renders the shown views of `run` at `frame` and writes `physdiff-<action>-seed<S>-frame<F>.png`.
 pub fn save_screenshot(
     rs: &RenderState,
     run: &RunState,
@@ -26,24 +26,31 @@ pub fn save_screenshot(
         .ok_or_else(|| anyhow!("no assets for a screenshot"))?;
     let views = &run.views;
     let [w, h] = settings.shot_size;
-    let shots: Vec<ShotView> = [&views.kinematic, &views.physics]
+    let phys_label = if views.preview {
+        "physics x^ (preview)"
+    } else {
+        "physics x^"
+    };
+    let mut shown = vec![
+        (&views.kinematic, "kinematic x~", false),
+        (&views.physics, phys_label, true),
+    ];
+    if settings.three_views {
+        shown.insert(0, (&views.noisy, "noisy input x_t", false));
+    }
+    let shots: Vec<ShotView> = shown
         .into_iter()
-        .enumerate()
-        .map(|(i, m)| {
-            let ghost = (i == 1 && settings.ghost)
+        .map(|(m, label, physics)| {
+            let ghost = (physics && settings.ghost)
                 .then_some(views.kinematic.as_ref())
                 .flatten();
             ShotView {
                 camera: settings.camera,
                 list: m
                     .as_ref()
-                    .map(|m| scene(&a.humanoid, meshes, m, frame, ghost, i == 1))
+                    .map(|m| scene(&a.humanoid, meshes, m, frame, ghost, physics))
                     .unwrap_or_default(),
-                label: match (i, views.preview) {
-                    (0, _) => "kinematic x~".into(),
-                    (_, true) => "physics x^ (preview)".into(),
-                    _ => "physics x^".into(),
-                },
+                label: label.into(),
             }
         })
         .collect();

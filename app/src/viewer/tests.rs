@@ -317,3 +317,134 @@ fn write(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {
     std::fs::write(&p, text).unwrap();
     p
 }
+
+/// `VmRSS` (KiB) and `Threads` of this process, from /proc (Linux).
+fn rss_and_threads() -> Option<(u64, u64)> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let field = |k: &str| {
+        s.lines()
+            .find_map(|l| l.strip_prefix(k))
+            .and_then(|v| v.split_whitespace().next())
+            .and_then(|v| v.parse().ok())
+    };
+    Some((field("VmRSS:")?, field("Threads:")?))
+}
+
+/// Soak: the last step's projection toggled on and off through the window, each time waiting
+/// for the recompute (and letting the per-step metrics and the preview finish): memory stays
+/// flat (RSS growth under 10 % after a warm-up) and no thread is left behind.
+/// `PHYSDIFF_SOAK_TOGGLES` sets the count (default 100; the README's figure is 1,000).
+#[test]
+fn a_thousand_toggles_leak_neither_memory_nor_threads() {
+    let toggles: usize = std::env::var("PHYSDIFF_SOAK_TOGGLES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(100);
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 720.0))
+        .build_eframe(|cc| ViewerApp::new(cc));
+    wait_idle(&mut h);
+    let settle = |h: &mut Harness<'_, ViewerApp>| {
+        wait_idle(h);
+        let start = Instant::now();
+        while h.state().run.projecting() || h.state().run.step_errors.is_empty() {
+            assert!(
+                start.elapsed().as_secs() < 60,
+                "background work did not end"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(5));
+            h.step();
+        }
+    };
+    // Memory rises over the first ~100 toggles (allocator pools, caches) and then swings by about
+    // 10 % from toggle to toggle: the means of the first and the last 50 measured toggles are
+    // compared.
+    let warm_up = 100;
+    let mut rss = Vec::new();
+    let mut threads = Vec::new();
+    let started = Instant::now();
+    for i in 0..toggles + warm_up {
+        h.get_by_label("projection at step 50").click();
+        h.step();
+        assert!(h.state().run.busy(), "toggle {i} started no recompute");
+        settle(&mut h);
+        if i >= warm_up
+            && let Some((r, t)) = rss_and_threads()
+        {
+            rss.push(r as f64);
+            threads.push(t);
+        }
+    }
+    let w = rss.len().min(50);
+    if w == 0 {
+        eprintln!("no /proc/self/status: memory not measured");
+        return;
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (rss0, rss1) = (mean(&rss[..w]), mean(&rss[rss.len() - w..]));
+    // Threads that just finished may still be counted for a moment: the most seen in each window.
+    let most = |v: &[u64]| v.iter().copied().max().unwrap_or(0);
+    let (threads0, threads1) = (most(&threads[..w]), most(&threads[threads.len() - w..]));
+    eprintln!(
+        "soak: {toggles} toggles (after {warm_up}) in {:.1} s; RSS {rss0:.0} -> {rss1:.0} KiB ({:+.1} %), threads {threads0} -> {threads1}",
+        started.elapsed().as_secs_f64(),
+        (rss1 / rss0 - 1.0) * 100.0
+    );
+    assert!(
+        rss1 < rss0 * 1.10,
+        "RSS grew from {rss0:.0} to {rss1:.0} KiB over {toggles} toggles"
+    );
+    assert!(
+        threads1 <= threads0,
+        "threads {threads0} -> {threads1}: some were left behind"
+    );
+}
+
+/// The third view: the noisy input x_t of the selected step, decoded at the denoiser's input
+/// scale; far from x~ at the first step (mostly noise), close at the last; none for the final
+/// motion. The step line says what happens at the step.
+#[test]
+fn the_x_t_view_shows_the_noisy_input_of_the_selected_step() {
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 720.0))
+        .build_eframe(|cc| ViewerApp::new(cc));
+    wait_idle(&mut h);
+    assert!(!h.state().settings.three_views);
+    h.get_by_label("x_t view").click();
+    h.run_steps(2);
+    assert!(h.state().settings.three_views, "the layout switch");
+    let distance_at = |h: &mut Harness<'_, ViewerApp>, step: usize| {
+        h.get_by_label(&format!("show step {step}")).click();
+        h.run_steps(2);
+        let run = &h.state().run;
+        let v = &run.views;
+        let info = v.step.expect("a step is selected");
+        let history = run.history.as_ref().expect("a history");
+        assert_eq!(info.k, step - 1);
+        assert_eq!(info.sigma, history.steps[step - 1].sigma);
+        let (noisy, kin) = (
+            v.noisy.as_ref().expect("x_t"),
+            v.kinematic.as_ref().expect("x~"),
+        );
+        let hu = &run.assets.as_ref().expect("assets").humanoid;
+        super::views::mean_distance(hu, noisy, kin)
+    };
+    let first = distance_at(&mut h, 1);
+    let last = distance_at(&mut h, 50);
+    assert!(
+        first > 5.0 * last,
+        "x_t is noise at the first step ({first:.0} mm from x~) and nearly x~ at the last ({last:.0} mm)"
+    );
+    assert!(
+        h.query_by_label_contains("step 50 of 50: t = 0 (training timestep")
+            .is_some(),
+        "the step line"
+    );
+    assert!(
+        h.query_by_label_contains("projected: the simulation's x^ replaces x~")
+            .is_some()
+    );
+    h.get_by_label("show the final motion").click();
+    h.run_steps(2);
+    assert!(h.state().run.views.noisy.is_none() && h.state().run.views.step.is_none());
+}

@@ -1,5 +1,5 @@
-//! What the two 3D views show: the kinematic motion x~ (or a file), its physics projection x^, and
-//! the numbers the panels print about them.
+//! What the 3D views show: the noisy input x_t of the selected step, the kinematic motion x~ (or
+//! a file), its physics projection x^, and the numbers the panels print about them.
 
 use sim::physics::metrics::lowest_heights;
 use sim::physics::projection::pose_distance;
@@ -41,9 +41,14 @@ impl Shown {
     }
 }
 
-/// What the two views show.
+/// What the views show.
 #[derive(Debug, Default)]
 pub struct Views {
+    /// The noisy input x_t of the selected step as the denoiser sees it (variance-preserving
+    /// scale, `x_t / sqrt(1 + sigma_t^2)`), decoded; none for the final motion or a file.
+    pub noisy: Option<Motion>,
+    /// The selected step, when one is: (step in sampling order, steps, t, sigma_t, projected).
+    pub step: Option<StepInfo>,
     /// Left: x~ of the selected step, or a motion file.
     pub kinematic: Option<Motion>,
     /// Right: x^ of the selected step, or the projection of the file.
@@ -58,6 +63,21 @@ pub struct Views {
     pub title: String,
     /// Lowest-point height (mm) per frame of each view, for the plot.
     pub lows: [Vec<[f64; 2]>; 2],
+}
+
+/// The selected sampling step, for the "what happens at this step" line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInfo {
+    /// Step in sampling order (0 = the first, from noise).
+    pub k: usize,
+    /// Steps in all.
+    pub steps: usize,
+    /// Training timestep t.
+    pub t: usize,
+    /// Noise level sigma_t.
+    pub sigma: f64,
+    /// Whether the schedule projects at this step (x^ replaces x~ before the next step).
+    pub projected: bool,
 }
 
 impl Views {

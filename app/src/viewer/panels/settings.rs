@@ -56,9 +56,25 @@ pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
         rerun |= slider_row_ui(
             ui,
             "residual budget",
-            "largest residual force on the root, in body weights (upward at most 0.3)",
+            "the residual force: a helping hand on the pelvis that no muscle makes. Its largest \
+             size in body weights (upward at most 0.3). Lower it to see how much of the motion \
+             the simulated body can do on its own (it falls more); 0 = pure physics",
             egui::Slider::new(&mut r.residual_budget, 0.0..=2.0),
         );
+        rerun |= slider_row_ui(
+            ui,
+            "physics substeps",
+            "simulation steps per 30 fps frame: more are more accurate and stable (contacts, \
+             stiff joints) and cost proportionally more time",
+            egui::Slider::new(&mut r.substeps, 1..=physdiff::session::MAX_SUBSTEPS.min(32)),
+        );
+        ui.label("foot planting").on_hover_text(
+            "when on, the tracker pins a foot that the motion puts on the ground (the stance \
+             foot) so that it does not slide; off, the feet only follow the joint targets and \
+             skate more",
+        );
+        rerun |= ui.checkbox(&mut r.foot_planting, "on").changed();
+        ui.end_row();
     });
     let busy = run.busy();
     if rerun && !busy {
