@@ -12,6 +12,7 @@ mod commands;
 mod plot;
 mod render;
 mod report;
+mod video;
 mod viewer;
 
 pub use viewer::settings::read_viewer_settings;

@@ -765,3 +765,136 @@ fn a_closed_stdout_ends_quietly() {
     assert!(stderr.is_empty(), "{stderr}");
     assert_eq!(out.status.code(), Some(141));
 }
+
+/// Frames, width, height and codec of a video file, by ffprobe (FFmpeg: a decoder independent of
+/// the encoders physdiff uses); `None` when ffprobe is not installed.
+fn ffprobe(path: &str) -> Option<(usize, u32, u32, String)> {
+    let out = Command::new("ffprobe")
+        .args([
+            "-v",
+            "error",
+            "-count_frames",
+            "-select_streams",
+            "v:0",
+            "-show_entries",
+            "stream=codec_name,width,height,nb_read_frames",
+            "-of",
+            "default=noprint_wrappers=1",
+            path,
+        ])
+        .output()
+        .ok()?;
+    assert!(
+        out.status.success(),
+        "ffprobe cannot read {path}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let field = |k: &str| {
+        text.lines()
+            .find_map(|l| l.strip_prefix(&format!("{k}=")))
+            .unwrap_or_default()
+            .to_string()
+    };
+    Some((
+        field("nb_read_frames").parse().unwrap(),
+        field("width").parse().unwrap(),
+        field("height").parse().unwrap(),
+        field("codec_name"),
+    ))
+}
+
+#[test]
+fn videos_decode_with_an_independent_decoder_and_bad_requests_are_refused() {
+    let dir = common::temp_dir("cli-video");
+    let walk = common::repo().join("assets/clips/walk.json");
+    let walk = walk.display().to_string();
+    let frames = common::clip("walk").frames.len();
+    for (ext, fps, codec) in [("mp4", 30usize, "h264"), ("gif", 15, "gif")] {
+        let out = dir.join(format!("walk.{ext}")).display().to_string();
+        let r = physdiff(&[
+            "video",
+            "--in",
+            &walk,
+            "--size",
+            "320x160",
+            "--fps",
+            &fps.to_string(),
+            "--out",
+            &out,
+        ]);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        if !r.status.success() && stderr.contains("no graphics adapter") {
+            assert!(
+                std::env::var_os("PHYSDIFF_REQUIRE_TOOLS").is_none(),
+                "no Vulkan adapter: apt-get install mesa-vulkan-drivers libvulkan1"
+            );
+            eprintln!("skipped: no graphics adapter");
+            return;
+        }
+        assert!(r.status.success(), "{stderr}");
+        let Some((n, w, h, c)) = ffprobe(&out) else {
+            assert!(
+                std::env::var_os("PHYSDIFF_REQUIRE_TOOLS").is_none(),
+                "no ffprobe: apt-get install ffmpeg"
+            );
+            eprintln!("skipped: no ffprobe");
+            return;
+        };
+        // The motion plays once in real time: its 30 fps frames at the video's rate.
+        let expect = (frames as f32 / 30.0 * fps as f32).round() as usize;
+        assert_eq!((n, w, h, c.as_str()), (expect, 320, 160, codec), "{out}");
+    }
+    // The diffusion film: 50 steps of 0.1 s, then the final motion (120 frames), at 10 fps.
+    let film = dir.join("film.mp4").display().to_string();
+    let r = physdiff(&[
+        "video",
+        "--action",
+        "walk",
+        "--film",
+        "--step-seconds",
+        "0.1",
+        "--size",
+        "320x160",
+        "--fps",
+        "10",
+        "--out",
+        &film,
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let (n, ..) = ffprobe(&film).unwrap();
+    assert_eq!(n, 50 + 40, "{film}");
+    let bad = dir.join("bad.mp4").display().to_string();
+    fails_with(
+        &[
+            "video",
+            "--in",
+            &walk,
+            "--out",
+            &dir.join("a.avi").display().to_string(),
+        ],
+        ".mp4 (H.264) or .gif",
+    );
+    fails_with(
+        &["video", "--in", &walk, "--size", "321x160", "--out", &bad],
+        "must be even",
+    );
+    fails_with(
+        &["video", "--in", &walk, "--fps", "0", "--out", &bad],
+        "--fps 0",
+    );
+    fails_with(
+        &[
+            "video",
+            "--action",
+            "walk",
+            "--film",
+            "--step-seconds",
+            "NaN",
+            "--out",
+            &bad,
+        ],
+        "--step-seconds",
+    );
+    assert!(!Path::new(&bad).exists(), "nothing half-written");
+}

@@ -15,6 +15,7 @@ mod project_clips;
 mod retarget;
 mod sample;
 mod screenshot;
+mod video;
 mod view;
 
 use anyhow::Result;
@@ -53,6 +54,9 @@ pub enum Command {
     View(view::Args),
     /// A PNG of the viewer's two views, rendered offscreen (no display needed).
     Screenshot(screenshot::Args),
+    /// A video (.mp4 H.264 or .gif) of the views, rendered offscreen: a motion beside its
+    /// projection, a sample without and with projection, or --film: the diffusion film.
+    Video(video::Args),
 }
 
 /// Runs one subcommand.
@@ -72,5 +76,6 @@ pub fn run(cmd: Command) -> Result<()> {
         Command::Eval(a) => eval::run(a),
         Command::View(a) => view::run(a),
         Command::Screenshot(a) => screenshot::run(a),
+        Command::Video(a) => video::run(a),
     }
 }

@@ -14,20 +14,32 @@ use crate::render::offscreen::{ShotView, headless_device, render_views, save_png
 use crate::render::scene::scene;
 use crate::render::{Camera, Meshes};
 
+/// What the views show: a motion file beside its projection, or a sample without and with
+/// projection (shared with `physdiff video`).
 #[derive(Debug, clap::Args)]
-pub struct Args {
+pub struct Source {
     /// A motion (.json, .bvh, DeepMimic .txt): shown beside its physics projection.
     #[arg(long = "in", conflicts_with = "action")]
-    input: Option<PathBuf>,
+    pub input: Option<PathBuf>,
     /// Or sample this action: without projection (left) and with --schedule (right).
     #[arg(long)]
-    action: Option<String>,
+    pub action: Option<String>,
     /// Seed of the sample.
     #[arg(long, default_value_t = 0)]
-    seed: u64,
+    pub seed: u64,
     /// Projection schedule of the sample's right view.
     #[arg(long, default_value_t = SessionSettings::default().schedule.to_string())]
-    schedule: String,
+    pub schedule: String,
+    #[command(flatten)]
+    pub projection: ProjectionArgs,
+    #[command(flatten)]
+    pub motion_input: crate::args::MotionInputArgs,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    source: Source,
     /// Frame to show.
     #[arg(long, default_value_t = 0)]
     frame: usize,
@@ -37,13 +49,9 @@ pub struct Args {
     /// Output PNG.
     #[arg(long)]
     out: PathBuf,
-    #[command(flatten)]
-    projection: ProjectionArgs,
-    #[command(flatten)]
-    motion_input: crate::args::MotionInputArgs,
 }
 
-fn parse_size(s: &str) -> Result<(u32, u32)> {
+pub fn parse_size(s: &str) -> Result<(u32, u32)> {
     let Some((w, h)) = s.split_once('x') else {
         bail!("--size {s:?}: expected WIDTHxHEIGHT, like 1280x640");
     };
@@ -62,6 +70,68 @@ fn camera_for(m: &Motion, frame: usize) -> Camera {
     }
 }
 
+/// The sampling session of `src` with `schedule`, ready to run.
+pub fn session_settings(
+    src: &Source,
+    action: &str,
+    schedule: &ProjectionSchedule,
+) -> Result<SessionSettings> {
+    Ok(SessionSettings {
+        action: action.to_string(),
+        seed: src.seed,
+        schedule: schedule.clone(),
+        projection: src.projection.settings()?,
+        ..Default::default()
+    })
+}
+
+/// The two motions of `src` and their labels: the file and its projection, or the sample
+/// without projection and with `--schedule`.
+pub fn two_motions(src: &Source, assets: &Assets) -> Result<(Motion, Motion, [String; 2])> {
+    let hu = &assets.humanoid;
+    match (&src.input, &src.action) {
+        (Some(p), _) => {
+            let m = src.motion_input.read(p, hu)?.motion;
+            let settings = src.projection.settings()?;
+            let (phys, r) =
+                sim::physics::project(hu, &m, &mut settings.policy(), &settings.config())?;
+            eprintln!(
+                "projected: tracking error {:.1} mm, {} resets",
+                r.mean_tracking_error_mm, r.resets
+            );
+            Ok((
+                m,
+                phys,
+                [
+                    "input (kinematic)".to_string(),
+                    "physics projection".to_string(),
+                ],
+            ))
+        }
+        (None, Some(action)) => {
+            let schedule: ProjectionSchedule = src.schedule.parse()?;
+            let (model, mut denoiser) = physdiff::model::load_denoiser(&assets.dir, hu, 2)?;
+            let mut sample = |schedule: &ProjectionSchedule| -> Result<Motion> {
+                let settings = session_settings(src, action, schedule)?;
+                let mut session = Session::new(&model, hu, settings)?;
+                let history = session.run(&mut denoiser, &mut |_| true)?;
+                Ok(session.decode(&history.result)?)
+            };
+            let kin = sample(&ProjectionSchedule::None)?;
+            let phys = sample(&schedule)?;
+            Ok((
+                kin,
+                phys,
+                [
+                    "none (kinematic model)".to_string(),
+                    format!("{schedule} (PhysDiff)"),
+                ],
+            ))
+        }
+        (None, None) => bail!("give --in FILE or --action NAME"),
+    }
+}
+
 pub fn run(a: Args) -> Result<()> {
     if a.out.extension().and_then(|e| e.to_str()) != Some("png") {
         bail!(
@@ -72,53 +142,7 @@ pub fn run(a: Args) -> Result<()> {
     let (w, h) = parse_size(&a.size)?;
     let assets = Assets::load()?;
     let hu = &assets.humanoid;
-    let (left, right, labels) = match (&a.input, &a.action) {
-        (Some(p), _) => {
-            let m = a.motion_input.read(p, hu)?.motion;
-            let settings = a.projection.settings()?;
-            let (phys, r) =
-                sim::physics::project(hu, &m, &mut settings.policy(), &settings.config())?;
-            eprintln!(
-                "projected: tracking error {:.1} mm, {} resets",
-                r.mean_tracking_error_mm, r.resets
-            );
-            (
-                m,
-                phys,
-                [
-                    "input (kinematic)".to_string(),
-                    "physics projection".to_string(),
-                ],
-            )
-        }
-        (None, Some(action)) => {
-            let schedule: ProjectionSchedule = a.schedule.parse()?;
-            let (model, mut denoiser) = physdiff::model::load_denoiser(&assets.dir, hu, 2)?;
-            let mut sample = |schedule: &ProjectionSchedule| -> Result<Motion> {
-                let settings = SessionSettings {
-                    action: action.clone(),
-                    seed: a.seed,
-                    schedule: schedule.clone(),
-                    projection: a.projection.settings()?,
-                    ..Default::default()
-                };
-                let mut session = Session::new(&model, hu, settings)?;
-                let history = session.run(&mut denoiser, &mut |_| true)?;
-                Ok(session.decode(&history.result)?)
-            };
-            let kin = sample(&ProjectionSchedule::None)?;
-            let phys = sample(&schedule)?;
-            (
-                kin,
-                phys,
-                [
-                    "none (kinematic model)".to_string(),
-                    format!("{schedule} (PhysDiff)"),
-                ],
-            )
-        }
-        (None, None) => bail!("give --in FILE or --action NAME"),
-    };
+    let (left, right, labels) = two_motions(&a.source, &assets)?;
     let (device, queue) = headless_device()?;
     let meshes = Meshes::of(hu);
     let frame = a.frame.min(left.frames.len() - 1);

@@ -17,10 +17,17 @@ use sim::Motion;
 use sim::physics::physics_metrics;
 
 use super::task::{Task, poll};
-use super::views::{Shown, Views, lows_of};
+use super::views::{Shown, StepInfo, Views, lows_of};
 
 /// A projection computed off the UI thread: the projected motion and its resets.
 type ProjectionTask = Task<Result<(Motion, usize), String>>;
+
+/// A video being written off the UI thread: its result (the path, or why not) and its progress
+/// (frames done, frames in all).
+type VideoTask = (
+    Task<Result<String, String>>,
+    std::sync::Arc<[std::sync::atomic::AtomicUsize; 2]>,
+);
 
 /// Phys-err of x~ (and of x^ where projected) per sampling step.
 pub type StepErrors = Vec<(f32, Option<f32>)>;
@@ -69,6 +76,7 @@ pub struct RunState {
     pub retarget: Option<sim::retarget::RetargetReport>,
     /// Seconds of the last run or recompute.
     pub last_recompute: Option<f64>,
+    video: Option<VideoTask>,
 }
 
 impl RunState {
@@ -232,6 +240,130 @@ impl RunState {
             self.step_errors = done.unwrap_or_default();
         }
         self.poll_projection();
+        if self.video.as_ref().is_some_and(|(t, _)| t.is_finished())
+            && let Some((task, _)) = self.video.take()
+        {
+            self.status = match task.join() {
+                Ok(Ok(done)) => done,
+                Ok(Err(e)) => format!("video failed: {e}"),
+                Err(()) => "the video thread stopped unexpectedly".into(),
+            };
+        }
+    }
+
+    /// Frames written and frames in all of the video being written.
+    pub fn video_progress(&self) -> Option<(usize, usize)> {
+        use std::sync::atomic::Ordering::Relaxed;
+        self.video
+            .as_ref()
+            .map(|(_, p)| (p[0].load(Relaxed), p[1].load(Relaxed)))
+    }
+
+    /// Writes a video off the UI thread into the working directory: the shown views played
+    /// (`film = false`; three with `three_views`), or the diffusion film of the run (`film`),
+    /// at `size` (rounded down to even sides, at most 1920x1080) and 30 fps.
+    pub fn write_video(
+        &mut self,
+        film: bool,
+        three_views: bool,
+        size: [u32; 2],
+        session: &SessionSettings,
+    ) {
+        use crate::render::film::{FilmView, Segment, diffusion_film, played, write_video};
+        if self.video.is_some() {
+            return;
+        }
+        let (Some(a), Some(space)) = (self.assets.as_ref(), self.space.as_ref()) else {
+            return;
+        };
+        let h = a.humanoid.clone();
+        let name = match &self.clip {
+            Some((name, _)) => name.replace('.', "_"),
+            None => format!("{}-seed{}", session.action, session.seed),
+        };
+        let segments: Result<Vec<Segment>, String> = if film {
+            match (&self.history, &self.clip) {
+                (Some(history), None) => {
+                    diffusion_film(&h, space, history, 0.2).map_err(|e| e.to_string())
+                }
+                _ => Err("the film needs a diffusion run (not a file or clip)".into()),
+            }
+        } else {
+            let v = &self.views;
+            let mut views = vec![
+                FilmView {
+                    motion: v.kinematic.clone(),
+                    label: "kinematic x~".into(),
+                    contacts: false,
+                },
+                FilmView {
+                    motion: v.physics.clone(),
+                    label: if v.preview {
+                        "physics x^ (preview)".into()
+                    } else {
+                        "physics x^".into()
+                    },
+                    contacts: true,
+                },
+            ];
+            if three_views && v.noisy.is_some() {
+                views.insert(
+                    0,
+                    FilmView {
+                        motion: v.noisy.clone(),
+                        label: "noisy input x_t".into(),
+                        contacts: false,
+                    },
+                );
+            }
+            Ok(vec![played(views, &v.title)])
+        };
+        let segments = match segments {
+            Ok(s) => s,
+            Err(e) => {
+                self.status = e;
+                return;
+            }
+        };
+        let path = std::env::current_dir().unwrap_or_default().join(format!(
+            "physdiff-{name}{}.mp4",
+            if film { "-film" } else { "" }
+        ));
+        let (w, hgt) = ((size[0].min(1920) / 2) * 2, (size[1].min(1080) / 2) * 2);
+        let font = a.dir.join("fonts/DejaVuSans.ttf");
+        let progress = std::sync::Arc::new([
+            std::sync::atomic::AtomicUsize::new(0),
+            std::sync::atomic::AtomicUsize::new(0),
+        ]);
+        let p = progress.clone();
+        let task = Task::spawn(move || {
+            let font = std::fs::read(&font).map_err(|e| format!("{}: {e}", font.display()))?;
+            let (device, queue) =
+                crate::render::offscreen::headless_device().map_err(|e| format!("{e:#}"))?;
+            let mut report = |done: usize, total: usize| {
+                p[0].store(done, std::sync::atomic::Ordering::Relaxed);
+                p[1].store(total, std::sync::atomic::Ordering::Relaxed);
+            };
+            let (frames, bytes) = write_video(
+                &device,
+                &queue,
+                &h,
+                &segments,
+                &path,
+                (w, hgt),
+                30,
+                &font,
+                &mut report,
+            )
+            .map_err(|e| format!("{e:#}"))?;
+            Ok(format!(
+                "video written to {} ({frames} frames, {} KB)",
+                path.display(),
+                bytes.div_ceil(1024)
+            ))
+        });
+        self.status = "writing the video...".into();
+        self.video = Some((task, progress));
     }
 
     fn poll_job(&mut self, projection: &ProjectionSettings) {
@@ -340,6 +472,8 @@ impl RunState {
             return;
         };
         let n = h.steps.len();
+        let mut noisy = None;
+        let mut step = None;
         let (kin, phys, title) = if k >= n && h.schedule.post() > 0 {
             let title = format!(
                 "final motion: {} post-processing projections",
@@ -366,6 +500,18 @@ impl RunState {
                 )
             };
             let phys = st.projected.as_ref().and_then(|p| self.decode(p));
+            if k < n {
+                // The denoiser's own input scale (sampler::onnx): x_vp = x_t / sqrt(1 + sigma^2).
+                let scale = (1.0 / (1.0 + st.sigma * st.sigma).sqrt()) as f32;
+                noisy = self.decode(&st.x_t.map(|v| v * scale));
+                step = Some(StepInfo {
+                    k,
+                    steps: n,
+                    t: st.t,
+                    sigma: st.sigma,
+                    projected: st.projected.is_some(),
+                });
+            }
             (self.decode(&st.denoised), phys, title)
         };
         let humanoid = &a.humanoid;
@@ -383,6 +529,8 @@ impl RunState {
                 lows_of(humanoid, phys.as_ref()),
             ],
             preview: phys.is_none() && kin.is_some(),
+            noisy,
+            step,
             kinematic: kin,
             physics: phys,
             title,

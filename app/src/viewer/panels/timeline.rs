@@ -25,7 +25,8 @@ pub fn timeline_ui(
 ) -> TimelineRequests {
     let mut requests = TimelineRequests::default();
     let len = run.frames_len();
-    ui.horizontal(|ui| {
+    // Wrapped, so that everything fits in a 1280-pixel window.
+    ui.horizontal_wrapped(|ui| {
         if ui
             .button(if playback.playing { "Pause" } else { "Play" })
             .on_hover_text("space")
@@ -52,7 +53,11 @@ pub fn timeline_ui(
             });
         ui.checkbox(&mut settings.looping, "loop");
         ui.checkbox(&mut settings.follow, "follow");
-        ui.checkbox(&mut settings.ghost, "ghost of x~");
+        ui.checkbox(&mut settings.ghost, "ghost of x~")
+            .on_hover_text("the kinematic motion drawn faintly inside the physics view");
+        ui.checkbox(&mut settings.three_views, "x_t view").on_hover_text(
+            "three views: the noisy input x_t of the step, the denoiser's estimate x~, the projection x^ (read left to right)",
+        );
         if ui.button("Frame all").clicked() {
             frame_all(settings, run);
         }
@@ -60,6 +65,24 @@ pub fn timeline_ui(
             .button("Screenshot")
             .on_hover_text("P: a PNG of both views, rendered offscreen")
             .clicked();
+        if let Some((done, total)) = run.video_progress() {
+            ui.label(format!("video: frame {done}/{total}"));
+        } else {
+            if ui
+                .button("Video")
+                .on_hover_text("an .mp4 (H.264) of the views as shown, played once, at the screenshot size")
+                .clicked()
+            {
+                run.write_video(false, settings.three_views, settings.shot_size, &settings.session);
+            }
+            if ui
+                .button("Film")
+                .on_hover_text("the diffusion film (.mp4): every sampling step's x~ beside its x^ where projected, then the final motion")
+                .clicked()
+            {
+                run.write_video(true, false, settings.shot_size, &settings.session);
+            }
+        }
         for ext in ["glb", "bvh"] {
             if ui
                 .button(format!("Export .{ext}"))
