@@ -40,6 +40,8 @@ pub struct Segment {
     pub seconds: f32,
     /// The caption at the bottom (the frame counter is added).
     pub caption: String,
+    /// The view whose root the camera follows (and whose frames are counted).
+    pub follow: usize,
 }
 
 /// Two views played once from the start: `left` beside `right`.
@@ -58,6 +60,7 @@ pub fn played(views: Vec<FilmView>, caption: &str) -> Segment {
         start: 0.0,
         seconds: frames as f32 / 30.0,
         caption: caption.into(),
+        follow: 0,
     }
 }
 
@@ -100,6 +103,7 @@ pub fn diffusion_film(
             ],
             start: clock,
             seconds: step_seconds,
+            follow: 0,
             caption: format!(
                 "step {} of {n}   t = {}   sigma = {:.3}   {}",
                 k + 1,
@@ -160,7 +164,11 @@ pub fn write_video(
             let t = seg.start + i as f32 / fps as f32;
             // The camera follows the first motion's root (unsmoothed: a film's motions loop and
             // change from step to step, and a lagging camera would lose them).
-            let lead = seg.views.iter().find_map(|v| v.motion.as_ref());
+            let lead = seg
+                .views
+                .get(seg.follow)
+                .and_then(|v| v.motion.as_ref())
+                .or_else(|| seg.views.iter().find_map(|v| v.motion.as_ref()));
             let index = |m: &Motion| ((t * 30.0) as usize) % m.frames.len().max(1);
             let cam = lead
                 .and_then(|m| m.frames.get(index(m)))

@@ -316,7 +316,11 @@ impl RunState {
                     },
                 );
             }
-            Ok(vec![played(views, &v.title)])
+            let follow = usize::from(views.len() == 3);
+            Ok(vec![Segment {
+                follow,
+                ..played(views, &v.title)
+            }])
         };
         let segments = match segments {
             Ok(s) => s,

@@ -54,19 +54,16 @@ pub fn view_ui(
         );
         return;
     };
-    if let Some(m) = motion {
+    // A view without a motion still gets its sky and ground (an empty draw list).
+    let list = motion.as_ref().map_or_else(DrawList::default, |m| {
         let ghost = (physics && settings.ghost)
             .then_some(views.kinematic.as_ref())
             .flatten();
-        let cb = ViewCallback::new(
-            id,
-            settings.camera,
-            rect,
-            scene(&a.humanoid, meshes, m, frame, ghost, physics),
-        );
-        ui.painter()
-            .add(egui_wgpu::Callback::new_paint_callback(rect, cb));
-    }
+        scene(&a.humanoid, meshes, m, frame, ghost, physics)
+    });
+    let cb = ViewCallback::new(id, settings.camera, rect, list);
+    ui.painter()
+        .add(egui_wgpu::Callback::new_paint_callback(rect, cb));
     let label = match (view, &run.clip, views.preview) {
         (View::Noisy, _, _) => match views.step {
             Some(s) => format!("noisy input x_t (sigma = {:.3})", s.sigma),
@@ -94,7 +91,7 @@ pub fn view_ui(
             rect.center(),
             egui::Align2::CENTER_CENTER,
             if view == View::Noisy && !run.busy() {
-                "no x_t: the final motion or a file is shown (pick a step)"
+                "no x_t here: pick a step"
             } else if run.busy() || run.projecting() {
                 "computing..."
             } else {
