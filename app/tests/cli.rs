@@ -430,6 +430,23 @@ fn export_writes_glb_and_bvh_that_read_back() {
 }
 
 /// Pixels of a PNG as RGBA.
+/// `true` (the test is skipped) when a rendering command failed for want of a graphics adapter,
+/// which fails the test instead where `PHYSDIFF_REQUIRE_TOOLS` is set (CI); else it must have
+/// succeeded.
+fn no_graphics_adapter(r: &Output) -> bool {
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    if !r.status.success() && stderr.contains("no graphics adapter") {
+        assert!(
+            std::env::var_os("PHYSDIFF_REQUIRE_TOOLS").is_none(),
+            "no Vulkan adapter: apt-get install mesa-vulkan-drivers libvulkan1"
+        );
+        eprintln!("skipped: no graphics adapter");
+        return true;
+    }
+    assert!(r.status.success(), "{stderr}");
+    false
+}
+
 fn png_pixels(path: &str) -> (u32, u32, Vec<u8>) {
     let p = tiny_skia::Pixmap::load_png(path).expect("a PNG");
     (p.width(), p.height(), p.data().to_vec())
@@ -459,16 +476,9 @@ fn headless_screenshot_shows_the_character_and_the_projection() {
         "--out",
         &out,
     ]);
-    let stderr = String::from_utf8_lossy(&r.stderr);
-    if !r.status.success() && stderr.contains("no graphics adapter") {
-        assert!(
-            std::env::var_os("PHYSDIFF_REQUIRE_TOOLS").is_none(),
-            "no Vulkan adapter: apt-get install mesa-vulkan-drivers libvulkan1"
-        );
-        eprintln!("skipped: no graphics adapter");
+    if no_graphics_adapter(&r) {
         return;
     }
-    assert!(r.status.success(), "{stderr}");
     let (w, hgt, px) = png_pixels(&out);
     assert_eq!((w, hgt), (640, 320));
     let count = |x0: u32, x1: u32, pred: &dyn Fn(u8, u8, u8) -> bool| {
@@ -823,16 +833,9 @@ fn videos_decode_with_an_independent_decoder_and_bad_requests_are_refused() {
             "--out",
             &out,
         ]);
-        let stderr = String::from_utf8_lossy(&r.stderr);
-        if !r.status.success() && stderr.contains("no graphics adapter") {
-            assert!(
-                std::env::var_os("PHYSDIFF_REQUIRE_TOOLS").is_none(),
-                "no Vulkan adapter: apt-get install mesa-vulkan-drivers libvulkan1"
-            );
-            eprintln!("skipped: no graphics adapter");
+        if no_graphics_adapter(&r) {
             return;
         }
-        assert!(r.status.success(), "{stderr}");
         let Some((n, w, h, c)) = ffprobe(&out) else {
             assert!(
                 std::env::var_os("PHYSDIFF_REQUIRE_TOOLS").is_none(),
