@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
-BIN=$PWD/target/release/physdiff
+BIN=${PHYSDIFF_BIN:-$PWD/target/release/physdiff}
 export PHYSDIFF_ASSETS=$PWD/assets XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
 if [ -z "${DISPLAY:-}" ]; then
   Xvfb :97 -screen 0 1280x800x24 >/dev/null 2>&1 &

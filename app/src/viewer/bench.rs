@@ -1,6 +1,9 @@
 //! `PHYSDIFF_VIEWER_BENCH=1`: the viewer toggles a projection step every few seconds and prints
 //! its frame rates to stderr, idle and during a recompute.
 //!
+//! It draws as fast as it can; `PHYSDIFF_VIEWER_BENCH=paced` measures the same with the window's
+//! normal pacing (each motion frame drawn once), which is what a user gets.
+//!
 //! `PHYSDIFF_VIEWER_BENCH=bare`: the yardstick, a plain eframe window of the same size with one 3D
 //! callback (the walk clip playing, through the same renderer) and nothing else, measured and
 //! printed the same way (it never recomputes).
@@ -24,12 +27,17 @@ pub struct Bench {
     busy: (u32, f64),
     toggles: u32,
     recompute_secs: Vec<f64>,
+    /// Repaints paced as in normal use (`PHYSDIFF_VIEWER_BENCH=paced`), not as fast as it can.
+    pub paced: bool,
 }
 
 impl Bench {
     /// The benchmark, if `PHYSDIFF_VIEWER_BENCH` is set.
     pub fn from_env() -> Option<Self> {
-        std::env::var_os("PHYSDIFF_VIEWER_BENCH").map(|_| Self::default())
+        std::env::var_os("PHYSDIFF_VIEWER_BENCH").map(|v| Self {
+            paced: v == "paced",
+            ..Self::default()
+        })
     }
 
     /// Counts a frame of `dt` seconds, idle or `busy`; every 3 s (when idle, once a run has

@@ -158,7 +158,6 @@ impl ViewerApp {
                 let k = self.run.mask.len().saturating_sub(8);
                 self.run.toggle_step(&mut self.settings.session, k);
             }
-            ctx.request_repaint();
         }
         if self.settings.follow
             && let Some(m) = &self.run.views.kinematic
@@ -167,12 +166,20 @@ impl ViewerApp {
             let t = glam::Vec3::new(p.root_pos.x, 0.8, p.root_pos.z);
             self.settings.camera.target = self.settings.camera.target.lerp(t, 0.2);
         }
-        if self.playback.playing
-            || self.run.busy()
-            || self.run.projecting()
-            || self.run.video_progress().is_some()
-        {
+        let working =
+            self.run.busy() || self.run.projecting() || self.run.video_progress().is_some();
+        if self.bench.as_ref().is_some_and(|b| !b.paced) {
+            // The benchmark measures how fast the window can draw: as fast as it can.
             ctx.request_repaint();
+        } else if self.playback.playing {
+            // Each motion frame is drawn once: the next repaint when the shown frame changes
+            // (30 a second at 1x), so that a recompute keeps the cores the window does not need.
+            ctx.request_repaint_after(std::time::Duration::from_secs_f32(
+                self.playback.until_next_frame(self.settings.speed),
+            ));
+        } else if working {
+            // Progress and results, at 30 frames a second.
+            ctx.request_repaint_after(std::time::Duration::from_secs_f32(1.0 / 30.0));
         }
     }
 

@@ -58,4 +58,29 @@ impl Playback {
     pub fn index(&self) -> usize {
         self.frame as usize
     }
+
+    /// Seconds until the shown frame index changes while playing at `speed`:
+    /// `(1 - fract(frame)) / (30 speed)`, at least 1 ms.
+    pub fn until_next_frame(&self, speed: f32) -> f32 {
+        let left = 1.0 - self.frame.fract();
+        (left / (30.0 * speed.max(0.01))).max(0.001)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Playback;
+
+    #[test]
+    fn the_next_repaint_comes_when_the_frame_changes() {
+        let p = Playback {
+            frame: 10.25,
+            ..Default::default()
+        };
+        assert!((p.until_next_frame(1.0) - 0.75 / 30.0).abs() < 1e-6);
+        assert!((p.until_next_frame(2.0) - 0.75 / 60.0).abs() < 1e-6);
+        let on_a_boundary = Playback::default();
+        assert!((on_a_boundary.until_next_frame(1.0) - 1.0 / 30.0).abs() < 1e-6);
+        assert!(on_a_boundary.until_next_frame(1e9) >= 0.001);
+    }
 }

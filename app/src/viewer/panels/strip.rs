@@ -78,7 +78,9 @@ fn step_line_ui(ui: &mut egui::Ui, run: &RunState) {
             )
         }
     };
-    ui.label(text);
+    // One line, never wrapped (the rows below must not move when the numbers arrive): cut with
+    // an ellipsis where the panel is narrow, the whole text on hover.
+    ui.add(egui::Label::new(text).truncate());
 }
 
 /// A step cell: a square-cornered rectangle (a CPU renderer pays per triangle, and a rounded
