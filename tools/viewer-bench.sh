@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The viewer's frame rates under Xvfb + Mesa lavapipe at 1280x720 (README, "The viewer"): the
-# viewer (PHYSDIFF_VIEWER_BENCH=1), the bare yardstick window (PHYSDIFF_VIEWER_BENCH=bare), then the
+# viewer drawing as fast as it can (PHYSDIFF_VIEWER_BENCH=1), paced as in normal use (=paced), the
+# bare yardstick window (=bare), then the
 # CPU the viewer takes while playing (seconds 15-25 after start, no bench toggles). Needs Xvfb;
 # builds the release binary first.
 set -euo pipefail
@@ -17,7 +18,7 @@ if [ -z "${DISPLAY:-}" ]; then
 fi
 # A fresh HOME each time: the viewer starts from its default settings.
 fresh_home() { rm -rf /tmp/physdiff-bench-home && mkdir -p /tmp/physdiff-bench-home; }
-for mode in 1 bare; do
+for mode in 1 paced bare; do
   fresh_home
   echo "PHYSDIFF_VIEWER_BENCH=$mode: $(HOME=/tmp/physdiff-bench-home PHYSDIFF_VIEWER_BENCH=$mode timeout 40 "$BIN" 2>&1 | grep 'viewer bench' | tail -1 || true)"
 done
@@ -26,5 +27,5 @@ HOME=/tmp/physdiff-bench-home timeout 30 "$BIN" >/dev/null 2>&1 &
 sleep 15
 PID=$(pgrep -n -x physdiff)
 a=$(awk '{print $14+$15}' "/proc/$PID/stat"); sleep 10; b=$(awk '{print $14+$15}' "/proc/$PID/stat")
-echo "CPU while playing: $(( (b - a) / 10 )) % of one core (over 10 s)"
+echo "CPU while playing (paced, normal use): $(( (b - a) / 10 )) % of one core (over 10 s)"
 wait || true
