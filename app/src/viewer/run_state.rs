@@ -277,10 +277,7 @@ impl RunState {
             return;
         };
         let h = a.humanoid.clone();
-        let name = match &self.clip {
-            Some((name, _)) => name.replace('.', "_"),
-            None => format!("{}-seed{}", session.action, session.seed),
-        };
+        let name = self.file_stem(session);
         let segments: Result<Vec<Segment>, String> = if film {
             match (&self.history, &self.clip) {
                 (Some(history), None) => {
@@ -290,32 +287,16 @@ impl RunState {
             }
         } else {
             let v = &self.views;
-            let mut views = vec![
-                FilmView {
-                    motion: v.kinematic.clone(),
-                    label: "kinematic x~".into(),
-                    contacts: false,
-                },
-                FilmView {
-                    motion: v.physics.clone(),
-                    label: if v.preview {
-                        "physics x^ (preview)".into()
-                    } else {
-                        "physics x^".into()
-                    },
-                    contacts: true,
-                },
-            ];
-            if three_views && v.noisy.is_some() {
-                views.insert(
-                    0,
-                    FilmView {
-                        motion: v.noisy.clone(),
-                        label: "noisy input x_t".into(),
-                        contacts: false,
-                    },
-                );
-            }
+            // A video has no x_t view where there is no x_t (the final motion, a file).
+            let views: Vec<FilmView> = v
+                .shown(three_views && v.noisy.is_some())
+                .into_iter()
+                .map(|(m, label, physics)| FilmView {
+                    motion: m.cloned(),
+                    label: label.into(),
+                    contacts: physics,
+                })
+                .collect();
             let follow = usize::from(views.len() == 3);
             Ok(vec![Segment {
                 follow,
@@ -640,14 +621,20 @@ impl RunState {
             .map_or(1, |m| m.frames.len().max(1))
     }
 
+    /// The name of what is shown, for the files it is written to: the clip's (dots replaced),
+    /// else `<action>-seed<S>`.
+    fn file_stem(&self, session: &SessionSettings) -> String {
+        match &self.clip {
+            Some((name, _)) => name.replace('.', "_"),
+            None => format!("{}-seed{}", session.action, session.seed),
+        }
+    }
+
     /// Writes the shown motions to `physdiff-<name>.<ext>` in the working directory (`name`: the
     /// clip's, else `<action>-seed<S>`).
     pub fn export(&mut self, ext: &str, settings: &SessionSettings) {
         let Some(a) = &self.assets else { return };
-        let name = match &self.clip {
-            Some((name, _)) => name.replace('.', "_"),
-            None => format!("{}-seed{}", settings.action, settings.seed),
-        };
+        let name = self.file_stem(settings);
         let path = std::env::current_dir()
             .unwrap_or_default()
             .join(format!("physdiff-{name}.{ext}"));

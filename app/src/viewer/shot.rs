@@ -26,19 +26,8 @@ pub fn save_screenshot(
         .ok_or_else(|| anyhow!("no assets for a screenshot"))?;
     let views = &run.views;
     let [w, h] = settings.shot_size;
-    let phys_label = if views.preview {
-        "physics x^ (preview)"
-    } else {
-        "physics x^"
-    };
-    let mut shown = vec![
-        (&views.kinematic, "kinematic x~", false),
-        (&views.physics, phys_label, true),
-    ];
-    if settings.three_views {
-        shown.insert(0, (&views.noisy, "noisy input x_t", false));
-    }
-    let shots: Vec<ShotView> = shown
+    let shots: Vec<ShotView> = views
+        .shown(settings.three_views)
         .into_iter()
         .map(|(m, label, physics)| {
             let ghost = (physics && settings.ghost)
@@ -47,7 +36,6 @@ pub fn save_screenshot(
             ShotView {
                 camera: settings.camera,
                 list: m
-                    .as_ref()
                     .map(|m| scene(&a.humanoid, meshes, m, frame, ghost, physics))
                     .unwrap_or_default(),
                 label: label.into(),

@@ -81,6 +81,24 @@ pub struct StepInfo {
 }
 
 impl Views {
+    /// The views as laid out, left to right, for a screenshot or a video: (motion, label, whether
+    /// it is the physics view); x_t first when `three`.
+    pub fn shown(&self, three: bool) -> Vec<(Option<&Motion>, &'static str, bool)> {
+        let physics = if self.preview {
+            "physics x^ (preview)"
+        } else {
+            "physics x^"
+        };
+        let mut shown = vec![
+            (self.kinematic.as_ref(), "kinematic x~", false),
+            (self.physics.as_ref(), physics, true),
+        ];
+        if three {
+            shown.insert(0, (self.noisy.as_ref(), "noisy input x_t", false));
+        }
+        shown
+    }
+
     /// Sets the physics view to `p` (with its metrics and lowest points).
     pub fn set_physics(&mut self, h: &Humanoid, p: Motion, resets: Option<usize>) {
         self.phys_shown = Shown::projected(h, &p, self.kinematic.as_ref(), resets);
