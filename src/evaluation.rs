@@ -56,13 +56,63 @@ pub struct Window {
     pub len: usize,
 }
 
-/// The held-out windows: crops of `min(window, held-out frames)` frames of every sequence's
-/// held-out range, every `stride` frames (the same recipe as the training script).
-pub fn heldout_windows(data: &Dataset, split: &Split) -> Vec<Window> {
+/// A stretch of one sequence: sequence index, `[start, end)` frames.
+pub type Region = (usize, usize, usize);
+
+/// The contents that are split by take: those with at least one held-out take in `data`.
+fn take_split_contents(data: &Dataset) -> Vec<bool> {
+    let mut out = vec![false; data.classes.len() + 1];
+    for s in data.sequences.iter().filter(|s| s.held_out) {
+        if let Some(x) = out.get_mut(s.class_id) {
+            *x = true;
+        }
+    }
+    out
+}
+
+/// The training (`heldout = false`) or held-out (`true`) regions of every sequence (the rule of
+/// `training/physdiff_data.py`'s `regions`): a content with held-out takes is split by take (a
+/// take is all on its side); a content without (DeepMimic's single takes) is split in time,
+/// [`Split::heldout_range`] held out. Regions under 10 frames are left out.
+pub fn regions(data: &Dataset, split: &Split, heldout: bool) -> Vec<Region> {
+    let by_take = take_split_contents(data);
     let mut out = Vec::new();
     for (i, s) in data.sequences.iter().enumerate() {
-        let (a, b) = split.heldout_range(s.frames);
+        let n = s.frames;
+        if by_take.get(s.class_id).copied().unwrap_or(false) {
+            if s.held_out == heldout {
+                out.push((i, 0, n));
+            }
+        } else {
+            let (a, b) = split.heldout_range(n);
+            if heldout {
+                out.push((i, a, b));
+            } else {
+                out.extend([(i, 0, a), (i, b, n)]);
+            }
+        }
+    }
+    out.retain(|r| r.2 - r.1 >= 10);
+    out
+}
+
+/// The held-out windows: crops of `min(window, region)` frames of every held-out region, every
+/// `stride` frames in a sequence split in time, every `take_stride` in a held-out take (the same
+/// recipe as the training script).
+pub fn heldout_windows(data: &Dataset, split: &Split) -> Vec<Window> {
+    let by_take = take_split_contents(data);
+    let mut out = Vec::new();
+    for (i, a, b) in regions(data, split, true) {
         let len = split.window.min(b - a);
+        let whole = by_take
+            .get(data.sequences[i].class_id)
+            .copied()
+            .unwrap_or(false);
+        let stride = if whole {
+            split.take_stride
+        } else {
+            split.stride
+        };
         let mut start = a;
         while len > 0 && start + len <= b {
             out.push(Window {
@@ -70,26 +120,32 @@ pub fn heldout_windows(data: &Dataset, split: &Split) -> Vec<Window> {
                 start,
                 len,
             });
-            start += split.stride.max(1);
+            start += stride.max(1);
         }
     }
     out
 }
 
-/// `per_class` windows of `min(frames, sequence)` frames per class, evenly spaced over all of the
-/// class's sequences; `phase` in [0, 1) shifts every position by that fraction of the spacing (the
-/// reference set uses 0, the real-data row 0.5, so the two are different windows).
-pub fn class_windows(data: &Dataset, frames: usize, per_class: usize, phase: f64) -> Vec<Window> {
+/// `per_class` windows of `min(frames, region)` frames per class, evenly spaced over all of the
+/// class's `regions`; `phase` in [0, 1) shifts every position by that fraction of the spacing.
+pub fn class_windows(
+    data: &Dataset,
+    regions: &[Region],
+    frames: usize,
+    per_class: usize,
+    phase: f64,
+) -> Vec<Window> {
     let mut out = Vec::new();
     for c in 0..data.classes.len() {
-        let seqs: Vec<usize> = (0..data.sequences.len())
-            .filter(|&i| data.sequences[i].class_id == c)
-            .collect();
-        let spans: Vec<(usize, usize)> = seqs
+        let mine: Vec<&Region> = regions
             .iter()
-            .map(|&i| {
-                let len = frames.min(data.sequences[i].frames);
-                (len, data.sequences[i].frames - len + 1)
+            .filter(|r| data.sequences[r.0].class_id == c)
+            .collect();
+        let spans: Vec<(usize, usize)> = mine
+            .iter()
+            .map(|&&(_, a, b)| {
+                let len = frames.min(b - a);
+                (len, b - a - len + 1)
             })
             .collect();
         let total: usize = spans.iter().map(|s| s.1).sum();
@@ -101,8 +157,8 @@ pub fn class_windows(data: &Dataset, frames: usize, per_class: usize, phase: f64
             for (j, &(len, starts)) in spans.iter().enumerate() {
                 if pos < starts {
                     out.push(Window {
-                        sequence: seqs[j],
-                        start: pos,
+                        sequence: mine[j].0,
+                        start: mine[j].1 + pos,
                         len,
                     });
                     break;
@@ -110,6 +166,24 @@ pub fn class_windows(data: &Dataset, frames: usize, per_class: usize, phase: f64
                 pos -= starts;
             }
         }
+    }
+    out
+}
+
+/// The styles each content has among the training takes of `data` (sorted; empty for a content
+/// recorded without styles): what the evaluation asks the model for, seed by seed.
+pub fn content_styles(data: &Dataset) -> Vec<Vec<usize>> {
+    let mut out = vec![Vec::new(); data.classes.len()];
+    for s in data.sequences.iter().filter(|s| !s.held_out) {
+        if s.style_id < data.styles.len()
+            && let Some(v) = out.get_mut(s.class_id)
+            && !v.contains(&s.style_id)
+        {
+            v.push(s.style_id);
+        }
+    }
+    for v in &mut out {
+        v.sort_unstable();
     }
     out
 }
@@ -219,10 +293,16 @@ pub struct Outcome {
     pub method: String,
     /// Requested class.
     pub class: usize,
+    /// Requested style (`None`: any style).
+    #[serde(default)]
+    pub style: Option<usize>,
     /// Seed.
     pub seed: u64,
     /// The evaluator's class.
     pub predicted: usize,
+    /// The evaluator's style (`None` without a style head).
+    #[serde(default)]
+    pub predicted_style: Option<usize>,
     /// The evaluator's embedding.
     pub embed: Vec<f32>,
     /// Physics metrics of the final motion.
@@ -246,6 +326,8 @@ pub struct EvalContext<'a> {
     pub denoiser: PathBuf,
     /// The denoiser's null class.
     pub null_class: usize,
+    /// The denoiser's null style (`None` for a model without styles).
+    pub null_style: Option<usize>,
     /// evaluator.onnx.
     pub evaluator: PathBuf,
     /// The feature space.
@@ -263,8 +345,38 @@ pub fn sample_metrics(
     Ok(physics_metrics(h, &space.motion(h, s)?))
 }
 
-fn cache_path(dir: &Path, method: &str, class: usize, seed: u64) -> PathBuf {
-    dir.join(method).join(format!("c{class:02}-s{seed}.json"))
+fn cache_path(dir: &Path, method: &str, job: Job) -> PathBuf {
+    let name = match job.style {
+        Some(t) => format!("c{:02}-t{t:02}-s{}.json", job.class, job.seed),
+        None => format!("c{:02}-s{}.json", job.class, job.seed),
+    };
+    dir.join(method).join(name)
+}
+
+/// One sample to make: content, style, seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Job {
+    /// Content class.
+    pub class: usize,
+    /// Style (`None`: any style).
+    pub style: Option<usize>,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// The jobs of an evaluation: `seeds` per content of `plan`, seed `i` of content `c` being
+/// `base_seed + 1000 c + i`, asking for the content's `i mod n`-th style of its `n` (any style
+/// where it has none).
+pub fn jobs(plan: &[(usize, Vec<usize>)], seeds: usize, base_seed: u64) -> Vec<Job> {
+    plan.iter()
+        .flat_map(|(c, styles)| {
+            (0..seeds).map(move |i| Job {
+                class: *c,
+                style: (!styles.is_empty()).then(|| styles[i % styles.len()]),
+                seed: base_seed + 1000 * *c as u64 + i as u64,
+            })
+        })
+        .collect()
 }
 
 /// Why a cache entry was not used (it is then recomputed and rewritten).
@@ -335,19 +447,15 @@ pub fn read_cache_entry(path: &Path) -> Result<Outcome, CacheError> {
     Ok(o)
 }
 
-/// The cached outcome of (`method`, `class`, `seed`) at `path`: `Ok(None)` if there is none,
-/// `Err` (the reason) if there is one that cannot be used.
-fn read_cached(
-    path: &Path,
-    method: &str,
-    class: usize,
-    seed: u64,
-) -> Result<Option<Outcome>, CacheError> {
+/// The cached outcome of (`method`, `job`) at `path`: `Ok(None)` if there is none, `Err` (the
+/// reason) if there is one that cannot be used.
+fn read_cached(path: &Path, method: &str, job: Job) -> Result<Option<Outcome>, CacheError> {
+    let Job { class, style, seed } = job;
     if !path.exists() {
         return Ok(None);
     }
     let o = read_cache_entry(path)?;
-    if o.method != method || o.class != class || o.seed != seed {
+    if o.method != method || o.class != class || o.seed != seed || o.style != style {
         return Err(CacheError::Wrong(
             path.into(),
             format!(
@@ -390,14 +498,14 @@ struct Sessions {
     evaluator: OnnxEvaluator,
 }
 
-/// Runs every method for one (class, seed), skipping outcomes already in the cache.
+/// Runs every method for one job, skipping outcomes already in the cache.
 fn run_job(
     ctx: &EvalContext,
     settings: &EvalSettings,
     methods: &[Method],
     cache: &Path,
     sessions: &mut Sessions,
-    (class, seed): (usize, u64),
+    job: Job,
     refused: &Mutex<Vec<String>>,
 ) -> Result<(Vec<Outcome>, usize), EvalError> {
     let Sessions {
@@ -406,12 +514,7 @@ fn run_job(
     } = sessions;
     let mut out: Vec<Option<Outcome>> = Vec::with_capacity(methods.len());
     for m in methods {
-        match read_cached(
-            &cache_path(cache, &m.name, class, seed),
-            &m.name,
-            class,
-            seed,
-        ) {
+        match read_cached(&cache_path(cache, &m.name, job), &m.name, job) {
             Ok(o) => out.push(o),
             Err(e) => {
                 if let Ok(mut r) = refused.lock() {
@@ -425,12 +528,17 @@ fn run_job(
     if missing == 0 {
         return Ok((out.into_iter().flatten().collect(), 0));
     }
+    let Job { class, style, seed } = job;
+    let cond = sampler::Condition {
+        content: Some(class),
+        style,
+    };
     let sampler = settings.sampling.sampler(seed)?;
     let mut projection = settings.projection.projection(ctx.humanoid, &ctx.space);
     let base = sampler.run(
         denoiser,
         &mut projection,
-        Some(class),
+        cond,
         settings.sampling.frames,
         ctx.dim,
         &ProjectionSchedule::None,
@@ -449,7 +557,7 @@ fn run_job(
                 first_projected(&m.schedule, settings.sampling.steps),
                 denoiser,
                 &mut projection,
-                Some(class),
+                cond,
                 &m.schedule,
                 &mut |_| true,
             )?
@@ -472,15 +580,17 @@ fn run_job(
         let o = Outcome {
             method: m.name.clone(),
             class,
+            style,
             seed,
             predicted: j.class(),
+            predicted_style: j.style(),
             embed: j.embed,
             metrics: sample_metrics(ctx.humanoid, &ctx.space, &history.result)?,
             projections: reports.len(),
             resets: reports.iter().map(|r| r.resets).sum(),
             tracking_mm: tracking,
         };
-        write_cached(&cache_path(cache, &m.name, class, seed), &o)?;
+        write_cached(&cache_path(cache, &m.name, job), &o)?;
         out[i] = Some(o);
     }
     Ok((out.into_iter().flatten().collect(), missing))
@@ -498,24 +608,21 @@ pub struct EvalRun {
     pub refused: Vec<String>,
 }
 
-/// Runs `methods` for `settings.seeds` seeds of every class on `workers` threads; `progress` gets
-/// (jobs done, jobs) after each job. Outcomes come back sorted by (method, class, seed), the same
+/// Runs `methods` for `settings.seeds` seeds of every content of `plan` (content, the styles to
+/// ask for in turn: [`jobs`]) on `workers` threads; `progress` gets (jobs done, jobs) after each
+/// job. Outcomes come back sorted by (method, class, seed), the same
 /// whatever the number of workers. Cached outcomes are used only when their checksum holds
 /// ([`read_cache_entry`]).
 pub fn run_eval(
     ctx: &EvalContext,
-    classes: usize,
+    plan: &[(usize, Vec<usize>)],
     settings: &EvalSettings,
     methods: &[Method],
     cache: &Path,
     workers: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<EvalRun, EvalError> {
-    let jobs: Vec<(usize, u64)> = (0..classes)
-        .flat_map(|c| {
-            (0..settings.seeds as u64).map(move |i| (c, settings.base_seed + 1000 * c as u64 + i))
-        })
-        .collect();
+    let jobs = jobs(plan, settings.seeds, settings.base_seed);
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<Outcome>> = Mutex::new(Vec::new());
@@ -525,14 +632,19 @@ pub fn run_eval(
     std::thread::scope(|scope| {
         for _ in 0..workers.max(1) {
             scope.spawn(|| {
-                let loaded =
-                    OnnxDenoiser::load(&ctx.library, &ctx.denoiser, ctx.dim, ctx.null_class, 1)
-                        .and_then(|d| {
-                            // The model's class count is its null class id (ModelInfo::load).
-                            let n = ctx.null_class;
-                            OnnxEvaluator::load(&ctx.library, &ctx.evaluator, ctx.dim, n, 1)
-                                .map(|e| (d, e))
-                        });
+                let loaded = OnnxDenoiser::load(
+                    &ctx.library,
+                    &ctx.denoiser,
+                    ctx.dim,
+                    ctx.null_class,
+                    ctx.null_style,
+                    1,
+                )
+                .and_then(|d| {
+                    // The model's class count is its null class id (ModelInfo::load).
+                    let n = ctx.null_class;
+                    OnnxEvaluator::load(&ctx.library, &ctx.evaluator, ctx.dim, n, 1).map(|e| (d, e))
+                });
                 let mut sessions = match loaded {
                     Ok((denoiser, evaluator)) => Sessions {
                         denoiser,
@@ -550,10 +662,9 @@ pub fn run_eval(
                         return;
                     }
                     let i = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(&(class, seed)) = jobs.get(i) else {
+                    let Some(&job) = jobs.get(i) else {
                         return;
                     };
-                    let job = (class, seed);
                     match run_job(ctx, settings, methods, cache, &mut sessions, job, &refused) {
                         Ok((v, n)) => {
                             computed.fetch_add(n, Ordering::SeqCst);
@@ -580,7 +691,7 @@ pub fn run_eval(
         .into_inner()
         .map_err(|_| EvalError::Settings("a worker panicked".into()))?;
     let order = |name: &str| methods.iter().position(|m| m.name == name).unwrap_or(0);
-    r.sort_by_key(|o| (order(&o.method), o.class, o.seed));
+    r.sort_by_key(|o| (order(&o.method), o.class, o.seed, o.style));
     let mut refused = refused.into_inner().unwrap_or_default();
     refused.sort();
     Ok(EvalRun {
@@ -603,6 +714,10 @@ pub struct Row {
     pub diversity: f64,
     /// Fraction classified as the requested class.
     pub accuracy: f64,
+    /// Fraction of the samples that asked for a style classified as that style (`None` if none
+    /// asked, or the evaluator has no style head).
+    #[serde(default)]
+    pub style_accuracy: Option<f64>,
     /// Mean physics metrics.
     pub metrics: PhysicsMetrics,
     /// phys-err of the two halves of the seeds (even, odd): how stable the figure is.
@@ -622,6 +737,10 @@ pub struct Item<'a> {
     pub class: usize,
     /// The evaluator's class.
     pub predicted: usize,
+    /// Requested style.
+    pub style: Option<usize>,
+    /// The evaluator's style.
+    pub predicted_style: Option<usize>,
     /// The evaluator's embedding.
     pub embed: &'a [f32],
     /// Physics metrics.
@@ -643,6 +762,17 @@ pub fn mean_metrics(ms: &[PhysicsMetrics]) -> PhysicsMetrics {
         m.phys_err_mm += x.phys_err_mm / n;
     }
     m
+}
+
+/// The fraction of the items that asked for a style (and were judged by a style head) whose
+/// judged style is it; `None` if there are none.
+pub fn style_accuracy(items: &[Item]) -> Option<f64> {
+    let judged: Vec<_> = items
+        .iter()
+        .filter_map(|i| Some((i.style?, i.predicted_style?)))
+        .collect();
+    (!judged.is_empty())
+        .then(|| judged.iter().filter(|(a, b)| a == b).count() as f64 / judged.len() as f64)
 }
 
 /// A report row of `items`, against the `reference` embeddings.
@@ -668,6 +798,7 @@ pub fn row(method: &str, items: &[Item], reference: &[Vec<f32>]) -> Row {
         fid: fid(&embeds, reference),
         diversity: diversity(&embeds, 300, 7),
         accuracy: acc(&|_| true),
+        style_accuracy: style_accuracy(items),
         metrics: mean_metrics(&items.iter().map(|i| i.metrics).collect::<Vec<_>>()),
         phys_err_halves: [half(0), half(1)],
         accuracy_halves: [acc(&|k| k % 2 == 0), acc(&|k| k % 2 == 1)],
@@ -687,6 +818,8 @@ pub fn method_rows(methods: &[Method], outcomes: &[Outcome], reference: &[Vec<f3
                 .map(|o| Item {
                     class: o.class,
                     predicted: o.predicted,
+                    style: o.style,
+                    predicted_style: o.predicted_style,
                     embed: &o.embed,
                     metrics: o.metrics,
                     projections: o.projections,

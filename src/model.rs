@@ -21,6 +21,12 @@ pub struct ModelInfo {
     pub classes: Vec<String>,
     /// The null class (classifier-free guidance).
     pub null_class_id: usize,
+    /// Style names (empty for a model trained without styles).
+    #[serde(default)]
+    pub styles: Vec<String>,
+    /// The null style ("any style"; the unconditional pass): `styles.len()`.
+    #[serde(default)]
+    pub null_style_id: Option<usize>,
     /// Shortest and longest training window (frames).
     pub length_range: [usize; 2],
     /// The data set it was trained on.
@@ -115,6 +121,24 @@ impl ModelInfo {
                 self.classes.len()
             ));
         }
+        if self.styles.len() > MAX_CLASSES {
+            return Err(format!(
+                "{} styles (at most {MAX_CLASSES})",
+                self.styles.len()
+            ));
+        }
+        match self.null_style_id {
+            None if !self.styles.is_empty() => {
+                return Err("styles without a null_style_id".into());
+            }
+            Some(n) if n != self.styles.len() => {
+                return Err(format!(
+                    "null_style_id {n} is not the style count {}",
+                    self.styles.len()
+                ));
+            }
+            _ => {}
+        }
         let [lo, hi] = self.length_range;
         if lo == 0 || lo > hi || hi > sim::motion::MAX_FRAMES {
             return Err(format!(
@@ -137,6 +161,11 @@ impl ModelInfo {
     /// The class id of the action named `action`.
     pub fn class_id(&self, action: &str) -> Option<usize> {
         self.classes.iter().position(|c| c == action)
+    }
+
+    /// The id of the style named `style`.
+    pub fn style_id(&self, style: &str) -> Option<usize> {
+        self.styles.iter().position(|c| c == style)
     }
 
     /// The normalised feature space the model works in.
@@ -172,6 +201,7 @@ pub fn load_denoiser(
         &assets.join("models/denoiser.onnx"),
         model.feature_dim,
         model.null_class_id,
+        model.null_style_id,
         threads,
     )?;
     Ok((model, denoiser))
@@ -206,12 +236,19 @@ pub struct EvaluatorInfo {
     pub feature_std: Vec<f32>,
     /// Class names.
     pub classes: Vec<String>,
+    /// Style names (empty for an evaluator without a style head).
+    #[serde(default)]
+    pub styles: Vec<String>,
     /// Embedding size.
     pub embed_dim: usize,
     /// The held-out split.
     pub split: Split,
     /// Held-out accuracy measured by the training script.
     pub heldout_accuracy: f64,
+    /// The same on the windows of DeepMimic's clips alone (what CI can check without the
+    /// Bandai-Namco data).
+    #[serde(default)]
+    pub heldout_accuracy_deepmimic: Option<f64>,
     /// The data set it was trained on.
     pub dataset_hash: String,
 }
@@ -243,6 +280,13 @@ pub struct Split {
     pub stride: usize,
     /// Sequences shorter than this are held out in their middle, others at their end.
     pub short: usize,
+    /// Window stride in a held-out take (frames).
+    #[serde(default = "default_take_stride")]
+    pub take_stride: usize,
+}
+
+fn default_take_stride() -> usize {
+    30
 }
 
 impl Split {
@@ -250,11 +294,18 @@ impl Split {
     /// [`sim::motion::MAX_FRAMES`], the window and the stride at least 1.
     pub fn check(&self) -> Result<(), String> {
         let max = sim::motion::MAX_FRAMES;
-        let counts = [self.min_test_frames, self.window, self.stride, self.short];
+        let counts = [
+            self.min_test_frames,
+            self.window,
+            self.stride,
+            self.short,
+            self.take_stride,
+        ];
         if !(0.0..=0.5).contains(&self.test_fraction)
             || counts.iter().any(|&c| c > max)
             || self.window == 0
             || self.stride == 0
+            || self.take_stride == 0
         {
             return Err(format!(
                 "split {self:?}: test_fraction must be 0 to 0.5, frame counts 1 to {max}"

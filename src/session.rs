@@ -10,7 +10,8 @@
 use serde::{Deserialize, Serialize};
 
 use sampler::{
-    Denoiser, History, NoiseSchedule, Progress, ProjectionSchedule, Sample, SampleError, Sampler,
+    Condition, Denoiser, History, NoiseSchedule, Progress, ProjectionSchedule, Sample, SampleError,
+    Sampler,
 };
 use sim::physics::{ProjectionConfig, SimSettings, TrackingPolicy};
 use sim::{Humanoid, Motion};
@@ -38,6 +39,9 @@ pub enum SessionError {
     /// The model has no such action.
     #[error("unknown action {0:?}; valid: {1}")]
     Action(String, String),
+    /// The model has no such style.
+    #[error("unknown style {0:?}; valid: {1}")]
+    Style(String, String),
     /// The length is outside what the model was trained on.
     #[error("--frames {0} is outside the model's range {1}-{2}")]
     Frames(usize, usize, usize),
@@ -205,8 +209,10 @@ impl ProjectionSettings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SessionSettings {
-    /// Action class name.
+    /// Action class name (the content).
     pub action: String,
+    /// Style name; `None`: any style (the model's null style).
+    pub style: Option<String>,
     /// Random seed.
     pub seed: u64,
     /// Where the projection runs.
@@ -225,6 +231,7 @@ impl Default for SessionSettings {
     fn default() -> Self {
         Self {
             action: "walk".into(),
+            style: None,
             seed: 0,
             schedule: ProjectionSchedule::paper_default(),
             sampling: SamplingSettings::default(),
@@ -266,6 +273,8 @@ pub struct Session {
     pub settings: SessionSettings,
     /// The action's class id in the model.
     pub class: usize,
+    /// The style's id in the model (`None`: any style).
+    pub style: Option<usize>,
     /// Numbers per frame.
     pub dim: usize,
     /// The sampler (Algorithm 2).
@@ -286,6 +295,17 @@ impl Session {
         let class = model.class_id(&settings.action).ok_or_else(|| {
             SessionError::Action(settings.action.clone(), model.classes.join(", "))
         })?;
+        let style = match &settings.style {
+            None => None,
+            Some(name) => Some(model.style_id(name).ok_or_else(|| {
+                let valid = if model.styles.is_empty() {
+                    "none (this model was trained without styles)".to_string()
+                } else {
+                    model.styles.join(", ")
+                };
+                SessionError::Style(name.clone(), valid)
+            })?),
+        };
         settings.sampling.check(model)?;
         // A bad setting is an error now, not at the first (projected) step.
         settings.validate()?;
@@ -296,6 +316,7 @@ impl Session {
         Ok(Self {
             settings,
             class,
+            style,
             dim: model.feature_dim,
             sampler,
             projection,
@@ -308,10 +329,11 @@ impl Session {
         denoiser: &mut dyn Denoiser,
         on_progress: &mut dyn FnMut(Progress) -> bool,
     ) -> Result<History, SampleError> {
+        let cond = self.condition();
         self.sampler.run(
             denoiser,
             &mut self.projection,
-            Some(self.class),
+            cond,
             self.settings.sampling.frames,
             self.dim,
             &self.settings.schedule,
@@ -328,15 +350,24 @@ impl Session {
         denoiser: &mut dyn Denoiser,
         schedule: &ProjectionSchedule,
     ) -> Result<History, SampleError> {
+        let cond = self.condition();
         self.sampler.resume_from(
             history,
             k,
             denoiser,
             &mut self.projection,
-            Some(self.class),
+            cond,
             schedule,
             &mut |_| true,
         )
+    }
+
+    /// What the motion is conditioned on: the session's content and style.
+    pub fn condition(&self) -> Condition {
+        Condition {
+            content: Some(self.class),
+            style: self.style,
+        }
     }
 
     /// A normalised sample as a motion on the humanoid, from the origin.

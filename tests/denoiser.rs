@@ -42,6 +42,7 @@ fn onnx_matches_pytorch_on_the_shared_test_vector() {
         &common::repo().join("assets/models/denoiser.onnx"),
         meta.feature_dim,
         meta.null_class_id,
+        meta.null_style_id,
         1,
     )
     .unwrap();
@@ -58,6 +59,14 @@ fn onnx_matches_pytorch_on_the_shared_test_vector() {
         .iter()
         .map(|c| c.as_u64().unwrap() as usize)
         .collect();
+    // The style of each item (the vector of a model with styles has them).
+    let st: Vec<Option<usize>> = match v["s"].as_array() {
+        Some(a) => a
+            .iter()
+            .map(|s| Some(s.as_u64().unwrap() as usize).filter(|&s| Some(s) != meta.null_style_id))
+            .collect(),
+        None => vec![None; b],
+    };
     let mut worst = 0.0f32;
     for i in 0..b {
         let sample = Sample {
@@ -65,9 +74,12 @@ fn onnx_matches_pytorch_on_the_shared_test_vector() {
             dim: f,
             data: x[i * n..(i + 1) * n].to_vec(),
         };
-        let class = (c[i] != meta.null_class_id).then_some(c[i]);
+        let cond = sampler::Condition {
+            content: (c[i] != meta.null_class_id).then_some(c[i]),
+            style: st[i],
+        };
         // sigma = 0 feeds x unscaled; the denoiser passes t - 1 to the network.
-        let out = d.denoise(&sample, t[i] + 1, 0.0, class, 1.0).unwrap();
+        let out = d.denoise(&sample, t[i] + 1, 0.0, cond, 1.0).unwrap();
         worst = out
             .data
             .iter()
@@ -84,7 +96,7 @@ fn a_broken_model_is_a_clear_error() {
     let dir = common::temp_dir("denoiser-broken");
     let bad = dir.join("broken.onnx");
     std::fs::write(&bad, b"this is not an onnx model").unwrap();
-    let err = OnnxDenoiser::load(&library(), &bad, 62, 15, 1)
+    let err = OnnxDenoiser::load(&library(), &bad, 62, 15, None, 1)
         .unwrap_err()
         .to_string();
     assert!(err.contains("not a usable denoiser model"), "{err}");

@@ -22,6 +22,7 @@ fn outcomes_do_not_depend_on_workers_or_the_cache() {
         library: sampler::onnx::find_onnxruntime(&library_dirs(&assets)).unwrap(),
         denoiser: models.join("denoiser.onnx"),
         null_class: info.null_class_id,
+        null_style: info.null_style_id,
         evaluator: models.join("evaluator.onnx"),
         space: info.feature_space(),
         dim: info.feature_dim,
@@ -49,7 +50,7 @@ fn outcomes_do_not_depend_on_workers_or_the_cache() {
     let run = |cache: &str, workers: usize| {
         run_eval(
             &ctx,
-            2,
+            &[(0, vec![]), (1, vec![])],
             &settings,
             &methods,
             &dir.join(cache),

@@ -18,12 +18,16 @@ fn library() -> std::path::PathBuf {
         .expect("ONNX Runtime (bash tools/fetch-onnxruntime.sh)")
 }
 
+fn info() -> EvaluatorInfo {
+    EvaluatorInfo::load(&common::repo().join("assets/models/evaluator.json")).unwrap()
+}
+
 fn evaluator() -> OnnxEvaluator {
     OnnxEvaluator::load(
         &library(),
         &common::repo().join("assets/models/evaluator.onnx"),
         62,
-        15,
+        info().classes.len(),
         1,
     )
     .unwrap()
@@ -65,33 +69,46 @@ fn onnx_matches_pytorch_on_the_shared_test_vector() {
     assert_eq!((windows[0].frames, windows[1].frames), (12, 9));
     let judged = evaluator().judge(&windows).unwrap();
     let (logits, embed) = (floats("logits"), floats("embed"));
-    let (c, e) = (logits.len() / 2, embed.len() / 2);
+    let style = if v["style_logits"].is_array() {
+        floats("style_logits")
+    } else {
+        Vec::new()
+    };
+    let (c, e, t) = (logits.len() / 2, embed.len() / 2, style.len() / 2);
     let mut worst = 0.0f32;
     for (i, j) in judged.iter().enumerate() {
-        for (a, b) in j.logits.iter().zip(&logits[i * c..(i + 1) * c]) {
-            worst = worst.max((a - b).abs());
-        }
-        for (a, b) in j.embed.iter().zip(&embed[i * e..(i + 1) * e]) {
-            worst = worst.max((a - b).abs());
+        assert_eq!(j.style_logits.len(), t, "style logits");
+        let pairs = [
+            (&j.logits, &logits[i * c..(i + 1) * c]),
+            (&j.embed, &embed[i * e..(i + 1) * e]),
+            (&j.style_logits, &style[i * t..(i + 1) * t]),
+        ];
+        for (ours, theirs) in pairs {
+            for (a, b) in ours.iter().zip(theirs) {
+                worst = worst.max((a - b).abs());
+            }
         }
     }
     println!("evaluator, ONNX Runtime (Rust) vs PyTorch: worst difference {worst:e}");
     assert!(worst < 1e-4, "{worst}");
 }
 
+/// The held-out windows of the DeepMimic clips (the data CI has; the Bandai-Namco takes need the
+/// data set, see `physdiff eval --bandai-namco`): classified as the training script measured.
 #[test]
-fn heldout_windows_are_classified_at_95_percent() {
-    let info = EvaluatorInfo::load(&common::repo().join("assets/models/evaluator.json")).unwrap();
+fn heldout_windows_are_classified_at_90_percent() {
+    let info = info();
     let h = common::humanoid();
     let data = sim::dataset::build_dataset(&common::catalogue(), &h, &Default::default()).unwrap();
+    // The evaluator's own normalisation (the denoiser's too), not the DeepMimic-only data set's.
     let space = FeatureSpace {
-        mean: data.mean.clone(),
-        std: data.std.clone(),
+        mean: info.feature_mean.clone(),
+        std: info.feature_std.clone(),
         fps: data.fps,
     };
-    assert_eq!(
-        space.mean, info.feature_mean,
-        "the evaluator was trained on this data set"
+    assert!(
+        info.classes.starts_with(&data.classes),
+        "contents in the same order"
     );
     let held = heldout_windows(&data, &info.split);
     assert!(held.len() > 100, "{}", held.len());
@@ -108,12 +125,11 @@ fn heldout_windows_are_classified_at_95_percent() {
         .count();
     let acc = correct as f64 / held.len() as f64;
     println!("held-out accuracy {acc:.4} ({correct}/{})", held.len());
-    assert!(acc >= 0.95, "{acc}");
-    assert!(
-        (acc - info.heldout_accuracy).abs() < 0.01,
-        "Rust {acc} vs Python {}",
-        info.heldout_accuracy
-    );
+    assert!(acc >= 0.90, "{acc}");
+    let python = info
+        .heldout_accuracy_deepmimic
+        .unwrap_or(info.heldout_accuracy);
+    assert!((acc - python).abs() < 0.01, "Rust {acc} vs Python {python}");
 }
 
 #[test]
@@ -132,7 +148,7 @@ fn wrong_or_broken_models_are_clear_errors() {
         .to_string();
     assert!(err.contains("takes an input \"t\""), "{err}");
     let ev = common::repo().join("assets/models/evaluator.onnx");
-    let err = sampler::onnx::OnnxDenoiser::load(&library(), &ev, 62, 15, 1)
+    let err = sampler::onnx::OnnxDenoiser::load(&library(), &ev, 62, 15, None, 1)
         .unwrap_err()
         .to_string();
     assert!(err.contains("has no input"), "{err}");

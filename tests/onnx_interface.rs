@@ -32,7 +32,7 @@ fn one_line(e: impl std::fmt::Display) -> String {
 #[test]
 fn denoisers_of_another_interface_are_refused_at_load() {
     let lib = library();
-    let load = |name: &str| OnnxDenoiser::load(&lib, &fixture(name), 62, 15, 1);
+    let load = |name: &str| OnnxDenoiser::load(&lib, &fixture(name), 62, 15, None, 1);
     assert!(load("denoiser-ok").is_ok(), "the control fixture loads");
     for (name, needle) in [
         ("denoiser-x-double", "input \"x\" is f64"),
@@ -56,8 +56,32 @@ fn denoisers_of_another_interface_are_refused_at_load() {
     }
     // The real model, told of another feature count than it has.
     let real = common::repo().join("assets/models/denoiser.onnx");
-    let e = one_line(OnnxDenoiser::load(&lib, &real, 63, 15, 1).unwrap_err());
+    let meta =
+        physdiff::model::ModelInfo::load(&common::repo().join("assets/models/denoiser.json"))
+            .unwrap();
+    let null_style = meta.null_style_id;
+    let e = one_line(OnnxDenoiser::load(&lib, &real, 63, 15, null_style, 1).unwrap_err());
     assert!(e.contains("is 62, the metadata says 63"), "{e}");
+    // Metadata and model disagreeing on styles: a model with a style input told it has none,
+    // and one without told it has.
+    let e = match null_style {
+        Some(_) => one_line(OnnxDenoiser::load(&lib, &real, 62, 15, None, 1).unwrap_err()),
+        None => one_line(OnnxDenoiser::load(&lib, &real, 62, 15, Some(19), 1).unwrap_err()),
+    };
+    let needle = match null_style {
+        Some(_) => "it takes an input \"s\" that physdiff does not give",
+        None => "it has no input \"s\"",
+    };
+    assert!(e.contains(needle), "{e}");
+    let e = one_line(
+        load("denoiser-ok")
+            .map(|_| ())
+            .and_then(|()| {
+                OnnxDenoiser::load(&lib, &fixture("denoiser-ok"), 62, 15, Some(19), 1).map(|_| ())
+            })
+            .unwrap_err(),
+    );
+    assert!(e.contains("it has no input \"s\""), "{e}");
 }
 
 #[test]

@@ -31,7 +31,8 @@ def main():
     meta = json.loads(pathlib.Path(args.meta).read_text())
     if args.evaluator:
         return evaluator_vector(args, meta)
-    model = Denoiser(meta["feature_dim"], len(meta["classes"]), **meta["model"])
+    styles = len(meta.get("styles", []))
+    model = Denoiser(meta["feature_dim"], len(meta["classes"]), styles, **meta["model"])
     model.load_state_dict(torch.load(args.checkpoint, weights_only=False)["model"])
     model.eval()
     rng = np.random.default_rng(1234)
@@ -39,16 +40,20 @@ def main():
     x = rng.standard_normal((b, length, f)).astype(np.float32)
     t = np.array([999, 10], dtype=np.int64)
     c = np.array([meta["classes"].index("walk"), meta["null_class_id"]], dtype=np.int64)
+    # The first item asks for a style (the first one), the second is the unconditional pass.
+    s = np.array([0, meta["null_style_id"]], dtype=np.int64)
     mask = np.ones((b, length), dtype=np.float32)
     with torch.no_grad():
-        y = model(torch.from_numpy(x), torch.from_numpy(t), torch.from_numpy(c), torch.from_numpy(mask)).numpy()
-    out = {"shape": [b, length, f], "x": x.ravel().tolist(), "t": t.tolist(), "c": c.tolist(), "x0": y.ravel().tolist()}
+        y = model(torch.from_numpy(x), torch.from_numpy(t), torch.from_numpy(c), torch.from_numpy(s),
+                  torch.from_numpy(mask)).numpy()
+    out = {"shape": [b, length, f], "x": x.ravel().tolist(), "t": t.tolist(), "c": c.tolist(), "s": s.tolist(),
+           "x0": y.ravel().tolist()}
     pathlib.Path(args.out).write_text(json.dumps(out))
     print(f"wrote {args.out}")
 
 
 def evaluator_vector(args, meta):
-    model = Evaluator(meta["feature_dim"], len(meta["classes"]), **meta["model"])
+    model = Evaluator(meta["feature_dim"], len(meta["classes"]), len(meta.get("styles", [])), **meta["model"])
     model.load_state_dict(torch.load(args.checkpoint, weights_only=False)["model"])
     model.eval()
     rng = np.random.default_rng(4321)
@@ -57,9 +62,10 @@ def evaluator_vector(args, meta):
     mask = np.ones((b, length), dtype=np.float32)
     mask[1, 9:] = 0.0  # the second window is 9 frames, padded to 12
     with torch.no_grad():
-        logits, embed = model(torch.from_numpy(x), torch.from_numpy(mask))
+        logits, embed, style_logits = model(torch.from_numpy(x), torch.from_numpy(mask))
     out = {"shape": [b, length, f], "x": x.ravel().tolist(), "mask": mask.ravel().tolist(),
-           "logits": logits.numpy().ravel().tolist(), "embed": embed.numpy().ravel().tolist()}
+           "logits": logits.numpy().ravel().tolist(), "embed": embed.numpy().ravel().tolist(),
+           "style_logits": style_logits.numpy().ravel().tolist()}
     pathlib.Path(args.out).write_text(json.dumps(out))
     print(f"wrote {args.out}")
 

@@ -3,8 +3,10 @@
 Input x_t is a batch of normalised feature sequences (B, L, F) noised in the variance-preserving
 form x_t = sqrt(abar_t) x0 + sqrt(1 - abar_t) eps (the Rust sampler converts from the paper's
 variance-exploding form, x_vp = x_ve / sqrt(1 + sigma^2)); t is the training timestep in [0, T);
-c the action class, with the null class (index num_classes) for classifier-free guidance; mask
-(B, L) is 1 on real frames and 0 on padding.
+c the content class, with the null class (index num_classes) for classifier-free guidance; s the
+style, with its own null style (index num_styles); mask (B, L) is 1 on real frames and 0 on
+padding. The condition token is time(t) + content(c) + style(s): dropping either to its null
+token during training lets guidance work on the content, the style or both.
 """
 
 import math
@@ -31,22 +33,24 @@ def sinusoid(x: torch.Tensor, dim: int) -> torch.Tensor:
 
 
 class Denoiser(nn.Module):
-    def __init__(self, features: int, classes: int, d_model: int = 192, layers: int = 4, heads: int = 4,
-                 ff: int = 768, dropout: float = 0.1):
+    def __init__(self, features: int, classes: int, styles: int, d_model: int = 192, layers: int = 4,
+                 heads: int = 4, ff: int = 768, dropout: float = 0.1):
         super().__init__()
         self.d_model = d_model
         self.inp = nn.Linear(features, d_model)
         self.time = nn.Sequential(nn.Linear(d_model, d_model), nn.SiLU(), nn.Linear(d_model, d_model))
         self.cls = nn.Embedding(classes + 1, d_model)
+        self.style = nn.Embedding(styles + 1, d_model)
         layer = nn.TransformerEncoderLayer(d_model, heads, ff, dropout, batch_first=True, norm_first=True)
         self.encoder = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
         self.out = nn.Sequential(nn.LayerNorm(d_model), nn.Linear(d_model, features))
 
-    def forward(self, x: torch.Tensor, t: torch.Tensor, c: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, t: torch.Tensor, c: torch.Tensor, s: torch.Tensor,
+                mask: torch.Tensor) -> torch.Tensor:
         b, length, _ = x.shape
         pos = sinusoid(torch.arange(length, device=x.device), self.d_model)
         h = self.inp(x) + pos[None]
-        cond = self.time(sinusoid(t, self.d_model)) + self.cls(c)
+        cond = self.time(sinusoid(t, self.d_model)) + self.cls(c) + self.style(s)
         h = torch.cat([cond[:, None, :], h], dim=1)
         keep = torch.cat([torch.ones(b, 1, dtype=mask.dtype, device=mask.device), mask], dim=1)
         # Additive attention bias: 0 for real frames, -1e9 for padding (exports cleanly to ONNX).
@@ -58,15 +62,17 @@ class Denoiser(nn.Module):
 
 
 class Evaluator(nn.Module):
-    """The action classifier used for accuracy, FID and diversity (as HumanAct12 evaluations do).
+    """The content and style classifier used for accuracy, FID and diversity (as HumanAct12
+    evaluations do).
 
     A small transformer encoder over normalised feature windows (B, L, F) with a padding mask,
     mean-pooled over real frames; `embed` (the penultimate layer, `embed_dim` numbers) is what FID
-    and diversity are computed on, `logits` (B, classes) what accuracy is computed on.
+    and diversity are computed on, `logits` (B, classes) what content accuracy is computed on,
+    `style_logits` (B, styles) style accuracy (a second head on the same embedding).
     """
 
-    def __init__(self, features: int, classes: int, d_model: int = 128, layers: int = 3, heads: int = 4,
-                 ff: int = 256, embed_dim: int = 32, dropout: float = 0.1):
+    def __init__(self, features: int, classes: int, styles: int = 0, d_model: int = 128, layers: int = 3,
+                 heads: int = 4, ff: int = 256, embed_dim: int = 32, dropout: float = 0.1):
         super().__init__()
         self.d_model = d_model
         self.inp = nn.Linear(features, d_model)
@@ -74,6 +80,7 @@ class Evaluator(nn.Module):
         self.encoder = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
         self.embed = nn.Sequential(nn.LayerNorm(d_model), nn.Linear(d_model, embed_dim), nn.Tanh())
         self.head = nn.Linear(embed_dim, classes)
+        self.style_head = nn.Linear(embed_dim, styles) if styles > 0 else None
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor):
         b, length, _ = x.shape
@@ -86,4 +93,6 @@ class Evaluator(nn.Module):
         m = mask.float()[..., None]
         pooled = (h * m).sum(1) / m.sum(1).clamp(min=1.0)
         e = self.embed(pooled)
-        return self.head(e), e
+        if self.style_head is None:
+            return self.head(e), e
+        return self.head(e), e, self.style_head(e)

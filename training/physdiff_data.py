@@ -79,6 +79,100 @@ def load(directory, verify=True):
     }
 
 
+# --- The split and the sampling shared by the two training scripts --------------------------------
+
+def heldout_range(length, test_fraction=0.3, min_test=24, short=120):
+    """[start, end) of the held-out frames of a sequence without held-out takes (DeepMimic's clips,
+    one take each): test = max(min_test, round(length f)) frames (at most half), at the end of a
+    long sequence, in the middle of one shorter than `short` frames (whose end is mostly standing
+    still, like any other class's)."""
+    test = min(max(min_test, int(round(length * test_fraction))), length // 2)
+    if length < short:
+        start = (length - test) // 2
+        return start, start + test
+    return length - test, length
+
+
+def by_take(data, i):
+    """True where sequence i is split by take: its content has held-out takes (most of
+    Bandai-Namco's), so the whole take is either trained on or held out. False where its content
+    has none (DeepMimic's single takes; the Bandai-Namco contents recorded once per style): such a
+    sequence is split in time (`heldout_range`)."""
+    if "_take_split" not in data:
+        data["_take_split"] = {int(c) for c, h in zip(data["class_ids"], data["held_out"]) if h}
+    return int(data["class_ids"][i]) in data["_take_split"]
+
+
+def regions(data, heldout, split_singles=True, test_fraction=0.3, min_test=24):
+    """[(sequence, start, end)]: the training frames (heldout False) or the held-out frames
+    (heldout True). A take split by take is whole on its side; a single take (DeepMimic) is split
+    in time when `split_singles`, else all training."""
+    out = []
+    for i, s in enumerate(data["sequences"]):
+        n = len(s)
+        if by_take(data, i):
+            if bool(data["held_out"][i]) == heldout:
+                out.append((i, 0, n))
+        elif not split_singles:
+            if not heldout:
+                out.append((i, 0, n))
+        else:
+            a, b = heldout_range(n, test_fraction, min_test)
+            out += [(i, a, b)] if heldout else [(i, 0, a), (i, b, n)]
+    return [r for r in out if r[2] - r[1] >= 10]
+
+
+def balanced_weights(data, regs):
+    """Sampling weights of the regions: every content (class) gets the same share, spread over its
+    regions in proportion to their frames (the data has 40 minutes of some contents and 20 seconds
+    of others)."""
+    import collections
+    frames = np.array([r[2] - r[1] for r in regs], dtype=np.float64)
+    cls = [int(data["class_ids"][r[0]]) for r in regs]
+    total = collections.Counter()
+    for c, f in zip(cls, frames):
+        total[c] += f
+    w = np.array([f / total[c] for c, f in zip(cls, frames)])
+    return w / w.sum()
+
+
+def balanced_stats(data, regs, weights, floor=0.01):
+    """The feature mean and standard deviation under the balanced sampling (every frame of region r
+    weighted weights[r] / frames(r)), the standard deviation at least `floor`: the normalisation
+    the denoiser trains in. The data set's own statistics weight every frame the same, so the
+    contents with 40 minutes set them and the 20-second DeepMimic clips (flips, rolls) would
+    sit up to 8 standard deviations out, where the noise schedule no longer fits them."""
+    dim = data["sequences"][0].shape[1]
+    total, s1, s2 = 0.0, np.zeros(dim), np.zeros(dim)
+    for (i, a, b), w in zip(regs, weights):
+        x = data["sequences"][i][a:b].astype(np.float64)
+        k = w / (b - a)
+        total += w
+        s1 += k * x.sum(0)
+        s2 += k * (x * x).sum(0)
+    mean = s1 / total
+    std = np.sqrt(np.maximum(s2 / total - mean * mean, 0.0))
+    return mean.astype(np.float32), np.maximum(std, floor).astype(np.float32)
+
+
+def model_stats(data):
+    """The normalisation both networks use (the Rust side checks that they agree): the balanced
+    statistics of every frame but the held-out takes."""
+    regs = regions(data, False, split_singles=False)
+    return balanced_stats(data, regs, balanced_weights(data, regs))
+
+
+def heldout_windows(data, window=60, stride=10, take_stride=30, **split):
+    """[(sequence, start, frames)]: crops of min(window, region) frames of every held-out region,
+    every `stride` frames in a time-split single take, every `take_stride` in a held-out take."""
+    out = []
+    for i, a, b in regions(data, True, **split):
+        n = min(window, b - a)
+        step = take_stride if by_take(data, i) else stride
+        out += [(i, start, n) for start in range(a, b - n + 1, step)]
+    return out
+
+
 def main():
     if len(sys.argv) != 2:
         print(__doc__)

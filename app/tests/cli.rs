@@ -64,11 +64,17 @@ fn help_works_for_every_subcommand() {
 }
 
 #[test]
-fn clips_lists_all_twenty() {
+fn clips_lists_all_twenty_and_the_models_contents_and_styles() {
     let out = physdiff(&["clips", "--json"]);
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
-    let clips = v.as_array().expect("array");
+    let contents = v["contents"].as_array().expect("contents");
+    for c in ["walk", "backflip", "dance_a"] {
+        let known = contents.iter().any(|x| x.as_str() == Some(c));
+        assert_eq!(known, c != "dance_a", "{c} (a clip, not a content)");
+    }
+    assert!(v["styles"].is_array());
+    let clips = v["clips"].as_array().expect("array");
     assert_eq!(clips.len(), 20);
     let secs: f64 = clips
         .iter()

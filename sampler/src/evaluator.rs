@@ -1,8 +1,10 @@
-//! The trained evaluator (an action classifier, `training/train_evaluator.py`), run by ONNX Runtime.
+//! The trained evaluator (a content and style classifier, `training/train_evaluator.py`), run by
+//! ONNX Runtime.
 //!
 //! Input: windows of normalised features (the same normalisation as the denoiser's); output per
-//! window: the class logits (for accuracy) and the penultimate layer's embedding (for FID and
-//! diversity, as HumanAct12 evaluations do). Windows of different lengths go in one padded batch
+//! window: the content logits (for accuracy), the style logits where the model has a style head
+//! (output `style_logits`), and the penultimate layer's embedding (for FID and diversity, as
+//! HumanAct12 evaluations do). Windows of different lengths go in one padded batch
 //! with a mask.
 
 use std::path::Path;
@@ -24,24 +26,37 @@ pub struct Judgement {
     pub logits: Vec<f32>,
     /// The embedding that FID and diversity use.
     pub embed: Vec<f32>,
+    /// One number per style (empty for an evaluator without a style head).
+    pub style_logits: Vec<f32>,
+}
+
+/// The index of the largest number (0 for none).
+fn argmax(v: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, x) in v.iter().enumerate() {
+        if *x > v[best] {
+            best = i;
+        }
+    }
+    best
 }
 
 impl Judgement {
     /// The most likely class.
     pub fn class(&self) -> usize {
-        let mut best = 0;
-        for (i, v) in self.logits.iter().enumerate() {
-            if *v > self.logits[best] {
-                best = i;
-            }
-        }
-        best
+        argmax(&self.logits)
+    }
+
+    /// The most likely style (`None` without a style head).
+    pub fn style(&self) -> Option<usize> {
+        (!self.style_logits.is_empty()).then(|| argmax(&self.style_logits))
     }
 }
 
 /// The ONNX evaluator.
 pub struct OnnxEvaluator {
     session: Session,
+    styles: bool,
 }
 
 impl std::fmt::Debug for OnnxEvaluator {
@@ -53,7 +68,8 @@ impl std::fmt::Debug for OnnxEvaluator {
 impl OnnxEvaluator {
     /// Loads ONNX Runtime from `library` and the model from `model`, checked to take `x` (f32
     /// [batch, frames, `features`]) and `mask` (f32 [batch, frames]) and give `logits` (f32
-    /// [batch, `classes`]) and `embed` (f32 [batch, width]).
+    /// [batch, `classes`]) and `embed` (f32 [batch, width]), and `style_logits` (f32 [batch,
+    /// styles]) if it has that output.
     pub fn load(
         library: &Path,
         model: &Path,
@@ -65,6 +81,22 @@ impl OnnxEvaluator {
         use ort::value::TensorElementType::Float32;
         let session = session(library, model, threads, "evaluator", SampleError::Evaluator)?;
         let (b, l) = (Axis::Dynamic("batch"), Axis::Dynamic("frames"));
+        let styles = session.outputs().iter().any(|o| o.name() == "style_logits");
+        let mut outputs = vec![
+            Port::new(
+                "logits",
+                Float32,
+                &[b, Axis::Size(classes as i64, "classes")],
+            ),
+            Port::new("embed", Float32, &[b, Axis::Any("width")]),
+        ];
+        if styles {
+            outputs.push(Port::new(
+                "style_logits",
+                Float32,
+                &[b, Axis::Any("styles")],
+            ));
+        }
         check_interface(
             model,
             "evaluator",
@@ -78,17 +110,10 @@ impl OnnxEvaluator {
                 ),
                 Port::new("mask", Float32, &[b, l]),
             ],
-            &[
-                Port::new(
-                    "logits",
-                    Float32,
-                    &[b, Axis::Size(classes as i64, "classes")],
-                ),
-                Port::new("embed", Float32, &[b, Axis::Any("width")]),
-            ],
+            &outputs,
         )
         .map_err(SampleError::Evaluator)?;
-        Ok(Self { session })
+        Ok(Self { session, styles })
     }
 
     /// Judges every window (normalised features); windows are padded to the longest and masked.
@@ -128,14 +153,33 @@ impl OnnxEvaluator {
                 "evaluator outputs do not match the batch".into(),
             ));
         }
-        let (c, e) = (logits.len() / b, embed.len() / b);
-        if logits.iter().chain(embed.iter()).any(|v| !v.is_finite()) {
+        let style: &[f32] = if self.styles {
+            outputs["style_logits"]
+                .try_extract_tensor::<f32>()
+                .map_err(|e| eval_err("output style_logits", e))?
+                .1
+        } else {
+            &[]
+        };
+        if style.len() % b != 0 {
+            return Err(SampleError::Evaluator(
+                "evaluator outputs do not match the batch".into(),
+            ));
+        }
+        let (c, e, s) = (logits.len() / b, embed.len() / b, style.len() / b);
+        if logits
+            .iter()
+            .chain(embed)
+            .chain(style)
+            .any(|v| !v.is_finite())
+        {
             return Err(SampleError::Evaluator("its output is not finite".into()));
         }
         Ok((0..b)
             .map(|i| Judgement {
                 logits: logits[i * c..(i + 1) * c].to_vec(),
                 embed: embed[i * e..(i + 1) * e].to_vec(),
+                style_logits: style[i * s..(i + 1) * s].to_vec(),
             })
             .collect())
     }

@@ -22,6 +22,6 @@ pub mod worker;
 
 pub use projection_schedule::ProjectionSchedule;
 pub use sampler::{
-    Denoiser, History, Progress, Projection, Sample, SampleError, Sampler, StepRecord,
+    Condition, Denoiser, History, Progress, Projection, Sample, SampleError, Sampler, StepRecord,
 };
 pub use schedule::{NoiseSchedule, ScheduleError};

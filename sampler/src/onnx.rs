@@ -2,15 +2,16 @@
 //!
 //! The network was trained in the variance-preserving form (`training/model.py`): its input is
 //! `x_vp = x_ve / sqrt(1 + sigma^2)` and timestep index `t - 1`; its output is the clean motion. The
-//! conditional and the unconditional (null class) passes of classifier-free guidance run in one
-//! batch: `x~ = x~_u + w (x~_c - x~_u)`.
+//! conditional and the unconditional (null content, null style) passes of classifier-free
+//! guidance run in one batch: `x~ = x~_u + w (x~_c - x~_u)`. A model trained with styles takes a
+//! style input `s` beside the content `c`; one trained without has none.
 
 use std::path::{Path, PathBuf};
 
 use ort::session::Session;
 use ort::value::Tensor;
 
-use crate::sampler::{Denoiser, Sample, SampleError};
+use crate::sampler::{Condition, Denoiser, Sample, SampleError};
 
 /// The environment variable naming the ONNX Runtime library file.
 pub const ORT_ENV: &str = "ORT_DYLIB_PATH";
@@ -120,12 +121,14 @@ pub(crate) fn session(
 pub struct OnnxDenoiser {
     session: Session,
     null_class: usize,
+    null_style: Option<usize>,
 }
 
 impl std::fmt::Debug for OnnxDenoiser {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("OnnxDenoiser")
             .field("null_class", &self.null_class)
+            .field("null_style", &self.null_style)
             .finish()
     }
 }
@@ -136,14 +139,16 @@ fn ort_err(what: &str, e: impl std::fmt::Display) -> SampleError {
 
 impl OnnxDenoiser {
     /// Loads ONNX Runtime from `library` and the model from `model`, checked to take `x` (f32
-    /// [batch, frames, `features`]), `t` and `c` (i64 [batch]) and `mask` (f32 [batch, frames])
-    /// and give `x0` (f32 [batch, frames, `features`]); `null_class` is the class index of the
-    /// unconditional pass.
+    /// [batch, frames, `features`]), `t` and `c` (i64 [batch]), `s` (i64 [batch]) when
+    /// `null_style` is given, and `mask` (f32 [batch, frames]) and give `x0` (f32 [batch, frames,
+    /// `features`]); `null_class` and `null_style` are the null tokens of the unconditional pass
+    /// (the null style is also what "any style" sends).
     pub fn load(
         library: &Path,
         model: &Path,
         features: usize,
         null_class: usize,
+        null_style: Option<usize>,
         threads: usize,
     ) -> Result<Self, SampleError> {
         use crate::interface::{Axis, Port, check_interface};
@@ -151,23 +156,28 @@ impl OnnxDenoiser {
         let session = session(library, model, threads, "denoiser", SampleError::Denoiser)?;
         let (b, l) = (Axis::Dynamic("batch"), Axis::Dynamic("frames"));
         let f = Axis::Size(features as i64, "features");
+        let mut inputs = vec![
+            Port::new("x", Float32, &[b, l, f]),
+            Port::new("t", Int64, &[b]),
+            Port::new("c", Int64, &[b]),
+            Port::new("mask", Float32, &[b, l]),
+        ];
+        if null_style.is_some() {
+            inputs.push(Port::new("s", Int64, &[b]));
+        }
         check_interface(
             model,
             "denoiser",
             session.inputs(),
             session.outputs(),
-            &[
-                Port::new("x", Float32, &[b, l, f]),
-                Port::new("t", Int64, &[b]),
-                Port::new("c", Int64, &[b]),
-                Port::new("mask", Float32, &[b, l]),
-            ],
+            &inputs,
             &[Port::new("x0", Float32, &[b, l, f])],
         )
         .map_err(SampleError::Denoiser)?;
         Ok(Self {
             session,
             null_class,
+            null_style,
         })
     }
 }
@@ -178,15 +188,28 @@ impl Denoiser for OnnxDenoiser {
         x_t: &Sample,
         t: usize,
         sigma: f64,
-        class: Option<usize>,
+        cond: Condition,
         guidance: f32,
     ) -> Result<Sample, SampleError> {
         let scale = (1.0 / (1.0 + sigma * sigma).sqrt()) as f32;
-        let classes: Vec<i64> = match class {
-            Some(c) if guidance != 1.0 => vec![c as i64, self.null_class as i64],
-            Some(c) => vec![c as i64],
-            None => vec![self.null_class as i64],
+        let null = (self.null_class, self.null_style.unwrap_or(0));
+        let this = (
+            cond.content.unwrap_or(self.null_class),
+            match (cond.style, self.null_style) {
+                (Some(s), Some(_)) => s,
+                _ => null.1,
+            },
+        );
+        // The conditional pass first, then the unconditional one (null content, null style).
+        let passes: Vec<(usize, usize)> = if cond.is_none() {
+            vec![null]
+        } else if guidance != 1.0 {
+            vec![this, null]
+        } else {
+            vec![this]
         };
+        let classes: Vec<i64> = passes.iter().map(|p| p.0 as i64).collect();
+        let styles: Vec<i64> = passes.iter().map(|p| p.1 as i64).collect();
         let b = classes.len();
         let (l, f) = (x_t.frames, x_t.dim);
         let mut x = Vec::with_capacity(b * l * f);
@@ -194,12 +217,20 @@ impl Denoiser for OnnxDenoiser {
             x.extend(x_t.data.iter().map(|v| v * scale));
         }
         let shape = |dims: &[usize]| dims.iter().map(|&d| d as i64).collect::<Vec<i64>>();
-        let inputs = ort::inputs![
+        let mut inputs = ort::inputs![
             "x" => Tensor::from_array((shape(&[b, l, f]), x)).map_err(|e| ort_err("input", e))?,
             "t" => Tensor::from_array((shape(&[b]), vec![t.saturating_sub(1) as i64; b])).map_err(|e| ort_err("input", e))?,
             "c" => Tensor::from_array((shape(&[b]), classes)).map_err(|e| ort_err("input", e))?,
             "mask" => Tensor::from_array((shape(&[b, l]), vec![1.0f32; b * l])).map_err(|e| ort_err("input", e))?,
         ];
+        if self.null_style.is_some() {
+            inputs.push((
+                "s".into(),
+                Tensor::from_array((shape(&[b]), styles))
+                    .map_err(|e| ort_err("input", e))?
+                    .into(),
+            ));
+        }
         let outputs = self.session.run(inputs).map_err(|e| ort_err("run", e))?;
         let (out_shape, y) = outputs["x0"]
             .try_extract_tensor::<f32>()

@@ -69,17 +69,49 @@ pub enum SampleError {
     Settings(String),
 }
 
+/// What a motion is conditioned on: its content (the action class) and its style, each `None`
+/// for its null token (the model's unconditional embedding of it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Condition {
+    /// Content class; `None`: any content.
+    pub content: Option<usize>,
+    /// Style; `None`: any style.
+    pub style: Option<usize>,
+}
+
+impl Condition {
+    /// Unconditional: null content and null style.
+    pub const NONE: Condition = Condition {
+        content: None,
+        style: None,
+    };
+
+    /// The content `c` in any style.
+    pub fn content(c: usize) -> Self {
+        Self {
+            content: Some(c),
+            style: None,
+        }
+    }
+
+    /// True when both are null (guidance has nothing to push towards).
+    pub fn is_none(&self) -> bool {
+        self.content.is_none() && self.style.is_none()
+    }
+}
+
 /// The denoiser `D(x_t, t, c)` in the variance-exploding form: given `x_t = x + sigma_t eps`
 /// (normalised features), it returns its estimate of `x`.
 pub trait Denoiser {
-    /// `D(x_t, t, c)` with classifier-free guidance `w` (`w = 1`: conditional only; `class = None`:
-    /// unconditional). `t` is the training timestep, `sigma` its noise level.
+    /// `D(x_t, t, c)` with classifier-free guidance `w`: `x~_u + w (x~_c - x~_u)`, `x~_c` under
+    /// `cond`, `x~_u` with both content and style null (`w = 1`: conditional only;
+    /// [`Condition::NONE`]: unconditional). `t` is the training timestep, `sigma` its noise level.
     fn denoise(
         &mut self,
         x_t: &Sample,
         t: usize,
         sigma: f64,
-        class: Option<usize>,
+        cond: Condition,
         guidance: f32,
     ) -> Result<Sample, SampleError>;
 }
@@ -220,7 +252,7 @@ impl Sampler {
         &self,
         denoiser: &mut dyn Denoiser,
         projection: &mut dyn Projection,
-        class: Option<usize>,
+        cond: Condition,
         frames: usize,
         dim: usize,
         schedule: &ProjectionSchedule,
@@ -232,15 +264,7 @@ impl Sampler {
             kinematic_result: self.initial(frames, dim),
             schedule: schedule.clone(),
         };
-        self.resume_from(
-            &start,
-            0,
-            denoiser,
-            projection,
-            class,
-            schedule,
-            on_progress,
-        )
+        self.resume_from(&start, 0, denoiser, projection, cond, schedule, on_progress)
     }
 
     /// Recomputes a run from sampling step `k` on with `schedule`, keeping `previous.steps[..k]`
@@ -254,7 +278,7 @@ impl Sampler {
         k: usize,
         denoiser: &mut dyn Denoiser,
         projection: &mut dyn Projection,
-        class: Option<usize>,
+        cond: Condition,
         schedule: &ProjectionSchedule,
         on_progress: &mut dyn FnMut(Progress) -> bool,
     ) -> Result<History, SampleError> {
@@ -279,7 +303,7 @@ impl Sampler {
         for (step, &t) in self.timesteps.iter().enumerate().skip(k) {
             let sigma = self.noise.sigma(t);
             let sigma_next = self.sigma_after(step);
-            let denoised = denoiser.denoise(&x, t, sigma, class, self.guidance)?;
+            let denoised = denoiser.denoise(&x, t, sigma, cond, self.guidance)?;
             check_shape(&denoised, frames, dim, "the denoiser")?;
             finite(&denoised, step, "the denoised motion")?;
             let projected = if mask[step] {
@@ -358,7 +382,7 @@ pub(crate) mod tests {
             x: &Sample,
             _: usize,
             sigma: f64,
-            _: Option<usize>,
+            _: Condition,
             _: f32,
         ) -> Result<Sample, SampleError> {
             Ok((self.0)(x, sigma))
@@ -382,7 +406,7 @@ pub(crate) mod tests {
             x: &Sample,
             _: usize,
             sigma: f64,
-            _: Option<usize>,
+            _: Condition,
             _: f32,
         ) -> Result<Sample, SampleError> {
             let k = (1.0 / (1.0 + sigma * sigma)) as f32;
@@ -423,7 +447,7 @@ pub(crate) mod tests {
                 .run(
                     &mut point(target.clone()),
                     &mut Clamp::default(),
-                    None,
+                    Condition::NONE,
                     4,
                     3,
                     &ProjectionSchedule::None,
@@ -455,7 +479,7 @@ pub(crate) mod tests {
                 .run(
                     &mut GaussDenoiser,
                     &mut Clamp::default(),
-                    None,
+                    Condition::NONE,
                     500,
                     10,
                     &ProjectionSchedule::None,
@@ -482,7 +506,7 @@ pub(crate) mod tests {
             .run(
                 &mut GaussDenoiser,
                 &mut p,
-                Some(2),
+                Condition::content(2),
                 6,
                 4,
                 &ProjectionSchedule::paper_default(),
@@ -503,7 +527,7 @@ pub(crate) mod tests {
             .run(
                 &mut GaussDenoiser,
                 &mut p,
-                None,
+                Condition::NONE,
                 6,
                 4,
                 &ProjectionSchedule::Post(2),
@@ -523,7 +547,7 @@ pub(crate) mod tests {
             .run(
                 &mut GaussDenoiser,
                 &mut Clamp::default(),
-                None,
+                Condition::NONE,
                 8,
                 5,
                 &base,
@@ -535,7 +559,7 @@ pub(crate) mod tests {
             s.run(
                 &mut GaussDenoiser,
                 &mut Clamp::default(),
-                None,
+                Condition::NONE,
                 8,
                 5,
                 &base,
@@ -552,7 +576,7 @@ pub(crate) mod tests {
                     k,
                     &mut GaussDenoiser,
                     &mut Clamp::default(),
-                    None,
+                    Condition::NONE,
                     &toggled,
                     &mut |_| {
                         calls += 1;
@@ -564,7 +588,7 @@ pub(crate) mod tests {
                 .run(
                     &mut GaussDenoiser,
                     &mut Clamp::default(),
-                    None,
+                    Condition::NONE,
                     8,
                     5,
                     &toggled,
@@ -579,7 +603,7 @@ pub(crate) mod tests {
             .run(
                 &mut GaussDenoiser,
                 &mut Clamp::default(),
-                None,
+                Condition::NONE,
                 8,
                 5,
                 &ProjectionSchedule::None,
@@ -593,7 +617,7 @@ pub(crate) mod tests {
                 50,
                 &mut GaussDenoiser,
                 &mut Clamp::default(),
-                None,
+                Condition::NONE,
                 &post,
                 &mut |_| go(),
             )
@@ -602,7 +626,7 @@ pub(crate) mod tests {
             .run(
                 &mut GaussDenoiser,
                 &mut Clamp::default(),
-                None,
+                Condition::NONE,
                 8,
                 5,
                 &post,
@@ -618,7 +642,7 @@ pub(crate) mod tests {
         let r = s.run(
             &mut GaussDenoiser,
             &mut Clamp::default(),
-            None,
+            Condition::NONE,
             2,
             2,
             &ProjectionSchedule::None,
@@ -628,7 +652,7 @@ pub(crate) mod tests {
         let r = s.run(
             &mut FnDenoiser(|x: &Sample, _| x.map(|_| f32::NAN)),
             &mut Clamp::default(),
-            None,
+            Condition::NONE,
             2,
             2,
             &ProjectionSchedule::None,

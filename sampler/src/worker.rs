@@ -12,8 +12,8 @@ use crate::sampler::{Denoiser, History, Projection, SampleError, Sampler};
 pub struct Request {
     /// Settings.
     pub sampler: Sampler,
-    /// Action class; `None` is unconditional.
-    pub class: Option<usize>,
+    /// Content and style.
+    pub cond: crate::sampler::Condition,
     /// Frames.
     pub frames: usize,
     /// Numbers per frame.
@@ -60,14 +60,14 @@ where
                 *k,
                 &mut denoiser,
                 &mut projection,
-                request.class,
+                request.cond,
                 &request.schedule,
                 &mut progress,
             ),
             None => request.sampler.run(
                 &mut denoiser,
                 &mut projection,
-                request.class,
+                request.cond,
                 request.frames,
                 request.dim,
                 &request.schedule,
@@ -123,7 +123,7 @@ mod tests {
             x: &Sample,
             t: usize,
             sigma: f64,
-            c: Option<usize>,
+            c: crate::sampler::Condition,
             w: f32,
         ) -> Result<Sample, SampleError> {
             std::thread::sleep(std::time::Duration::from_millis(2));
@@ -148,7 +148,7 @@ mod tests {
         .expect("sampler");
         Request {
             sampler,
-            class: None,
+            cond: crate::sampler::Condition::NONE,
             frames: 4,
             dim: 3,
             schedule: ProjectionSchedule::paper_default(),
@@ -161,9 +161,15 @@ mod tests {
         let req = request();
         let direct = req
             .sampler
-            .run(&mut Slow, &mut Same, None, 4, 3, &req.schedule, &mut |_| {
-                true
-            })
+            .run(
+                &mut Slow,
+                &mut Same,
+                crate::sampler::Condition::NONE,
+                4,
+                3,
+                &req.schedule,
+                &mut |_| true,
+            )
             .expect("runs");
         let job = spawn(req, Slow, Same);
         while !job.is_finished() {

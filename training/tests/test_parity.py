@@ -41,18 +41,19 @@ def test_denoiser_onnx_matches_torch():
     x = np.array(v["x"], dtype=np.float32).reshape(b, length, f)
     t = np.array(v["t"], dtype=np.int64)
     c = np.array(v["c"], dtype=np.int64)
+    s = np.array(v["s"], dtype=np.int64)
     mask = np.ones((b, length), dtype=np.float32)
-    (y,) = session("denoiser").run(None, {"x": x, "t": t, "c": c, "mask": mask})
+    (y,) = session("denoiser").run(None, {"x": x, "t": t, "c": c, "s": s, "mask": mask})
     want = np.array(v["x0"], dtype=np.float32).reshape(b, length, f)
     assert np.abs(y - want).max() < TOL
-    ck = ROOT / "training" / "checkpoints" / "denoiser.pt"
+    m = meta("denoiser")
+    ck = ROOT / "training" / "checkpoints" / f"denoiser-{m['size']}.pt"
     if ck.exists():
-        m = meta("denoiser")
-        model = Denoiser(m["feature_dim"], len(m["classes"]), **m["model"])
+        model = Denoiser(m["feature_dim"], len(m["classes"]), len(m["styles"]), **m["model"])
         model.load_state_dict(torch.load(ck, weights_only=False)["model"])
         model.eval()
         with torch.no_grad():
-            live = model(*(torch.from_numpy(a) for a in (x, t, c, mask))).numpy()
+            live = model(*(torch.from_numpy(a) for a in (x, t, c, s, mask))).numpy()
         assert np.abs(live - y).max() < TOL
 
 
@@ -61,25 +62,27 @@ def test_evaluator_onnx_matches_torch():
     b, length, f = v["shape"]
     x = np.array(v["x"], dtype=np.float32).reshape(b, length, f)
     mask = np.array(v["mask"], dtype=np.float32).reshape(b, length)
-    logits, embed = session("evaluator").run(None, {"x": x, "mask": mask})
+    logits, embed, style = session("evaluator").run(None, {"x": x, "mask": mask})
     assert np.abs(logits - np.array(v["logits"], dtype=np.float32).reshape(logits.shape)).max() < TOL
     assert np.abs(embed - np.array(v["embed"], dtype=np.float32).reshape(embed.shape)).max() < TOL
+    assert np.abs(style - np.array(v["style_logits"], dtype=np.float32).reshape(style.shape)).max() < TOL
     ck = ROOT / "training" / "checkpoints" / "evaluator.pt"
     if ck.exists():
         m = meta("evaluator")
-        model = Evaluator(m["feature_dim"], len(m["classes"]), **m["model"])
+        model = Evaluator(m["feature_dim"], len(m["classes"]), len(m["styles"]), **m["model"])
         model.load_state_dict(torch.load(ck, weights_only=False)["model"])
         model.eval()
         with torch.no_grad():
-            live_logits, _ = model(torch.from_numpy(x), torch.from_numpy(mask))
+            live_logits, _, _ = model(torch.from_numpy(x), torch.from_numpy(mask))
         assert np.abs(live_logits.numpy() - logits).max() < TOL
 
 
-@pytest.mark.parametrize("length", [30, 97, 120])
+@pytest.mark.parametrize("length", [30, 97, 180])
 def test_denoiser_takes_any_length_and_batch(length):
     m = meta("denoiser")
     rng = np.random.default_rng(length)
     x = rng.standard_normal((3, length, m["feature_dim"])).astype(np.float32)
     (y,) = session("denoiser").run(None, {"x": x, "t": np.array([5, 500, 999]), "c": np.array([0, 3, m["null_class_id"]]),
+                                          "s": np.array([m["null_style_id"], 2, m["null_style_id"]]),
                                           "mask": np.ones((3, length), dtype=np.float32)})
     assert y.shape == x.shape and np.isfinite(y).all()

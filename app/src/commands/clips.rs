@@ -1,4 +1,4 @@
-//! `physdiff clips`: the bundled motion clips.
+//! `physdiff clips`: the bundled motion clips, and the contents and styles the model makes.
 
 use anyhow::Result;
 use physdiff::assets::Assets;
@@ -18,12 +18,15 @@ pub fn run(a: Args) -> Result<()> {
         let m = cat.load_motion(c, &assets.humanoid)?;
         rows.push((c, m.frames.len(), m.duration(), m.looping));
     }
+    let model = physdiff::model::ModelInfo::load(&assets.dir.join("models/denoiser.json"))?;
     if a.json {
         let v: Vec<_> = rows
             .iter()
             .map(|(c, n, s, l)| serde_json::json!({"name": c.name, "class": c.class, "frames": n, "seconds": s, "fps": cat.fps, "loop": l}))
             .collect();
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        let all =
+            serde_json::json!({"clips": v, "contents": model.classes, "styles": model.styles});
+        println!("{}", serde_json::to_string_pretty(&all)?);
         return Ok(());
     }
     println!(
@@ -50,5 +53,19 @@ pub fn run(a: Args) -> Result<()> {
         cat.fps,
         assets.dir.display()
     );
+    println!(
+        "\nthe model makes {} contents (--action): {}",
+        model.classes.len(),
+        model.classes.join(", ")
+    );
+    if model.styles.is_empty() {
+        println!("and no styles (it was trained without them)");
+    } else {
+        println!(
+            "in {} styles (--style; left out: any style): {}",
+            model.styles.len(),
+            model.styles.join(", ")
+        );
+    }
     Ok(())
 }

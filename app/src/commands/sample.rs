@@ -31,9 +31,12 @@ pub struct Args {
 /// What is sampled: the action, the seed and where the projection runs.
 #[derive(Debug, clap::Args)]
 pub struct ConditionArgs {
-    /// Action class (an unknown one lists them).
+    /// Action class, the content (an unknown one lists them; `physdiff clips` too).
     #[arg(long, default_value_t = SessionSettings::default().action)]
     pub action: String,
+    /// Style (an unknown one lists them); left out: any style.
+    #[arg(long)]
+    pub style: Option<String>,
     /// Random seed.
     #[arg(long, default_value_t = SessionSettings::default().seed)]
     pub seed: u64,
@@ -50,6 +53,7 @@ pub fn run(a: Args) -> Result<()> {
     let (model, mut denoiser) = physdiff::model::load_denoiser(&assets.dir, h, 2)?;
     let settings = SessionSettings {
         action: a.condition.action.clone(),
+        style: a.condition.style.clone(),
         seed: a.condition.seed,
         schedule: schedule.clone(),
         sampling: a.sampling.settings()?,
@@ -62,7 +66,10 @@ pub fn run(a: Args) -> Result<()> {
     let mut motion = session.decode(&history.result)?;
     let (action, seed, s) = (&a.condition.action, a.condition.seed, &a.sampling);
     motion.meta = MotionMeta {
-        name: Some(format!("{action}_seed{seed}")),
+        name: Some(match &a.condition.style {
+            Some(style) => format!("{action}_{style}_seed{seed}"),
+            None => format!("{action}_seed{seed}"),
+        }),
         class: Some(action.clone()),
         source: Some(format!(
             "physdiff sample, schedule {schedule}, {} steps, guidance {}, eta {}",

@@ -24,6 +24,9 @@ pub struct Source {
     /// Or sample this action: without projection (left) and with --schedule (right).
     #[arg(long)]
     pub action: Option<String>,
+    /// Style of the sample (an unknown one lists them); left out: any style.
+    #[arg(long, requires = "action")]
+    pub style: Option<String>,
     /// Seed of the sample.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -78,6 +81,7 @@ pub fn session_settings(
 ) -> Result<SessionSettings> {
     Ok(SessionSettings {
         action: action.to_string(),
+        style: src.style.clone(),
         seed: src.seed,
         schedule: schedule.clone(),
         projection: src.projection.settings()?,

@@ -116,6 +116,16 @@ impl RunState {
         self.model.as_ref().map_or(&[], |m| &m.classes)
     }
 
+    /// The model's styles (empty for a model without them).
+    pub fn styles(&self) -> &[String] {
+        self.model.as_ref().map_or(&[], |m| &m.styles)
+    }
+
+    /// The model's shortest and longest motion (frames).
+    pub fn length_range(&self) -> [usize; 2] {
+        self.model.as_ref().map_or([30, 120], |m| m.length_range)
+    }
+
     /// The step toggles of `schedule` over `steps` steps.
     pub fn set_schedule(&mut self, schedule: &ProjectionSchedule, steps: usize) {
         self.mask = schedule.mask(steps);
@@ -221,8 +231,8 @@ impl RunState {
             self.retarget = None;
         }
         let request = Request {
+            cond: session.condition(),
             sampler: session.sampler,
-            class: Some(session.class),
             frames: session.settings.sampling.frames,
             dim: session.dim,
             schedule: session.settings.schedule,
@@ -622,11 +632,12 @@ impl RunState {
     }
 
     /// The name of what is shown, for the files it is written to: the clip's (dots replaced),
-    /// else `<action>-seed<S>`.
+    /// else `<action>[-<style>]-seed<S>`.
     fn file_stem(&self, session: &SessionSettings) -> String {
-        match &self.clip {
-            Some((name, _)) => name.replace('.', "_"),
-            None => format!("{}-seed{}", session.action, session.seed),
+        match (&self.clip, &session.style) {
+            (Some((name, _)), _) => name.replace('.', "_"),
+            (None, Some(style)) => format!("{}-{style}-seed{}", session.action, session.seed),
+            (None, None) => format!("{}-seed{}", session.action, session.seed),
         }
     }
 

@@ -43,8 +43,9 @@ pub fn save_screenshot(
         })
         .collect();
     let s = &settings.session;
+    let style = s.style.as_ref().map_or(String::new(), |t| format!("-{t}"));
     let path = std::env::current_dir().unwrap_or_default().join(format!(
-        "physdiff-{}-seed{}-frame{frame}.png",
+        "physdiff-{}{style}-seed{}-frame{frame}.png",
         s.action, s.seed
     ));
     let rgba = render_views(&rs.device, &rs.queue, &a.humanoid, &shots, w, h)?;

@@ -10,8 +10,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use physdiff::assets::Assets;
 use physdiff::evaluation::{
-    EvalContext, EvalSettings, Item, Method, all_methods, class_windows, heldout_windows,
-    method_rows, row, run_eval, sample_metrics, window_sample,
+    EvalContext, EvalSettings, Item, Method, all_methods, class_windows, content_styles,
+    heldout_windows, method_rows, regions, row, run_eval, sample_metrics, window_sample,
 };
 use physdiff::model::{EvaluatorInfo, ModelInfo, library_dirs};
 use sampler::ProjectionSchedule;
@@ -25,7 +25,8 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 /// Bumped when what a cached outcome means changes.
 /// 2: the projection plants feet and caps the upward residual at 0.3 mg (2026-12-14).
 /// 3: entries carry the SHA-256 of their outcome (`physdiff::evaluation::read_cache_entry`).
-const EVAL_VERSION: u32 = 3;
+/// 4: samples ask for a style; outcomes carry the requested and the judged style.
+const EVAL_VERSION: u32 = 4;
 
 /// Most seeds per class (a full run of 8 takes about 10 minutes on 2 cores).
 const MAX_SEEDS: usize = 1000;
@@ -56,6 +57,10 @@ pub struct Args {
     /// Cache of per-sample outcomes (an interrupted run resumes from it).
     #[arg(long, default_value = ".physdiff-cache/eval")]
     cache: PathBuf,
+    /// The Bandai-Namco Research Motion Dataset (as for `physdiff dataset`): its contents are
+    /// evaluated too, against its takes (without it, only the DeepMimic contents are).
+    #[arg(long = "bandai-namco", value_name = "DIR")]
+    bandai_namco: Vec<PathBuf>,
 }
 
 fn file_hash(h: &mut Sha256, path: &std::path::Path) -> Result<()> {
@@ -96,13 +101,19 @@ pub fn run(a: Args) -> Result<()> {
         library: library.clone(),
         denoiser: models.join("denoiser.onnx"),
         null_class: model.null_class_id,
+        null_style: model.null_style_id,
         evaluator: models.join("evaluator.onnx"),
         space: model.feature_space(),
         dim: model.feature_dim,
     };
     let cache = a.cache.join(cache_key(&ctx, &settings)?);
 
-    let data = build_dataset(&assets.catalogue()?, h, &DatasetOptions::default())?;
+    let options = DatasetOptions {
+        bandai_namco: a.bandai_namco.clone(),
+        ..Default::default()
+    };
+    let data = build_dataset(&assets.catalogue()?, h, &options)?;
+    let plan = plan(&data, &model)?;
     let mut evaluator = OnnxEvaluator::load(
         &library,
         &ctx.evaluator,
@@ -111,17 +122,23 @@ pub fn run(a: Args) -> Result<()> {
         a.workers.max(1),
     )?;
     let (heldout_accuracy, held) = heldout_accuracy(&mut evaluator, &data, &ctx, &info)?;
-    let judge = |ev: &mut OnnxEvaluator, phase| judge_windows(ev, &data, &ctx, &settings, phase);
-    let reference: Vec<Vec<f32>> = judge(&mut evaluator, 0.0)?
+    // FID's reference: windows of the training takes; the real row: windows of the held-out ones.
+    let judge = |ev: &mut OnnxEvaluator, heldout| {
+        let r = regions(&data, &info.split, heldout);
+        judge_windows(ev, &data, &r, &ctx, &settings)
+    };
+    let reference: Vec<Vec<f32>> = judge(&mut evaluator, false)?
         .into_iter()
-        .map(|(_, j, _)| j.embed)
+        .map(|(_, _, j, _)| j.embed)
         .collect();
-    let real = judge(&mut evaluator, 0.5)?;
+    let real = judge(&mut evaluator, true)?;
     let real_items: Vec<_> = real
         .iter()
-        .map(|(c, j, m)| Item {
+        .map(|(c, style, j, m)| Item {
             class: *c,
             predicted: j.class(),
+            style: *style,
+            predicted_style: j.style(),
             embed: &j.embed,
             metrics: *m,
             projections: 0,
@@ -130,11 +147,11 @@ pub fn run(a: Args) -> Result<()> {
         .collect();
     let real_row = row("real", &real_items, &reference);
 
-    let jobs = model.classes.len() * settings.seeds;
+    let jobs = plan.len() * settings.seeds;
     eprintln!(
-        "eval: {} methods x {} classes x {} seeds on {} workers (cache {})",
+        "eval: {} methods x {} contents x {} seeds on {} workers (cache {})",
         methods.len(),
-        model.classes.len(),
+        plan.len(),
         settings.seeds,
         a.workers,
         cache.display()
@@ -149,13 +166,7 @@ pub fn run(a: Args) -> Result<()> {
         let _ = std::io::stderr().flush();
     };
     let run = run_eval(
-        &ctx,
-        model.classes.len(),
-        &settings,
-        &methods,
-        &cache,
-        a.workers,
-        &progress,
+        &ctx, &plan, &settings, &methods, &cache, a.workers, &progress,
     );
     // The progress line ends here, whether the run did or failed.
     eprintln!();
@@ -178,12 +189,13 @@ pub fn run(a: Args) -> Result<()> {
         &a.out,
         &settings,
         &model.classes,
+        &model.styles,
         heldout_accuracy,
         held,
         &real_row,
         &rows,
         &outcomes,
-        &real.iter().map(|(c, _, m)| (*c, *m)).collect::<Vec<_>>(),
+        &real.iter().map(|(c, _, _, m)| (*c, *m)).collect::<Vec<_>>(),
     )?;
     Ok(())
 }
@@ -228,6 +240,47 @@ fn cache_key(ctx: &EvalContext, settings: &EvalSettings) -> Result<String> {
         .collect())
 }
 
+/// What is evaluated: every content of the model that `data` has sequences of, with the styles
+/// its training takes have (as the model's style ids; none for a model without styles). The data
+/// set's contents must be the model's first ones (DeepMimic's, then Bandai-Namco's) and its
+/// styles the model's.
+fn plan(data: &Dataset, model: &ModelInfo) -> Result<Vec<(usize, Vec<usize>)>> {
+    if !model.classes.starts_with(&data.classes) {
+        bail!(
+            "the data set's contents ({}) are not the model's ({})",
+            data.classes.join(", "),
+            model.classes.join(", ")
+        );
+    }
+    if !data.styles.is_empty() && data.styles != model.styles {
+        bail!(
+            "the data set's styles ({}) are not the model's ({})",
+            data.styles.join(", "),
+            model.styles.join(", ")
+        );
+    }
+    let styles = content_styles(data);
+    let plan: Vec<(usize, Vec<usize>)> = (0..data.classes.len())
+        .filter(|&c| data.sequences.iter().any(|s| s.class_id == c))
+        .map(|c| {
+            let st = if model.styles.is_empty() {
+                Vec::new()
+            } else {
+                styles[c].clone()
+            };
+            (c, st)
+        })
+        .collect();
+    if plan.len() < model.classes.len() {
+        eprintln!(
+            "eval: {} of the model's {} contents have data here (the others need --bandai-namco DIR)",
+            plan.len(),
+            model.classes.len()
+        );
+    }
+    Ok(plan)
+}
+
 /// The evaluator's accuracy on the held-out real windows, and their count.
 fn heldout_accuracy(
     evaluator: &mut OnnxEvaluator,
@@ -253,20 +306,21 @@ fn heldout_accuracy(
     Ok((accuracy, held.len()))
 }
 
-/// Real windows of every class (`reference_per_class` each, shifted by `phase`: 0 for the FID
-/// reference set, 0.5 for the real-data row): class, judgement and physics metrics.
+/// Real windows of every class in `regions` (`reference_per_class` each, evenly spaced): class,
+/// style, judgement and physics metrics.
 fn judge_windows(
     evaluator: &mut OnnxEvaluator,
     data: &Dataset,
+    regions: &[physdiff::evaluation::Region],
     ctx: &EvalContext,
     settings: &EvalSettings,
-    phase: f64,
-) -> Result<Vec<(usize, Judgement, PhysicsMetrics)>> {
+) -> Result<Vec<(usize, Option<usize>, Judgement, PhysicsMetrics)>> {
     let windows = class_windows(
         data,
+        regions,
         settings.sampling.frames,
         settings.reference_per_class,
-        phase,
+        0.0,
     );
     let mut out = Vec::new();
     for w in &windows {
@@ -274,7 +328,9 @@ fn judge_windows(
         let j = evaluator.judge(std::slice::from_ref(&s))?;
         let m = sample_metrics(ctx.humanoid, &ctx.space, &s)?;
         if let Some(j) = j.into_iter().next() {
-            out.push((data.sequences[w.sequence].class_id, j, m));
+            let seq = &data.sequences[w.sequence];
+            let style = (seq.style_id < data.styles.len()).then_some(seq.style_id);
+            out.push((seq.class_id, style, j, m));
         }
     }
     Ok(out)

@@ -14,11 +14,12 @@ fn pct(x: f64) -> String {
 
 fn table_row(r: &Row) -> String {
     format!(
-        "| {} | {:.2} | {:.2} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2} |",
+        "| {} | {:.2} | {:.2} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2} |",
         r.method,
         r.fid,
         r.diversity,
         pct(r.accuracy),
+        r.style_accuracy.map_or("-".to_string(), pct),
         r.metrics.penetrate_mm,
         r.metrics.float_mm,
         r.metrics.skate_mm,
@@ -33,6 +34,7 @@ pub(super) fn write_report(
     out: &Path,
     s: &EvalSettings,
     classes: &[String],
+    styles: &[String],
     heldout: f64,
     held_windows: usize,
     real: &Row,
@@ -43,9 +45,13 @@ pub(super) fn write_report(
     let mut md = String::new();
     md.push_str("# physdiff eval\n\n");
     md.push_str(&format!(
-        "{} seeds per class x {} classes, {} frames, {} steps, guidance {}, eta {}, residual budget {}.\n",
+        "{} seeds per content x {} contents (each seed asks for the next of the content's styles), {} frames, {} steps, guidance {}, eta {}, residual budget {}.\n",
         s.seeds,
-        classes.len(),
+        outcomes
+            .iter()
+            .map(|o| o.class)
+            .collect::<std::collections::BTreeSet<_>>()
+            .len(),
         s.sampling.frames,
         s.sampling.steps,
         s.sampling.guidance,
@@ -53,11 +59,11 @@ pub(super) fn write_report(
         s.projection.residual_budget
     ));
     md.push_str(&format!(
-        "Evaluator held-out accuracy: {} % ({held_windows} windows). FID reference: {} real windows per class.\n\n",
+        "Evaluator held-out content accuracy: {} % ({held_windows} windows of held-out takes). FID reference: {} windows per content of the training takes; the real row: as many of the held-out takes.\n\n",
         pct(heldout),
         s.reference_per_class
     ));
-    let header = "| method | FID | diversity | accuracy % | penetrate | float | skate | phys-err | projections | resets |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    let header = "| method | FID | diversity | content accuracy % | style accuracy % | penetrate | float | skate | phys-err | projections | resets |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     // The paper's tables: Table 2 (the real data, MDM = none, PhysDiff = end4space1), Table 4 (the
     // schedules), the data of Figures 5 and 6; then every row.
     let names = |ms: Vec<Method>| -> Vec<String> { ms.into_iter().map(|m| m.name).collect() };
@@ -124,6 +130,7 @@ pub(super) fn write_report(
     let results = serde_json::json!({
         "settings": s,
         "classes": classes,
+        "styles": styles,
         "heldout_accuracy": heldout,
         "real": real,
         "rows": rows,
@@ -131,6 +138,7 @@ pub(super) fn write_report(
     });
     md.push_str(&findings(rows));
     md.push_str(&per_class(classes, outcomes, real_by_class));
+    md.push_str(&per_style(styles, outcomes));
     let font = std::fs::read(physdiff::assets::assets_dir()?.join("fonts/DejaVuSans.ttf"))?;
     for (name, charts) in figures(rows) {
         let path = out.join(name);
@@ -336,22 +344,31 @@ fn per_class(
             .filter(|o| o.method == method && o.class == c)
             .map(|o| o.metrics)
             .collect();
-        let resets = outcomes
+        let mine = || {
+            outcomes
+                .iter()
+                .filter(move |o| o.method == method && o.class == c)
+        };
+        let n = v.len().max(1) as f64;
+        let resets = mine().map(|o| o.resets as f64).sum::<f64>() / n;
+        let tracking = mine().map(|o| o.tracking_mm as f64).sum::<f64>() / n;
+        (mean_metrics(&v), (resets, tracking), !v.is_empty())
+    };
+    let accuracy = |method: &str, c: usize| {
+        let v: Vec<_> = outcomes
             .iter()
             .filter(|o| o.method == method && o.class == c)
-            .map(|o| o.resets as f64)
-            .sum::<f64>()
-            / v.len().max(1) as f64;
-        (mean_metrics(&v), resets, !v.is_empty())
+            .collect();
+        v.iter().filter(|o| o.predicted == c).count() as f64 / v.len().max(1) as f64
     };
     let mut md = String::from(
-        "\n## Per class: none vs end4space1\n\n| class | real float | none: penetrate / float / skate = phys-err | end4space1: penetrate / float / skate = phys-err | change | resets per sample |\n|---|---|---|---|---|---|\n",
+        "\n## Per content: none vs end4space1\n\n| content | accuracy % none / end4space1 | real float | none: penetrate / float / skate = phys-err | end4space1: penetrate / float / skate = phys-err | change | resets per sample | tracking error (mm) |\n|---|---|---|---|---|---|---|---|\n",
     );
     let (mut g_none, mut g_pd) = (Vec::new(), Vec::new());
     let mut ground = Vec::new();
     for (c, name) in classes.iter().enumerate() {
         let (n, _, ok_n) = of("none", c);
-        let (p, resets, ok_p) = of("end4space1", c);
+        let (p, (resets, tracking), ok_p) = of("end4space1", c);
         if !ok_n || !ok_p {
             continue;
         }
@@ -359,7 +376,9 @@ fn per_class(
         let real_float = mean_metrics(&rf).float_mm;
         let change = 100.0 * (p.phys_err_mm / n.phys_err_mm.max(1e-6) - 1.0);
         md.push_str(&format!(
-            "| {name} | {real_float:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {change:+.0} % | {resets:.1} |\n",
+            "| {name} | {} / {} | {real_float:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {change:+.0} % | {resets:.1} | {tracking:.0} |\n",
+            pct(accuracy("none", c)),
+            pct(accuracy("end4space1", c)),
             n.penetrate_mm, n.float_mm, n.skate_mm, n.phys_err_mm,
             p.penetrate_mm, p.float_mm, p.skate_mm, p.phys_err_mm
         ));
@@ -377,6 +396,54 @@ fn per_class(
             n.phys_err_mm,
             p.phys_err_mm,
             100.0 * (1.0 - p.phys_err_mm / n.phys_err_mm.max(1e-6))
+        ));
+    }
+    md
+}
+
+/// Per requested style: how often the evaluator's style head names it, and phys-err and resets
+/// of `none` and `end4space1`.
+fn per_style(styles: &[String], outcomes: &[Outcome]) -> String {
+    use physdiff::evaluation::mean_metrics;
+    if styles.is_empty() {
+        return String::new();
+    }
+    let mut md = String::from(
+        "\n## Per style: none vs end4space1\n\n| style | samples | style accuracy % none / end4space1 | content accuracy % none / end4space1 | phys-err none -> end4space1 (mm) | resets per sample |\n|---|---|---|---|---|---|\n",
+    );
+    for (t, name) in styles.iter().enumerate() {
+        let of = |method: &str| -> Vec<&Outcome> {
+            outcomes
+                .iter()
+                .filter(|o| o.method == method && o.style == Some(t))
+                .collect()
+        };
+        let (n, p) = (of("none"), of("end4space1"));
+        if n.is_empty() {
+            continue;
+        }
+        let frac = |v: &[&Outcome], f: &dyn Fn(&Outcome) -> bool| {
+            v.iter().filter(|o| f(o)).count() as f64 / v.len().max(1) as f64
+        };
+        let style_ok = |o: &Outcome| o.predicted_style == Some(t);
+        let content_ok = |o: &Outcome| o.predicted == o.class;
+        let err = |v: &[&Outcome]| {
+            mean_metrics(&v.iter().map(|o| o.metrics).collect::<Vec<_>>()).phys_err_mm
+        };
+        let resets = p.iter().map(|o| o.resets as f64).sum::<f64>() / p.len().max(1) as f64;
+        let pd = if p.is_empty() {
+            "-".to_string()
+        } else {
+            format!("{:.1}", err(&p))
+        };
+        md.push_str(&format!(
+            "| {name} | {} | {} / {} | {} / {} | {:.1} -> {pd} | {resets:.1} |\n",
+            n.len(),
+            pct(frac(&n, &style_ok)),
+            pct(frac(&p, &style_ok)),
+            pct(frac(&n, &content_ok)),
+            pct(frac(&p, &content_ok)),
+            err(&n),
         ));
     }
     md

@@ -1,5 +1,5 @@
-//! The settings panel: what to sample (action, seed, length, steps, guidance, eta, residual
-//! budget), the run controls and the status; and any motion shown without diffusion.
+//! The settings panel: what to sample (action, style, seed, length, steps, guidance, eta,
+//! residual budget), the run controls and the status; and any motion shown without diffusion.
 
 use std::path::PathBuf;
 
@@ -14,6 +14,8 @@ pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
     ui.label("PhysDiff: diffusion with a physics projection inside the loop.");
     ui.separator();
     let classes = run.classes().to_vec();
+    let styles = run.styles().to_vec();
+    let [shortest, longest] = run.length_range();
     let mut rerun = false;
     egui::Grid::new("settings").num_columns(2).show(ui, |ui| {
         ui.label("action");
@@ -25,6 +27,25 @@ pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
                 }
             });
         ui.end_row();
+        if !styles.is_empty() {
+            ui.label("style").on_hover_text(
+                "how the action is performed (the Bandai-Namco styles); any style: the model's \
+                 null style, whatever the data had most of",
+            );
+            egui::ComboBox::from_id_salt("style")
+                .selected_text(s.style.as_deref().unwrap_or("any style"))
+                .show_ui(ui, |ui| {
+                    rerun |= ui
+                        .selectable_value(&mut s.style, None, "any style")
+                        .changed();
+                    for t in &styles {
+                        rerun |= ui
+                            .selectable_value(&mut s.style, Some(t.clone()), t)
+                            .changed();
+                    }
+                });
+            ui.end_row();
+        }
         ui.label("seed");
         rerun |= ui.add(egui::DragValue::new(&mut s.seed)).changed();
         ui.end_row();
@@ -32,8 +53,8 @@ pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
         rerun |= slider_row_ui(
             ui,
             "frames",
-            "length at 30 fps (the model's range: 30-120)",
-            egui::Slider::new(&mut p.frames, 30..=120),
+            &format!("length at 30 fps (the model's range: {shortest}-{longest})"),
+            egui::Slider::new(&mut p.frames, shortest..=longest),
         );
         rerun |= slider_row_ui(
             ui,

@@ -1,0 +1,158 @@
+"""Quality per training time: samples every content from denoiser snapshots (the `--snapshot-minutes`
+copies of train_denoiser.py) and judges them with the trained evaluator, as `physdiff eval`'s
+`none` row does, in PyTorch so that a snapshot needs no ONNX export.
+
+    training/.venv/bin/python training/measure_denoiser.py --data DIR --evaluator EV.pt \\
+        --evaluator-meta assets/models/evaluator.json SNAPSHOT.pt [SNAPSHOT.pt ...]
+
+Per snapshot: `--per-content` samples of every content (seed i asks for the content's i-th
+training style in turn, none for the DeepMimic contents), `--frames` frames, `--steps` sampling
+steps of the cosine schedule respaced (DDPM posterior), classifier-free guidance `--guidance`
+against the unconditional pass (null content, null style). Prints one line per snapshot: size,
+minutes, steps trained, content accuracy (mean over contents), style accuracy, FID and diversity
+against windows of the training takes, and the same for the held-out takes (the real floor).
+This is a yardstick for choosing a size, not the report: `physdiff eval` is that.
+"""
+
+import argparse
+import json
+import pathlib
+import sys
+
+import numpy as np
+import torch
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from model import Denoiser, Evaluator, cosine_alpha_bar  # noqa: E402
+from physdiff_data import load, model_stats, regions  # noqa: E402
+
+
+def fid(a, b):
+    """Frechet distance of two sets of embeddings: |mu_a - mu_b|^2 + tr(S_a + S_b - 2 (S_a S_b)^1/2)."""
+    ma, mb = a.mean(0), b.mean(0)
+    sa, sb = np.cov(a, rowvar=False), np.cov(b, rowvar=False)
+    w, v = np.linalg.eigh(sa)
+    root = (v * np.sqrt(np.clip(w, 0, None))) @ v.T
+    m = root @ sb @ root
+    tr = np.sqrt(np.clip(np.linalg.eigvalsh((m + m.T) / 2), 0, None)).sum()
+    return float(((ma - mb) ** 2).sum() + np.trace(sa) + np.trace(sb) - 2 * tr)
+
+
+def diversity(e, pairs=300, seed=7):
+    rng = np.random.default_rng(seed)
+    i, j = rng.integers(0, len(e), pairs), rng.integers(0, len(e), pairs)
+    return float(np.linalg.norm(e[i] - e[j], axis=1).mean())
+
+
+def real_windows(data, regs, frames, per_content):
+    """`per_content` windows of min(frames, region) frames per content, evenly over its regions."""
+    out = []
+    for c in range(len(data["classes"])):
+        mine = [r for r in regs if data["class_ids"][r[0]] == c and r[2] - r[1] >= frames]
+        if not mine:
+            continue
+        starts = [(r, s) for r in mine for s in range(r[1], r[2] - frames + 1, 15)]
+        for k in np.linspace(0, len(starts) - 1, per_content).astype(int):
+            (i, _, _), s = starts[k]
+            out.append((c, int(data["style_ids"][i]), data["sequences"][i][s:s + frames]))
+    return out
+
+
+def judge(ev, x):
+    with torch.no_grad():
+        logits, embed, style = ev(torch.from_numpy(x.astype(np.float32)), torch.ones(x.shape[0], x.shape[1]))
+    return logits.argmax(-1).numpy(), embed.numpy(), style.argmax(-1).numpy()
+
+
+def sample(model, content, style, null_c, null_s, frames, feats, steps, guidance, seed):
+    """DDPM-posterior sampling of the batch (content, style) over `steps` respaced steps."""
+    abar = cosine_alpha_bar(1000)
+    ts = np.linspace(999, 0, steps).round().astype(int)
+    g = torch.Generator().manual_seed(seed)
+    b = len(content)
+    x = torch.randn(b, frames, feats, generator=g)
+    c = torch.tensor(list(content) + [null_c] * b)
+    s = torch.tensor(list(style) + [null_s] * b)
+    mask = torch.ones(2 * b, frames)
+    with torch.no_grad():
+        for k, t in enumerate(ts):
+            a_t = float(abar[t])
+            a_s = float(abar[ts[k + 1]]) if k + 1 < len(ts) else 1.0
+            out = model(torch.cat([x, x]), torch.full((2 * b,), int(t)), c, s, mask)
+            x0 = out[b:] + guidance * (out[:b] - out[b:])
+            if k + 1 == len(ts):
+                x = x0
+                break
+            eps = (x - a_t ** 0.5 * x0) / (1 - a_t) ** 0.5
+            var = (1 - a_s) / (1 - a_t) * (1 - a_t / a_s)
+            x = a_s ** 0.5 * x0 + max(1 - a_s - var, 0.0) ** 0.5 * eps + var ** 0.5 * torch.randn(x.shape, generator=g)
+    return x.numpy()
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--data", required=True)
+    ap.add_argument("--evaluator", required=True, help="the evaluator's checkpoint (.pt)")
+    ap.add_argument("--evaluator-meta", required=True)
+    ap.add_argument("--per-content", type=int, default=4)
+    ap.add_argument("--frames", type=int, default=120)
+    ap.add_argument("--steps", type=int, default=50)
+    ap.add_argument("--guidance", type=float, default=2.5)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--json", help="also append the results to this JSON-lines file")
+    ap.add_argument("snapshots", nargs="+")
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    data = load(args.data)
+    data["mean"], data["std"] = model_stats(data)
+    feats, classes, styles = data["sequences"][0].shape[1], len(data["classes"]), len(data["styles"])
+    em = json.loads(pathlib.Path(args.evaluator_meta).read_text())
+    ev = Evaluator(feats, classes, styles, **em["model"])
+    ev.load_state_dict(torch.load(args.evaluator, weights_only=False)["model"])
+    ev.eval()
+    norm = lambda w: (w - data["mean"]) / data["std"]  # noqa: E731
+    train = real_windows(data, regions(data, False), args.frames, 24)
+    held = real_windows(data, regions(data, True), args.frames, 24)
+    _, ref, _ = judge(ev, np.stack([norm(w) for _, _, w in train]))
+    hp, he, hs = judge(ev, np.stack([norm(w) for _, _, w in held]))
+    print(f"real (held-out takes vs training takes): FID {fid(he, ref):.2f}, diversity {diversity(he):.2f}, "
+          f"content accuracy {np.mean([p == c for p, (c, _, _) in zip(hp, held)]):.3f}", flush=True)
+    # What every snapshot is asked for: per content, its training styles in turn.
+    train_styles = {}
+    for i, a, b in regions(data, False, split_singles=False):
+        st = int(data["style_ids"][i])
+        if st != data["null_style_id"]:
+            train_styles.setdefault(int(data["class_ids"][i]), set()).add(st)
+    content, style = [], []
+    for c in range(classes):
+        st = sorted(train_styles.get(c, []))
+        for k in range(args.per_content):
+            content.append(c)
+            style.append(st[k % len(st)] if st else data["null_style_id"])
+    for path in args.snapshots:
+        snap = torch.load(path, weights_only=False)
+        model = Denoiser(feats, classes, styles, **snap["config"])
+        model.load_state_dict(snap["model"])
+        model.eval()
+        x = sample(model, content, style, data["null_class_id"], data["null_style_id"], args.frames, feats,
+                   args.steps, args.guidance, 0)
+        if not np.isfinite(x).all():
+            print(f"{path}: not finite", flush=True)
+            continue
+        p, e, ps = judge(ev, x)
+        per = [np.mean([p[i] == c for i in range(len(content)) if content[i] == c]) for c in range(classes)]
+        has = [i for i in range(len(style)) if style[i] != data["null_style_id"]]
+        res = {"snapshot": pathlib.Path(path).name, "size": snap.get("size"), "minutes": snap.get("minutes"),
+               "step": snap.get("step"), "content_accuracy": float(np.mean(per)),
+               "style_accuracy": float(np.mean([ps[i] == style[i] for i in has])),
+               "fid": fid(e, ref), "diversity": diversity(e), "samples": len(content)}
+        print(f"{res['snapshot']}: {res['size']} {res['minutes']} min, step {res['step']}: content accuracy "
+              f"{res['content_accuracy']:.3f}, style accuracy {res['style_accuracy']:.3f}, FID {res['fid']:.2f}, "
+              f"diversity {res['diversity']:.2f}", flush=True)
+        if args.json:
+            with open(args.json, "a") as f:
+                f.write(json.dumps(res) + "\n")
+
+
+if __name__ == "__main__":
+    main()
