@@ -65,17 +65,20 @@ class Evaluator(nn.Module):
     """The content and style classifier used for accuracy, FID and diversity (as HumanAct12
     evaluations do).
 
-    A small transformer encoder over normalised feature windows (B, L, F) with a padding mask,
-    mean-pooled over real frames; `embed` (the penultimate layer, `embed_dim` numbers) is what FID
+    A small transformer encoder over normalised feature windows (B, L, F) with a padding mask;
+    with `patch` > 1 every `patch` frames (zero-padded to a multiple) are one token (a linear map of
+    their features; a token is real if any of its frames is), so attention runs over L / patch
+    tokens. Mean-pooled over real tokens; `embed` (the penultimate layer, `embed_dim` numbers) is what FID
     and diversity are computed on, `logits` (B, classes) what content accuracy is computed on,
     `style_logits` (B, styles) style accuracy (a second head on the same embedding).
     """
 
     def __init__(self, features: int, classes: int, styles: int = 0, d_model: int = 128, layers: int = 3,
-                 heads: int = 4, ff: int = 256, embed_dim: int = 32, dropout: float = 0.1):
+                 heads: int = 4, ff: int = 256, embed_dim: int = 32, dropout: float = 0.1, patch: int = 1):
         super().__init__()
         self.d_model = d_model
-        self.inp = nn.Linear(features, d_model)
+        self.patch = patch
+        self.inp = nn.Linear(features * patch, d_model)
         layer = nn.TransformerEncoderLayer(d_model, heads, ff, dropout, batch_first=True, norm_first=True)
         self.encoder = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
         self.embed = nn.Sequential(nn.LayerNorm(d_model), nn.Linear(d_model, embed_dim), nn.Tanh())
@@ -83,6 +86,14 @@ class Evaluator(nn.Module):
         self.style_head = nn.Linear(embed_dim, styles) if styles > 0 else None
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor):
+        if self.patch > 1:
+            p = self.patch
+            pad = (p - x.shape[1] % p) % p
+            x = nn.functional.pad(x, (0, 0, 0, pad))
+            mask = nn.functional.pad(mask, (0, pad))
+            b0, l0, f0 = x.shape
+            x = x.reshape(b0, l0 // p, p * f0)
+            mask = mask.reshape(b0, l0 // p, p).amax(-1)
         b, length, _ = x.shape
         pos = sinusoid(torch.arange(length, device=x.device), self.d_model)
         h = self.inp(x) + pos[None]

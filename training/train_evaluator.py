@@ -110,7 +110,7 @@ def main():
     data["mean"], data["std"] = model_stats(data)  # the denoiser's normalisation
     feats = data["sequences"][0].shape[1]
     classes, styles = len(data["classes"]), len(data["styles"])
-    cfg = dict(d_model=128, layers=3, heads=4, ff=256, embed_dim=32, dropout=0.1)
+    cfg = dict(d_model=128, layers=3, heads=4, ff=256, embed_dim=32, dropout=0.1, patch=4)
     model = Evaluator(feats, classes, styles, **cfg)
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=0.01)
     ckdir = pathlib.Path(args.checkpoints)

@@ -306,6 +306,9 @@ fn heldout_accuracy(
     Ok((accuracy, held.len()))
 }
 
+/// A judged real window: content, style, the evaluator's judgement, physics metrics.
+type JudgedWindow = (usize, Option<usize>, Judgement, PhysicsMetrics);
+
 /// Real windows of every class in `regions` (`reference_per_class` each, evenly spaced): class,
 /// style, judgement and physics metrics.
 fn judge_windows(
@@ -314,7 +317,7 @@ fn judge_windows(
     regions: &[physdiff::evaluation::Region],
     ctx: &EvalContext,
     settings: &EvalSettings,
-) -> Result<Vec<(usize, Option<usize>, Judgement, PhysicsMetrics)>> {
+) -> Result<Vec<JudgedWindow>> {
     let windows = class_windows(
         data,
         regions,
