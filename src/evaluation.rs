@@ -26,7 +26,7 @@ use sim::physics::{PhysicsMetrics, physics_metrics};
 pub use crate::model::Split;
 use crate::pipeline::FeatureSpace;
 use crate::session::{ProjectionSettings, SamplingSettings};
-use crate::stats::{diversity, fid};
+use crate::stats::{diversity, fid, multimodality};
 
 /// Why an evaluation failed.
 #[derive(Debug, thiserror::Error)]
@@ -59,8 +59,12 @@ pub struct Window {
 /// A stretch of one sequence: sequence index, `[start, end)` frames.
 pub type Region = (usize, usize, usize);
 
-/// The contents that are split by take: those with at least one held-out take in `data`.
-fn take_split_contents(data: &Dataset) -> Vec<bool> {
+/// The contents that are split by take: those the split names (the evaluator's training data
+/// had held-out takes of them), else those with at least one held-out take in `data`.
+fn take_split_contents(data: &Dataset, split: &Split) -> Vec<bool> {
+    if let Some(names) = &split.by_take {
+        return data.classes.iter().map(|c| names.contains(c)).collect();
+    }
     let mut out = vec![false; data.classes.len() + 1];
     for s in data.sequences.iter().filter(|s| s.held_out) {
         if let Some(x) = out.get_mut(s.class_id) {
@@ -75,7 +79,7 @@ fn take_split_contents(data: &Dataset) -> Vec<bool> {
 /// take is all on its side); a content without (DeepMimic's single takes) is split in time,
 /// [`Split::heldout_range`] held out. Regions under 10 frames are left out.
 pub fn regions(data: &Dataset, split: &Split, heldout: bool) -> Vec<Region> {
-    let by_take = take_split_contents(data);
+    let by_take = take_split_contents(data, split);
     let mut out = Vec::new();
     for (i, s) in data.sequences.iter().enumerate() {
         let n = s.frames;
@@ -100,7 +104,7 @@ pub fn regions(data: &Dataset, split: &Split, heldout: bool) -> Vec<Region> {
 /// `stride` frames in a sequence split in time, every `take_stride` in a held-out take (the same
 /// recipe as the training script).
 pub fn heldout_windows(data: &Dataset, split: &Split) -> Vec<Window> {
-    let by_take = take_split_contents(data);
+    let by_take = take_split_contents(data, split);
     let mut out = Vec::new();
     for (i, a, b) in regions(data, split, true) {
         let len = split.window.min(b - a);
@@ -712,6 +716,9 @@ pub struct Row {
     pub fid: f64,
     /// Diversity of the embeddings.
     pub diversity: f64,
+    /// Multimodality: the mean distance between two samples of the same content.
+    #[serde(default)]
+    pub multimodality: f64,
     /// Fraction classified as the requested class.
     pub accuracy: f64,
     /// Fraction of the samples that asked for a style classified as that style (`None` if none
@@ -797,6 +804,7 @@ pub fn row(method: &str, items: &[Item], reference: &[Vec<f32>]) -> Row {
         samples: items.len(),
         fid: fid(&embeds, reference),
         diversity: diversity(&embeds, 300, 7),
+        multimodality: multimodality(&embeds, &items.iter().map(|i| i.class).collect::<Vec<_>>()),
         accuracy: acc(&|_| true),
         style_accuracy: style_accuracy(items),
         metrics: mean_metrics(&items.iter().map(|i| i.metrics).collect::<Vec<_>>()),

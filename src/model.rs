@@ -268,7 +268,7 @@ impl EvaluatorInfo {
 }
 
 /// How the evaluator's held-out windows are cut (`training/train_evaluator.py`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Split {
     /// Fraction of every sequence never trained on.
     pub test_fraction: f32,
@@ -283,6 +283,10 @@ pub struct Split {
     /// Window stride in a held-out take (frames).
     #[serde(default = "default_take_stride")]
     pub take_stride: usize,
+    /// The contents split by take (those with held-out takes in the training data); the others
+    /// are split in time. Absent: whichever contents have held-out takes in the data at hand.
+    #[serde(default)]
+    pub by_take: Option<Vec<String>>,
 }
 
 fn default_take_stride() -> usize {

@@ -78,9 +78,58 @@ pub fn diversity(rows: &[Vec<f32>], pairs: usize, seed: u64) -> f64 {
     sum / pairs as f64
 }
 
+/// Multimodality (the HumanAct12 protocol, Guo et al. 2020): the mean Euclidean distance between
+/// two different samples of the same class, `mean_c mean_{i<j in c} |e_i - e_j|`, over every pair
+/// within each class of at least two samples (classes weighted equally); 0 if there is none.
+pub fn multimodality(rows: &[Vec<f32>], classes: &[usize]) -> f64 {
+    let mut groups: std::collections::BTreeMap<usize, Vec<&Vec<f32>>> = Default::default();
+    for (r, c) in rows.iter().zip(classes) {
+        groups.entry(*c).or_default().push(r);
+    }
+    let mut per_class = Vec::new();
+    for g in groups.values().filter(|g| g.len() >= 2) {
+        let (mut sum, mut n) = (0.0, 0usize);
+        for i in 0..g.len() {
+            for j in i + 1..g.len() {
+                let d: f64 = g[i]
+                    .iter()
+                    .zip(g[j])
+                    .map(|(x, y)| f64::from(x - y).powi(2))
+                    .sum();
+                sum += d.sqrt();
+                n += 1;
+            }
+        }
+        per_class.push(sum / n as f64);
+    }
+    if per_class.is_empty() {
+        0.0
+    } else {
+        per_class.iter().sum::<f64>() / per_class.len() as f64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn multimodality_is_the_mean_distance_within_a_class() {
+        // Class 0: points 0 and 3 apart (distance 3); class 1: 0, 1, 2 on a line (1, 2, 1);
+        // class 2 has one sample and no pair.
+        let rows = vec![
+            vec![0.0, 0.0],
+            vec![3.0, 0.0],
+            vec![0.0, 0.0],
+            vec![0.0, 1.0],
+            vec![0.0, 2.0],
+            vec![9.0, 9.0],
+        ];
+        let classes = [0, 0, 1, 1, 1, 2];
+        let m = multimodality(&rows, &classes);
+        assert!((m - (3.0 + 4.0 / 3.0) / 2.0).abs() < 1e-12, "{m}");
+        assert_eq!(multimodality(&rows[..1], &classes[..1]), 0.0);
+    }
 
     fn gaussian(n: usize, d: usize, shift: f32, scale: f32, seed: u64) -> Vec<Vec<f32>> {
         let mut rng = sampler::rng::Rng::new(seed, 0);

@@ -87,6 +87,9 @@ class Evaluator(nn.Module):
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor):
         if self.patch > 1:
+            # Padded frames are zeros inside a token (whatever the caller put there), so a window
+            # gives the same output alone or padded in a batch.
+            x = x * mask[..., None]
             p = self.patch
             pad = (p - x.shape[1] % p) % p
             x = nn.functional.pad(x, (0, 0, 0, pad))

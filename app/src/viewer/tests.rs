@@ -448,9 +448,34 @@ fn the_x_t_view_shows_the_noisy_input_of_the_selected_step() {
     };
     let first = distance_at(&mut h, 1);
     let last = distance_at(&mut h, 50);
+    // What the view decodes: x_t at the denoiser's input scale, x_t / sqrt(1 + sigma^2), against
+    // x~, in the normalised features (RMS): unit noise at the first step, much closer at the last
+    // (1.13 and 0.29 with the 2026-12-15 model: at the last step's small noise the under-trained
+    // denoiser still moves its input by 0.29 standard deviations, rather than returning it).
+    let rms_at = |h: &mut Harness<'_, ViewerApp>, step: usize| {
+        let history = h.state().run.history.clone().expect("a history");
+        let s = &history.steps[step - 1];
+        let scale = (1.0 / (1.0 + s.sigma * s.sigma)).sqrt() as f32;
+        let n = s.x_t.data.len().max(1) as f32;
+        let sum: f32 = s
+            .x_t
+            .data
+            .iter()
+            .zip(&s.denoised.data)
+            .map(|(a, b)| (a * scale - b).powi(2))
+            .sum();
+        (sum / n).sqrt()
+    };
+    let (rms_first, rms_last) = (rms_at(&mut h, 1), rms_at(&mut h, 50));
     assert!(
-        first > 5.0 * last,
-        "x_t is noise at the first step ({first:.0} mm from x~) and nearly x~ at the last ({last:.0} mm)"
+        rms_first > 0.5 && rms_last < 0.5 * rms_first,
+        "x_t is noise at the first step (RMS {rms_first:.2} from x~) and nearly x~ at the last ({rms_last:.2})"
+    );
+    // Decoded, the velocities' noise integrates into the root path, so the gap in mm is smaller
+    // (3153 vs 1562 mm with the 2026-12-15 model; 5x before it).
+    assert!(
+        first > 1.5 * last,
+        "x_t is noise at the first step ({first:.0} mm from x~) and closer to x~ at the last ({last:.0} mm)"
     );
     assert!(
         h.query_by_label_contains("step 50 of 50: t = 0 (training timestep")
@@ -464,4 +489,42 @@ fn the_x_t_view_shows_the_noisy_input_of_the_selected_step() {
     h.get_by_label("show the final motion").click();
     h.run_steps(2);
     assert!(h.state().run.views.noisy.is_none() && h.state().run.views.step.is_none());
+}
+
+/// The style picker: "any style" to start with, a style picked from its list reruns the sample
+/// in that style (a different motion from the same seed), and "any style" again gives back the
+/// first motion bit for bit.
+#[test]
+fn a_picked_style_reruns_the_sample_in_that_style() {
+    let mut h = builder().build_eframe(|cc| ViewerApp::new(cc));
+    wait_idle(&mut h);
+    let styles = h.state().run.styles().to_vec();
+    assert!(!styles.is_empty(), "the model has styles");
+    assert_eq!(h.state().settings.session.style, None);
+    let any = h.state().run.history.clone().expect("a history").result;
+    // The combo box shows its choice as its value.
+    h.get_by_value("any style").click();
+    h.run_steps(2);
+    let pick = if styles.iter().any(|s| s == "exhausted") {
+        "exhausted".to_string()
+    } else {
+        styles[0].clone()
+    };
+    h.get_by_label(&pick).click();
+    h.run_steps(2);
+    wait_idle(&mut h);
+    assert_eq!(
+        h.state().settings.session.style.as_deref(),
+        Some(pick.as_str())
+    );
+    let styled = h.state().run.history.clone().expect("a history").result;
+    assert_ne!(styled, any, "the style changes the motion");
+    h.get_by_value(&pick).click();
+    h.run_steps(2);
+    h.get_by_label("any style").click();
+    h.run_steps(2);
+    wait_idle(&mut h);
+    assert_eq!(h.state().settings.session.style, None);
+    let again = h.state().run.history.clone().expect("a history").result;
+    assert_eq!(again, any, "the same seed in any style, bit for bit");
 }

@@ -14,10 +14,11 @@ fn pct(x: f64) -> String {
 
 fn table_row(r: &Row) -> String {
     format!(
-        "| {} | {:.2} | {:.2} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2} |",
+        "| {} | {:.2} | {:.2} | {:.2} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2} |",
         r.method,
         r.fid,
         r.diversity,
+        r.multimodality,
         pct(r.accuracy),
         r.style_accuracy.map_or("-".to_string(), pct),
         r.metrics.penetrate_mm,
@@ -63,7 +64,7 @@ pub(super) fn write_report(
         pct(heldout),
         s.reference_per_class
     ));
-    let header = "| method | FID | diversity | content accuracy % | style accuracy % | penetrate | float | skate | phys-err | projections | resets |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+    let header = "| method | FID | diversity | multimodality | content accuracy % | style accuracy % | penetrate | float | skate | phys-err | projections | resets |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     // The paper's tables: Table 2 (the real data, MDM = none, PhysDiff = end4space1), Table 4 (the
     // schedules), the data of Figures 5 and 6; then every row.
     let names = |ms: Vec<Method>| -> Vec<String> { ms.into_iter().map(|m| m.name).collect() };
