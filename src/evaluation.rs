@@ -131,13 +131,12 @@ pub fn heldout_windows(data: &Dataset, split: &Split) -> Vec<Window> {
 }
 
 /// `per_class` windows of `min(frames, region)` frames per class, evenly spaced over all of the
-/// class's `regions`; `phase` in [0, 1) shifts every position by that fraction of the spacing.
+/// class's `regions` (window k at `k / per_class` of the way).
 pub fn class_windows(
     data: &Dataset,
     regions: &[Region],
     frames: usize,
     per_class: usize,
-    phase: f64,
 ) -> Vec<Window> {
     let mut out = Vec::new();
     for c in 0..data.classes.len() {
@@ -157,7 +156,7 @@ pub fn class_windows(
             continue;
         }
         for k in 0..per_class {
-            let mut pos = (((k as f64 + phase) / per_class as f64) * total as f64) as usize;
+            let mut pos = ((k as f64 / per_class as f64) * total as f64) as usize;
             for (j, &(len, starts)) in spans.iter().enumerate() {
                 if pos < starts {
                     out.push(Window {

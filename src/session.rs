@@ -241,6 +241,14 @@ impl Default for SessionSettings {
 }
 
 impl SessionSettings {
+    /// The name of what it samples, for file names: `<action>[-<style>]-seed<S>`.
+    pub fn stem(&self) -> String {
+        match &self.style {
+            Some(style) => format!("{}-{style}-seed{}", self.action, self.seed),
+            None => format!("{}-seed{}", self.action, self.seed),
+        }
+    }
+
     /// An error unless the sampler's and the projection's settings are within their limits
     /// ([`SamplingSettings::validate`], [`ProjectionSettings::validate`]).
     pub fn validate(&self) -> Result<(), SessionError> {

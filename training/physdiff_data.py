@@ -93,14 +93,19 @@ def heldout_range(length, test_fraction=0.3, min_test=24, short=120):
     return length - test, length
 
 
+def take_split_contents(data):
+    """The content ids that have held-out takes (computed once per data set)."""
+    if "_take_split" not in data:
+        data["_take_split"] = {int(c) for c, h in zip(data["class_ids"], data["held_out"]) if h}
+    return data["_take_split"]
+
+
 def by_take(data, i):
     """True where sequence i is split by take: its content has held-out takes (most of
     Bandai-Namco's), so the whole take is either trained on or held out. False where its content
     has none (DeepMimic's single takes; the Bandai-Namco contents recorded once per style): such a
     sequence is split in time (`heldout_range`)."""
-    if "_take_split" not in data:
-        data["_take_split"] = {int(c) for c, h in zip(data["class_ids"], data["held_out"]) if h}
-    return int(data["class_ids"][i]) in data["_take_split"]
+    return int(data["class_ids"][i]) in take_split_contents(data)
 
 
 def regions(data, heldout, split_singles=True, test_fraction=0.3, min_test=24):

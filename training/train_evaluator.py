@@ -29,7 +29,8 @@ import torch
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from model import Evaluator  # noqa: E402
-from physdiff_data import balanced_weights, heldout_windows, load, model_stats, regions  # noqa: E402
+from physdiff_data import (balanced_weights, heldout_windows, load, model_stats, regions,  # noqa: E402
+                          take_split_contents)
 
 
 def train_batch(data, regs, weights, rng, batch, max_len, noise, min_len=20):
@@ -186,7 +187,7 @@ def main():
         "split": {"test_fraction": args.test_fraction, "min_test_frames": args.min_test_frames,
                   "window": 60, "stride": 10, "take_stride": 30, "short": 120,
                   "rule": "contents with held-out takes: by take; the others: in time",
-                  "by_take": sorted(data["classes"][c] for c in data["_take_split"])},
+                  "by_take": sorted(data["classes"][c] for c in take_split_contents(data))},
         "heldout_accuracy": acc,
         "heldout_accuracy_per_content": per,
         "heldout_accuracy_content_mean": bal,

@@ -634,10 +634,9 @@ impl RunState {
     /// The name of what is shown, for the files it is written to: the clip's (dots replaced),
     /// else `<action>[-<style>]-seed<S>`.
     fn file_stem(&self, session: &SessionSettings) -> String {
-        match (&self.clip, &session.style) {
-            (Some((name, _)), _) => name.replace('.', "_"),
-            (None, Some(style)) => format!("{}-{style}-seed{}", session.action, session.seed),
-            (None, None) => format!("{}-seed{}", session.action, session.seed),
+        match &self.clip {
+            Some((name, _)) => name.replace('.', "_"),
+            None => session.stem(),
         }
     }
 

@@ -43,11 +43,9 @@ pub fn save_screenshot(
         })
         .collect();
     let s = &settings.session;
-    let style = s.style.as_ref().map_or(String::new(), |t| format!("-{t}"));
-    let path = std::env::current_dir().unwrap_or_default().join(format!(
-        "physdiff-{}{style}-seed{}-frame{frame}.png",
-        s.action, s.seed
-    ));
+    let path = std::env::current_dir()
+        .unwrap_or_default()
+        .join(format!("physdiff-{}-frame{frame}.png", s.stem()));
     let rgba = render_views(&rs.device, &rs.queue, &a.humanoid, &shots, w, h)?;
     let font = std::fs::read(a.dir.join("fonts/DejaVuSans.ttf"))?;
     let labels: Vec<String> = shots.iter().map(|v| v.label.clone()).collect();

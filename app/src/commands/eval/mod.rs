@@ -323,7 +323,6 @@ fn judge_windows(
         regions,
         settings.sampling.frames,
         settings.reference_per_class,
-        0.0,
     );
     let mut out = Vec::new();
     for w in &windows {
