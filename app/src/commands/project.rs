@@ -50,6 +50,10 @@ pub fn run(a: Args) -> Result<()> {
             "residual_force_max_mg": report.residual_force_max,
             "residual_up_max_mg": report.residual_up_max,
             "residual_torque_mean_nm": report.residual_torque_mean,
+            "residual_torque_max_nm": report.residual_torque_max,
+            "ground_impulse_ns": report.ground_impulse,
+            "residual_impulse_ns": report.residual_impulse,
+            "residual_share": report.residual_share,
             "physics_steps": report.physics_steps, "seconds": secs,
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
@@ -85,8 +89,14 @@ pub fn run(a: Args) -> Result<()> {
         settings.residual_budget
     );
     println!(
-        "residual torque  mean {:.1} N m",
-        report.residual_torque_mean
+        "residual torque  mean {:.1} N m, max {:.1} N m",
+        report.residual_torque_mean, report.residual_torque_max
+    );
+    println!(
+        "what carried it  ground {:.0} N s, residual {:.0} N s: the residual's share {:.1} %",
+        report.ground_impulse,
+        report.residual_impulse,
+        100.0 * report.residual_share
     );
     println!(
         "ground contact   in {} of {} frames",

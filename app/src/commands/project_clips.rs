@@ -34,6 +34,14 @@ pub struct Args {
     /// Cap of the horizontal residual force (fraction of the body weight).
     #[arg(long, default_value_t = ProjectionConfig::default().horizontal_fraction)]
     horizontal_fraction: f32,
+    /// The share of the budget the residual may use while the root tracks its target (it grows
+    /// to the whole budget as the root strays; 1: the whole budget always).
+    #[arg(long, default_value_t = ProjectionConfig::default().residual_floor)]
+    residual_floor: f32,
+    /// The stance legs carry none of the root tracker's wrench: the residual carries all of it
+    /// (`sim::physics::stance`).
+    #[arg(long)]
+    no_stance_legs: bool,
     /// Only clips whose name contains this.
     #[arg(long)]
     only: Option<String>,
@@ -54,6 +62,8 @@ pub fn run(a: Args) -> Result<()> {
     cfg.sim.solver_iterations = a.solver_iterations;
     cfg.sim.gain_scale = a.gain_scale;
     cfg.sim.friction = a.friction;
+    cfg.stance.enabled = !a.no_stance_legs;
+    cfg.residual_floor = a.residual_floor;
     cfg.validate()?;
     let most = sim::formats::deepmimic::MAX_DURATION_S;
     if !(0.0..=most).contains(&f64::from(a.loop_seconds)) {
@@ -65,11 +75,12 @@ pub fn run(a: Args) -> Result<()> {
     let policy = settings.policy();
     if !a.json {
         println!(
-            "| clip | s | penetrate | float | skate | phys-err | -> penetrate | float | skate | phys-err | tracking mm | resets | residual mg | x real time |"
+            "| clip | s | penetrate | float | skate | phys-err | -> penetrate | float | skate | phys-err | tracking mm | resets | residual mean / peak mg | residual torque mean / peak N m | residual share | x real time |"
         );
-        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     }
     let (mut err_sum, mut count, mut total_resets) = (0.0, 0, 0);
+    let (mut residual_sum, mut residual_peak) = (0.0f32, 0.0f32);
     for c in cat
         .clips
         .iter()
@@ -93,14 +104,16 @@ pub fn run(a: Args) -> Result<()> {
         err_sum += r.mean_tracking_error_mm;
         count += 1;
         total_resets += r.resets;
+        residual_sum += r.residual_force_mean;
+        residual_peak = residual_peak.max(r.residual_force_max);
         if a.json {
             println!(
                 "{}",
-                serde_json::json!({"clip": c.name, "seconds": m.duration(), "before": b, "after": f, "tracking_mm": r.mean_tracking_error_mm, "resets": r.resets, "residual_mean_mg": r.residual_force_mean, "realtime": m.duration() as f64 / secs})
+                serde_json::json!({"clip": c.name, "seconds": m.duration(), "before": b, "after": f, "tracking_mm": r.mean_tracking_error_mm, "resets": r.resets, "residual_mean_mg": r.residual_force_mean, "residual_max_mg": r.residual_force_max, "residual_torque_mean_nm": r.residual_torque_mean, "residual_torque_max_nm": r.residual_torque_max, "ground_impulse_ns": r.ground_impulse, "residual_impulse_ns": r.residual_impulse, "residual_share": r.residual_share, "realtime": m.duration() as f64 / secs})
             );
         } else {
             println!(
-                "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {} | {:.2} | {:.0} |",
+                "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {} | {:.2} / {:.2} | {:.0} / {:.0} | {:.1} % | {:.0} |",
                 c.name,
                 m.duration(),
                 b.penetrate_mm,
@@ -114,16 +127,22 @@ pub fn run(a: Args) -> Result<()> {
                 r.mean_tracking_error_mm,
                 r.resets,
                 r.residual_force_mean,
+                r.residual_force_max,
+                r.residual_torque_mean,
+                r.residual_torque_max,
+                100.0 * r.residual_share,
                 m.duration() as f64 / secs
             );
         }
     }
     if !a.json {
         println!(
-            "\nmean tracking error {:.1} mm over {} clips, {} resets",
+            "\nmean tracking error {:.1} mm over {} clips, {} resets; residual mean {:.3} mg, peak {:.3} mg",
             err_sum / count.max(1) as f32,
             count,
-            total_resets
+            total_resets,
+            residual_sum / count.max(1) as f32,
+            residual_peak
         );
     }
     Ok(())

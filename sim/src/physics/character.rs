@@ -15,8 +15,10 @@
 //!   (`log(q_target q^-1)` for spherical joints, in the parent frame where rapier's generalised
 //!   velocities live; `theta_target - theta` for revolute ones) and the last term is velocity
 //!   feed-forward folded into the spring, since the implicit damper pulls toward zero velocity.
-//! - The root gets a bounded residual wrench from [`SimCharacter::drive_root`], recomputed every
-//!   physics step (see [`crate::physics::projection`] for the budget).
+//! - The root gets a bounded residual wrench from [`SimCharacter::apply_residual`], an explicit
+//!   force recomputed every physics step (see [`crate::physics::projection`] for the budget), and
+//!   the legs joint torques from [`SimCharacter::add_joint_torque`] ([`crate::physics::stance`]).
+//!   What the ground did is read back from rapier's contacts ([`SimCharacter::ground_forces`]).
 
 use glam::{Quat, Vec3};
 use rapier3d::prelude::*;
@@ -219,8 +221,10 @@ pub struct SimCharacter {
     root_com: Vec3,
     /// The ground's collider.
     ground: ColliderHandle,
-    /// The explicit vertical residual of the last [`SimCharacter::drive_root`] (N).
-    last_vertical: f32,
+    /// The joint torques on the pelvis body this step ([`SimCharacter::add_joint_torque`]).
+    legs_on_root: Vec3,
+    /// Each humanoid collider and the joint whose body it belongs to.
+    collider_joint: Vec<(ColliderHandle, usize)>,
 }
 
 /// Where a policy wants the root: the pelvis centre of mass, rotation and their velocities.
@@ -236,16 +240,27 @@ pub struct RootTarget {
     pub ang_vel: Vec3,
 }
 
-/// Gains of the root's residual actuator.
+/// The ground's force on one body in the last physics step ([`SimCharacter::ground_forces`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundForce {
+    /// The joint whose body it is.
+    pub joint: usize,
+    /// Contact force on the body (N, world).
+    pub force: Vec3,
+    /// Centre of pressure (world, m).
+    pub cop: Vec3,
+}
+
+/// Gains of the root tracker (the wrench it wants on the pelvis).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RootGains {
     /// Horizontal stiffness (N/m).
     pub kp_linear: f32,
     /// Horizontal damping (N s/m).
     pub kd_linear: f32,
-    /// Vertical stiffness (N/m), explicit.
+    /// Vertical stiffness (N/m).
     pub kp_vertical: f32,
-    /// Vertical damping (N s/m), explicit.
+    /// Vertical damping (N s/m).
     pub kd_vertical: f32,
     /// Rotational stiffness (N m/rad).
     pub kp_angular: f32,
@@ -264,6 +279,26 @@ pub struct RootLimits {
     pub down: f32,
     /// Torque (N m).
     pub torque: f32,
+    /// The whole force, horizontal and vertical together (N).
+    pub total: f32,
+}
+
+impl RootLimits {
+    /// Every limit times `k` (clamped to 0..1).
+    pub fn scaled(&self, k: f32) -> Self {
+        let k = if k.is_finite() {
+            k.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        Self {
+            horizontal: self.horizontal * k,
+            up: self.up * k,
+            down: self.down * k,
+            torque: self.torque * k,
+            total: self.total * k,
+        }
+    }
 }
 
 impl std::fmt::Debug for SimCharacter {
@@ -355,6 +390,7 @@ impl SimCharacter {
             handles[i] = Some(world.bodies.insert(rb));
         }
         let mut bodies = Vec::with_capacity(n);
+        let mut collider_joint = Vec::new();
         for (i, j) in h.joints().iter().enumerate() {
             let handle =
                 handles[owner[i]].ok_or_else(|| SimError::Invalid("body ownership".into()))?;
@@ -370,7 +406,7 @@ impl SimCharacter {
                     }
                 };
                 let local = frames[i] * s.body_from_shape;
-                world.colliders.insert_with_parent(
+                let c = world.colliders.insert_with_parent(
                     shape
                         .position(pose_of(local))
                         .density(0.0)
@@ -380,6 +416,7 @@ impl SimCharacter {
                     handle,
                     &mut world.bodies,
                 );
+                collider_joint.push((c, i));
             }
             bodies.push(handle);
         }
@@ -449,7 +486,8 @@ impl SimCharacter {
             gains,
             root_com,
             ground,
-            last_vertical: 0.0,
+            legs_on_root: Vec3::ZERO,
+            collider_joint,
         };
         // No damping on the free root (rapier adds 0.1 on every angular DOF by default).
         if let Some(mb) = sim.multibody_mut() {
@@ -632,6 +670,14 @@ impl SimCharacter {
             .map_or((Vec3::ZERO, Vec3::ZERO), |b| (b.linvel(), b.angvel()))
     }
 
+    /// Rotation of the pelvis (world).
+    pub fn pose_root_rot(&self) -> Quat {
+        self.world
+            .bodies
+            .get(self.bodies[0])
+            .map_or(Quat::IDENTITY, |b| b.position().rotation)
+    }
+
     /// Root position of the pelvis centre of mass (world).
     pub fn root_com(&self) -> Vec3 {
         self.world
@@ -681,104 +727,254 @@ impl SimCharacter {
         }
     }
 
-    /// The residual actuator on the root (RFC-implicit's wrench, realised stably): pulls the pelvis
-    /// centre of mass toward `target.com` and its rotation toward `target.rot`.
+    /// The wrench the root tracker wants on the pelvis (world frame, about its centre of mass),
+    /// as a stable PD controller (Tan et al. 2011) over the free root's six coordinates: with
+    /// `e` the position and rotation error (`log(q_ref q^-1)`), `u = v_ref - v` the velocity error
+    /// and `A` the root block of the inverse augmented mass matrix (how a wrench changes the
+    /// root's velocity within a step `dt`), it solves
     ///
-    /// - Horizontally and in rotation by implicit springs on the free root's coordinates,
-    ///   `F = k_p e + k_d (v_ref - v)` (backward Euler in rapier's solver, stable at any gain); the
-    ///   force predicted from the current velocity is clipped to `limits.horizontal` (N) and the
-    ///   torque to `limits.torque` (N m), and the springs' rest offsets are chosen to produce exactly
-    ///   that: `offset = (F_clipped + k_d v) / k_p`. The applied force differs from the predicted one
-    ///   only by what the velocity changes within the step ([`SimCharacter::applied_root_residual`]
-    ///   measures it). Clipping by norm is the same in the world and the heading frame.
-    /// - Vertically by an explicit force `F_y = k_y e_y + d_y (v_ref,y - v_y)`, clipped hard to
-    ///   `[-down_limit, up_limit]`, so that the vertical push can be kept below the body's weight.
-    pub fn drive_root(&mut self, target: &RootTarget, gains: &RootGains, limits: &RootLimits) {
-        let current_com = self.root_com();
+    /// `(I + dt (dt K_p + K_d) A) F = K_p e + (dt K_p + K_d) u`,
+    ///
+    /// the wrench that a spring-damper evaluated at the end of the step would give (what
+    /// implicit springs apply), so that stiff gains stay stable although the wrench is applied
+    /// as an explicit force, and the residual part of it can be clipped exactly. Without a mass
+    /// matrix yet (the first step) it is the explicit `K_p e + K_d u`. This is the wrench of
+    /// PhysDiff's residual force control (RFC) before anything carries it: the stance legs
+    /// ([`crate::physics::stance`]) take what the ground can give, the residual the rest.
+    pub fn root_wrench_wanted(
+        &self,
+        target: &RootTarget,
+        gains: &RootGains,
+        dt: f32,
+    ) -> (Vec3, Vec3) {
+        use rapier3d::na;
         let (v, w) = self.root_velocity();
-        let root_link = self.links[0];
+        let e = target.com - self.root_com();
+        let u = target.lin_vel - v;
+        let er = rotation_error(target.rot, self.pose_root_rot());
+        let ur = target.ang_vel - w;
+        let kp = [
+            gains.kp_linear,
+            gains.kp_vertical,
+            gains.kp_linear,
+            gains.kp_angular,
+            gains.kp_angular,
+            gains.kp_angular,
+        ];
+        let kd = [
+            gains.kd_linear,
+            gains.kd_vertical,
+            gains.kd_linear,
+            gains.kd_angular,
+            gains.kd_angular,
+            gains.kd_angular,
+        ];
+        let err = [e.x, e.y, e.z, er.x, er.y, er.z];
+        let vel = [u.x, u.y, u.z, ur.x, ur.y, ur.z];
+        let rhs =
+            na::DVector::<f32>::from_fn(6, |i, _| kp[i] * err[i] + (dt * kp[i] + kd[i]) * vel[i]);
+        let explicit = || {
+            let f: Vec<f32> = (0..6).map(|i| kp[i] * err[i] + kd[i] * vel[i]).collect();
+            (Vec3::new(f[0], f[1], f[2]), Vec3::new(f[3], f[4], f[5]))
+        };
+        let finite = |(f, t): (Vec3, Vec3)| {
+            if f.is_finite() && t.is_finite() {
+                (f, t)
+            } else {
+                (Vec3::ZERO, Vec3::ZERO)
+            }
+        };
+        let Some(mb) = self.multibody() else {
+            return finite(explicit());
+        };
+        let n = mb.ndofs();
+        let mut cols = na::DMatrix::<f32>::zeros(n, 6);
+        for i in 0..6.min(n) {
+            cols[(i, i)] = 1.0;
+        }
+        if n < 6
+            || mb.inv_augmented_mass().dim() != n
+            || !mb.inv_augmented_mass().solve_mut(&mut cols)
+            || !cols.iter().all(|x| x.is_finite())
+        {
+            return finite(explicit());
+        }
+        let a = cols.rows(0, 6).into_owned();
+        let mut lhs = na::DMatrix::<f32>::identity(6, 6);
+        for r in 0..6 {
+            let g = dt * (dt * kp[r] + kd[r]);
+            for c in 0..6 {
+                lhs[(r, c)] += g * a[(r, c)];
+            }
+        }
+        match lhs.lu().solve(&rhs) {
+            Some(f) if f.iter().all(|x| x.is_finite()) => {
+                (Vec3::new(f[0], f[1], f[2]), Vec3::new(f[3], f[4], f[5]))
+            }
+            _ => finite(explicit()),
+        }
+    }
+
+    /// Applies the residual wrench on the root for the next step, clipped hard to `limits`: the
+    /// horizontal force by its norm to `limits.horizontal`, the vertical force to
+    /// `[-limits.down, limits.up]`, then the whole force by its norm to `limits.total`, the
+    /// torque by its norm to `limits.torque`. The wrench is an
+    /// explicit force, held over the step, so what is applied is exactly what this returns
+    /// (the budget is a bound by construction; [`SimCharacter::applied_root_residual`]).
+    pub fn apply_residual(
+        &mut self,
+        force: Vec3,
+        torque: Vec3,
+        limits: &RootLimits,
+    ) -> (Vec3, Vec3) {
         let clip = |x: Vec3, max: f32| {
-            if x.length() > max {
-                x * (max / x.length())
+            let n = x.length();
+            if !x.is_finite() {
+                Vec3::ZERO
+            } else if n > max {
+                x * (max / n)
             } else {
                 x
             }
         };
-        let e = target.com - current_com;
-        let fy = (gains.kp_vertical * e.y + gains.kd_vertical * (target.lin_vel.y - v.y))
-            .clamp(-limits.down, limits.up);
-        let fy = if fy.is_finite() { fy } else { 0.0 };
-        let Some(mb) = self.multibody_mut() else {
+        let h = clip(Vec3::new(force.x, 0.0, force.z), limits.horizontal);
+        let fy = if force.y.is_finite() {
+            force.y.clamp(-limits.down, limits.up)
+        } else {
+            0.0
+        };
+        let f = clip(Vec3::new(h.x, fy, h.z), limits.total);
+        let t = clip(torque, limits.torque);
+        if let Some(rb) = self.world.bodies.get_mut(self.bodies[0]) {
+            rb.add_force(f, true);
+            rb.add_torque(t, true);
+        }
+        (f, t)
+    }
+
+    /// The residual force and torque (world frame) applied on the root in the last step, read
+    /// back from the forces rapier holds on the pelvis body: all of its force (joint torques add
+    /// none), and its torque less the stance hips' torques on it.
+    pub fn applied_root_residual(&self) -> (Vec3, Vec3) {
+        self.world
+            .bodies
+            .get(self.bodies[0])
+            .map_or((Vec3::ZERO, Vec3::ZERO), |rb| {
+                (rb.user_force(), rb.user_torque() - self.legs_on_root)
+            })
+    }
+
+    /// Clears every user force and torque: call once before the forces of a physics step.
+    pub fn clear_forces(&mut self) {
+        for b in &self.bodies {
+            if let Some(rb) = self.world.bodies.get_mut(*b) {
+                rb.reset_forces(false);
+                rb.reset_torques(false);
+            }
+        }
+        self.legs_on_root = Vec3::ZERO;
+    }
+
+    /// A joint torque `tau` (world frame) for the next step: `+tau` on the parent's body, `-tau`
+    /// on the joint's own (an actuator between the two, adding nothing to the body's momentum).
+    /// A revolute joint takes only the component along its axis; the joint carries the rest.
+    pub fn add_joint_torque(&mut self, joint: usize, tau: Vec3) {
+        let Some(parent) = self.humanoid.joints().get(joint).and_then(|j| j.parent) else {
             return;
         };
-        let Some(l) = mb.link(root_link) else { return };
-        let coords = l.joint.coords();
-        let current_rot = l.joint.joint_rot();
-        // Clip the force the springs will apply, `k_p e + k_d (v_ref - v)` (predicted with the
-        // current velocity), then choose the rest offset that produces it: `(F + k_d v) / k_p`.
-        let f_lin = clip(
-            gains.kp_linear * Vec3::new(e.x, 0.0, e.z)
-                + gains.kd_linear * Vec3::new(target.lin_vel.x - v.x, 0.0, target.lin_vel.z - v.z),
-            limits.horizontal,
-        );
-        let lin = (f_lin + gains.kd_linear * Vec3::new(v.x, 0.0, v.z)) / gains.kp_linear.max(1e-6);
-        let tau = clip(
-            gains.kp_angular * rotation_error(target.rot, current_rot)
-                + gains.kd_angular * (target.ang_vel - w),
-            limits.torque,
-        );
-        let ang = (tau + gains.kd_angular * w) / gains.kp_angular.max(1e-6);
-        if let Some(lm) = mb.link_mut(root_link) {
-            for (a, off) in [(0, lin.x), (2, lin.z)] {
-                lm.joint.set_spring(a, gains.kp_linear, coords[a] + off);
-            }
-            lm.joint.set_spring(1, 0.0, 0.0);
-            for a in 0..3 {
-                lm.joint
-                    .set_spring(3 + a, gains.kp_angular, coords[3 + a] + ang[a]);
-            }
+        let (child, parent) = (self.bodies[joint], self.bodies[parent]);
+        if child == parent || !tau.is_finite() {
+            return;
         }
-        let d = mb.damping_mut();
-        d[0] = gains.kd_linear;
-        d[1] = 0.0;
-        d[2] = gains.kd_linear;
-        for a in 3..6 {
-            d[a] = gains.kd_angular;
+        let tau = match self.humanoid.joints()[joint].kind {
+            JointKind::Revolute { axis, .. } => {
+                let rot = self
+                    .world
+                    .bodies
+                    .get(child)
+                    .map_or(Quat::IDENTITY, |b| b.position().rotation);
+                let a = (rot * self.frames[joint].rotation * axis).normalize_or_zero();
+                a * tau.dot(a)
+            }
+            JointKind::Spherical => tau,
+            _ => return,
+        };
+        if let Some(rb) = self.world.bodies.get_mut(parent) {
+            rb.add_torque(tau, true);
         }
-        self.set_root_wrench(Vec3::new(0.0, fy, 0.0), Vec3::ZERO);
-        self.last_vertical = fy;
+        if parent == self.bodies[0] {
+            self.legs_on_root += tau;
+        }
+        if let Some(rb) = self.world.bodies.get_mut(child) {
+            rb.add_torque(-tau, true);
+        }
     }
 
-    /// The residual force and torque the root actuator actually applied in the last step (world
-    /// frame): the implicit springs' `k (rest - q+) - d v+` from the state after the step, plus the
-    /// explicit vertical force.
-    pub fn applied_root_residual(&self) -> (Vec3, Vec3) {
-        let Some(mb) = self.multibody() else {
-            return (Vec3::ZERO, Vec3::ZERO);
-        };
-        let Some(l) = mb.link(self.links[0]) else {
-            return (Vec3::ZERO, Vec3::ZERO);
-        };
-        let v = mb.generalized_velocity();
-        let coords = l.joint.coords();
-        let f = |a: usize| {
-            let (k, rest) = l.joint.spring(a);
-            k * (rest - coords[a]) - mb.damping()[a] * v[a]
-        };
-        (
-            Vec3::new(f(0), self.last_vertical, f(2)),
-            Vec3::new(f(3), f(4), f(5)),
-        )
-    }
-
-    /// Sets the residual force and torque (world frame) on the root for the next step.
-    pub fn set_root_wrench(&mut self, force: Vec3, torque: Vec3) {
-        if let Some(rb) = self.world.bodies.get_mut(self.bodies[0]) {
-            rb.reset_forces(false);
-            rb.reset_torques(false);
-            rb.add_force(force, true);
-            rb.add_torque(torque, true);
+    /// What the ground did in the last step, per joint whose body touched it: the contact force
+    /// on the body (world, N: normal impulses along the normal plus the friction impulses, over
+    /// `dt`) and its centre of pressure (the contact points weighted by their normal impulse).
+    pub fn ground_forces(&self, dt: f32) -> Vec<GroundForce> {
+        let mut out: Vec<GroundForce> = Vec::new();
+        if dt <= 0.0 {
+            return out;
         }
+        for pair in self.world.narrow_phase.contact_pairs_with(self.ground) {
+            let (other, ground_first) = if pair.collider1 == self.ground {
+                (pair.collider2, true)
+            } else {
+                (pair.collider1, false)
+            };
+            let Some(&(_, joint)) = self.collider_joint.iter().find(|(c, _)| *c == other) else {
+                continue;
+            };
+            let Some(col) = self.world.colliders.get(other) else {
+                continue;
+            };
+            let pos = col.position();
+            let (mut force, mut cop, mut weight) = (Vec3::ZERO, Vec3::ZERO, 0.0f32);
+            for m in pair.solver_manifolds() {
+                // The normal points from collider 1 to collider 2; the body is pushed away from
+                // the ground, and friction on it is the opposite of what the ground gets.
+                let n = if ground_first {
+                    m.data.normal
+                } else {
+                    -m.data.normal
+                };
+                for p in &m.points {
+                    let local = if ground_first { p.local_p2 } else { p.local_p1 };
+                    let imp = p.data.impulse.max(0.0);
+                    let t = p.data.warmstart_tangent_world;
+                    let t = if ground_first { -t } else { t };
+                    force += n * imp + t;
+                    cop += pos.transform_point(local) * imp;
+                    weight += imp;
+                }
+            }
+            if weight <= 0.0 {
+                continue;
+            }
+            let f = force / dt;
+            let c = cop / weight;
+            if !(f.is_finite() && c.is_finite()) {
+                continue;
+            }
+            match out.iter_mut().find(|g| g.joint == joint) {
+                Some(g) => {
+                    let w = g.force.y.max(0.0) + f.y.max(0.0);
+                    if w > 0.0 {
+                        g.cop = (g.cop * g.force.y.max(0.0) + c * f.y.max(0.0)) / w;
+                    }
+                    g.force += f;
+                }
+                None => out.push(GroundForce {
+                    joint,
+                    force: f,
+                    cop: c,
+                }),
+            }
+        }
+        out.sort_by_key(|g| g.joint);
+        out
     }
 
     /// One physics step of `dt` seconds.

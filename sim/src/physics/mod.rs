@@ -1,7 +1,8 @@
 //! The physics projection `P_pi` of PhysDiff (Sec. 3.2) and the physics metrics (Sec. 4).
 //!
 //! - [`character`]: the simulated humanoid in rapier3d (a multibody from the [`crate::Humanoid`]
-//!   asset, implicit PD joints, the residual actuator on the root);
+//!   asset, implicit PD joints, the residual on the root, joint torques, the ground's forces);
+//! - [`stance`]: the stance legs carry the root tracker's wrench through the ground;
 //! - [`policy`]: the imitation policy `pi` ([`Policy`]) and the tracking controller
 //!   ([`TrackingPolicy`]);
 //! - [`planting`]: the tracking controller's foot planting (two-bone leg IK on stance feet);
@@ -14,6 +15,7 @@ pub mod metrics;
 pub mod planting;
 pub mod policy;
 pub mod projection;
+pub mod stance;
 
 pub use character::{MAX_SUBSTEPS, SimCharacter, SimSettings};
 pub use metrics::{PhysicsMetrics, physics_metrics};

@@ -2,13 +2,19 @@
 //! imitate a motion, and what it actually does is the projected motion.
 //!
 //! An imitation [`Policy`] maps the state (simulated pose and root velocity, the next reference pose
-//! and its velocity) to an [`Action`]: PD targets for every joint and a target for the root, which
-//! a residual actuator on the root turns into a wrench (as in the paper and RFC-implicit), in
-//! [`SimCharacter::drive_root`]. The projection owns the budget `b` (a fraction of the body weight
-//! `m g`), whatever a policy asks for: horizontal residual force at most `b m g`, residual torque at
-//! most `b m g * torque_arm` (2 m by default), and the vertical force clipped hard to
-//! `[-b m g, min(b, up_fraction, 0.9) m g]` (defaults: budget 1.0, up_fraction 0.3), so that the vertical push never reaches the body's weight and a
-//! floating reference is pulled down by gravity, not held up.
+//! and its velocity) to an [`Action`]: PD targets for every joint and a target for the root. From
+//! the root target the tracker computes the wrench it wants on the pelvis (RFC's wrench,
+//! [`SimCharacter::root_wrench_wanted`]); the stance legs carry what the ground can give of it
+//! through joint torques ([`stance`]), and the residual force on the root carries the rest, within
+//! the budget (PhysDiff and RFC-implicit's residual, the "hand of god"). The projection owns the
+//! budget `b` (a fraction of the body weight `m g`), whatever a policy asks for: the residual force
+//! at most `b m g` in norm (horizontal at most `b m g`, vertical within `[-b m g, min(b, up_fraction,
+//! 0.9) m g]`, defaults: budget 1.0, up_fraction 0.3) and the torque at most `b m g * torque_arm` (2
+//! m), all of it scaled by [`ProjectionConfig::residual_scale`] (a fifth of it while the root is on
+//! its target, all of it 25 cm or 0.6 rad off). The residual is an explicit force held over each
+//! physics step, so the applied force is the clipped one: the budget is a hard bound by
+//! construction. The vertical push never reaches the body's weight, so a floating reference is
+//! pulled down by gravity, not held up.
 //!
 //! The projection starts from the reference's first frame, lowered or lifted so that its lowest
 //! point touches the ground, with finite-difference velocities; it steps the simulation
@@ -16,14 +22,22 @@
 //! When the character falls (root more than 0.5 m away horizontally from the policy's root target, root orientation more than
 //! 1.2 rad off, or the head 0.35 m below the reference's) or the simulation blows up, it is reset to
 //! the reference pose of that frame on the ground, and the reset is counted.
+//!
+//! What carried the body is reported ([`ProjectionReport`]): the impulse of the ground's contacts
+//! and of the residual over the motion, the residual's share of the two, its mean and peak force
+//! and torque, and per frame the residual (for the viewer's plot).
 
+use glam::Vec3;
 use serde::Serialize;
 
+use super::character::GroundForce;
 use super::character::{
     PoseVelocity, RootGains, RootLimits, SimCharacter, SimSettings, finite_difference_velocity,
     rotation_error,
 };
+use super::planting;
 use super::policy::{Observation, Policy};
+use super::stance::{self, StanceSettings};
 use crate::error::{Result, SimError};
 use crate::fk::{forward_kinematics, lowest_point_of_pose};
 use crate::humanoid::Humanoid;
@@ -35,11 +49,15 @@ pub const GRAVITY: f32 = 9.81;
 /// configuration says.
 pub const MAX_VERTICAL_FRACTION: f32 = 0.9;
 
-/// The root actuator's gains for a body of `mass` kg: horizontal `k_p = m w^2`, `k_d = 2 m w` at
-/// `w = 20 rad/s` (implicit, so stiff is stable); vertical `k_p = m w_y^2`, `k_d = m w_y` at
-/// `w_y = 30 rad/s` (explicit, half-critically damped); rotation 6000 N m/rad and 600 N m s/rad.
-/// Chosen by measurement on the walk family (`physdiff project-clips`): vertical `w_y` 20 -> 30
-/// took the mean tracking error from 27 to 23 mm, rotation 3000 -> 6000 from 23 to 19 mm.
+/// The root tracker's gains for a body of `mass` kg (the wrench it wants, which the stance legs
+/// and then the residual carry, [`SimCharacter::root_wrench_wanted`]): horizontal `k_p = m w^2`,
+/// `k_d = 2 m w` at `w = 20 rad/s`; vertical `k_p = m w_y^2`, `k_d = m w_y` at `w_y = 30 rad/s`;
+/// rotation 6000 N m/rad and 600 N m s/rad, the gains the implicit root springs had before the
+/// residual became an explicit, clipped force. Explicit PD at these gains oscillated (the torque
+/// sat at its cap, 800 N m mean on the walk family); the stable-PD solve of
+/// `root_wrench_wanted` keeps them (walk family at the defaults: 4.2-5.7 % residual share,
+/// 26-32 mm tracking; rotation 3000/300 gave 29 mm mean, 6000/150 28 mm with more skate).
+/// Linear `w` 30 and 40 gave the legs more to carry than they could and raised the residual.
 pub(crate) fn root_gains(mass: f32) -> RootGains {
     let (w, wy) = (20.0, 30.0);
     RootGains {
@@ -71,6 +89,17 @@ pub struct ProjectionConfig {
     /// 0.5 raised the walk family's tracking error from 17 to 20 mm and did not stop a sliding
     /// reference from dragging the feet).
     pub horizontal_fraction: f32,
+    /// The share of the budget the residual may use while the character tracks well: it grows
+    /// linearly from this to the whole budget as the root strays from its target (see
+    /// [`ProjectionConfig::residual_scale`]). 1: the whole budget always.
+    pub residual_floor: f32,
+    /// Root position error (m) at which the whole budget is available.
+    pub residual_ramp_distance: f32,
+    /// Root orientation error (rad) at which the whole budget is available.
+    pub residual_ramp_angle: f32,
+    /// How much of the root tracker's wrench the stance legs carry through the ground
+    /// ([`stance`]); the residual takes the rest, within the budget.
+    pub stance: StanceSettings,
     /// The simulated character.
     pub sim: SimSettings,
     /// Reset when the root is this far from the reference horizontally (m).
@@ -93,6 +122,21 @@ pub struct ProjectionConfig {
 }
 
 impl ProjectionConfig {
+    /// The fraction of the budget the residual may use now: `f + (1 - f) min(1, max(d / d_1,
+    /// a / a_1))` for a root `d` metres and `a` radians off its target, with `f` the
+    /// [`ProjectionConfig::residual_floor`] and `d_1`, `a_1` the ramps. The residual is a last
+    /// resort: small while the legs track, the whole budget only as the character falls away.
+    pub fn residual_scale(&self, distance: f32, angle: f32) -> f32 {
+        let f = self.residual_floor.clamp(0.0, 1.0);
+        let s = (distance / self.residual_ramp_distance.max(1e-6))
+            .max(angle / self.residual_ramp_angle.max(1e-6));
+        if s.is_finite() {
+            f + (1.0 - f) * s.clamp(0.0, 1.0)
+        } else {
+            1.0
+        }
+    }
+
     /// An error (one line) unless the budget is a non-negative number, the torque arm 0 to 100 m,
     /// the residual fractions 0 to 1, the segments at least 1 and the simulation's settings valid
     /// ([`SimSettings::validate`]).
@@ -112,6 +156,13 @@ impl ProjectionConfig {
                 self.torque_arm, self.up_fraction, self.horizontal_fraction
             )));
         }
+        let ramps = self.residual_ramp_distance > 0.0 && self.residual_ramp_angle > 0.0;
+        if !((0.0..=1.0).contains(&self.residual_floor) && ramps) {
+            return Err(SimError::Invalid(format!(
+                "the residual floor must be 0 to 1 and its ramps positive, got {}, {} m and {} rad",
+                self.residual_floor, self.residual_ramp_distance, self.residual_ramp_angle
+            )));
+        }
         if self.segments == 0 {
             return Err(SimError::Invalid(
                 "segments must be at least 1 (1: one simulation of the whole motion)".into(),
@@ -128,6 +179,10 @@ impl Default for ProjectionConfig {
             torque_arm: 2.0,
             up_fraction: 0.3,
             horizontal_fraction: 1.0,
+            residual_floor: 0.2,
+            residual_ramp_distance: 0.25,
+            residual_ramp_angle: 0.6,
+            stance: StanceSettings::default(),
             sim: SimSettings::default(),
             reset_distance: 0.5,
             reset_angle: 1.2,
@@ -154,6 +209,16 @@ pub struct ProjectionReport {
     pub residual_up_max: f32,
     /// Mean residual torque (N m).
     pub residual_torque_mean: f32,
+    /// Largest residual torque (N m).
+    pub residual_torque_max: f32,
+    /// Impulse of the ground's contacts on the body over the motion, `sum |F_ground| dt` (N s).
+    pub ground_impulse: f32,
+    /// Impulse of the residual force over the motion, `sum |F_residual| dt` (N s).
+    pub residual_impulse: f32,
+    /// The residual's share of what carried the body: `residual / (residual + ground)` impulse.
+    pub residual_share: f32,
+    /// Per frame: mean residual force over its physics steps (fraction of `m g`).
+    pub residual_mg: Vec<f32>,
     /// Per frame: number of the character's colliders touching the ground.
     pub contacts: Vec<u16>,
     /// Frames at which the character was reset.
@@ -164,6 +229,15 @@ pub struct ProjectionReport {
     pub physics_steps: usize,
     /// Segments the motion was simulated in (see [`ProjectionConfig::segments`]).
     pub segments: usize,
+}
+
+/// `residual / (residual + ground)`, 0 when both are 0.
+fn share_of(residual: f64, ground: f64) -> f32 {
+    if residual + ground > 0.0 {
+        (residual / (residual + ground)) as f32
+    } else {
+        0.0
+    }
 }
 
 /// The reference pose moved vertically so that its lowest point touches the ground.
@@ -207,6 +281,7 @@ pub(crate) fn root_limits(
         up: b.min(up_fraction.max(0.0)).min(MAX_VERTICAL_FRACTION) * mg,
         down: b * mg,
         torque: b * mg * torque_arm.max(0.0),
+        total: b * mg,
     }
 }
 
@@ -365,6 +440,7 @@ fn stitch(
             };
             report.tracking_error_mm.push(error);
             report.contacts.push(r.contacts[t - start]);
+            report.residual_mg.push(r.residual_mg[t - start]);
             out.push(pose);
         }
         report.reset_frames.extend(
@@ -379,7 +455,11 @@ fn stitch(
         steps += r.physics_steps;
         report.residual_force_max = report.residual_force_max.max(r.residual_force_max);
         report.residual_up_max = report.residual_up_max.max(r.residual_up_max);
+        report.residual_torque_max = report.residual_torque_max.max(r.residual_torque_max);
+        report.ground_impulse += r.ground_impulse;
+        report.residual_impulse += r.residual_impulse;
     }
+    report.residual_share = share_of(report.residual_impulse as f64, report.ground_impulse as f64);
     report.physics_steps = steps;
     report.resets = report.reset_frames.len();
     report.mean_tracking_error_mm = report.tracking_error_mm.iter().sum::<f32>() / n.max(1) as f32;
@@ -425,10 +505,15 @@ fn simulate(
         .tracking_error_mm
         .push(pose_distance(h, &first, &frames[0]) * 1000.0);
     report.contacts.push(0);
+    report.residual_mg.push(0.0);
     out.push(first);
     let dt = 1.0 / (fps * cfg.sim.substeps as f32);
     let (mut force_sum, mut torque_sum, mut wrench_count) = (0.0f64, 0.0f64, 0usize);
+    let (mut ground_impulse, mut residual_impulse) = (0.0f64, 0.0f64);
+    let legs = planting::legs(h);
+    let mut ground: Vec<GroundForce> = Vec::new();
     for t in 1..n {
+        let mut frame_residual = 0.0f32;
         let target = &frames[t];
         let reference_com = target.root_pos + target.root_rot * root_com_local;
         let mut last_target = reference_com;
@@ -457,17 +542,45 @@ fn simulate(
                     "policy returned the wrong number of joint targets".into(),
                 ));
             }
+            sim.clear_forces();
             sim.drive_joints(&action.targets, &action.target_rates);
-            sim.drive_root(&action.root, &gains, &limits);
+            let (want_force, want_torque) = sim.root_wrench_wanted(&action.root, &gains, dt);
+            let com = sim.root_com();
+            let share = stance::carry(
+                &mut sim,
+                &legs,
+                &ground,
+                com,
+                want_force,
+                want_torque,
+                &cfg.stance,
+            );
+            let scale = cfg.residual_scale(
+                (action.root.com - com).length(),
+                rotation_error(action.root.rot, sim.pose_root_rot()).length(),
+            );
+            sim.apply_residual(
+                want_force - share.force,
+                want_torque - share.torque,
+                &limits.scaled(scale),
+            );
             last_target = action.root.com;
-            sim.step(dt);
+            // What rapier holds on the pelvis, read back before the step clears nothing: the
+            // force the body will feel over this step.
             let (force, torque) = sim.applied_root_residual();
+            sim.step(dt);
+            ground = sim.ground_forces(dt);
+            let ground_force: Vec3 = ground.iter().map(|g| g.force).sum();
             let mg = mass * GRAVITY;
             force_sum += (force.length() / mg) as f64;
             torque_sum += torque.length() as f64;
+            ground_impulse += (ground_force.length() * dt) as f64;
+            residual_impulse += (force.length() * dt) as f64;
+            frame_residual += force.length() / mg;
             wrench_count += 1;
             report.residual_force_max = report.residual_force_max.max(force.length() / mg);
             report.residual_up_max = report.residual_up_max.max(force.y / mg);
+            report.residual_torque_max = report.residual_torque_max.max(torque.length());
             report.physics_steps += 1;
         }
         let mut pose = sim.pose();
@@ -487,7 +600,11 @@ fn simulate(
             policy.reset();
             pose = sim.pose();
             report.reset_frames.push(offset + t);
+            ground.clear();
         }
+        report
+            .residual_mg
+            .push(frame_residual / cfg.sim.substeps as f32);
         let finite = pose.root_pos.is_finite()
             && pose.root_rot.is_finite()
             && pose.joints.iter().all(|j| match j {
@@ -514,5 +631,8 @@ fn simulate(
         report.residual_force_mean = (force_sum / wrench_count as f64) as f32;
         report.residual_torque_mean = (torque_sum / wrench_count as f64) as f32;
     }
+    report.ground_impulse = ground_impulse as f32;
+    report.residual_impulse = residual_impulse as f32;
+    report.residual_share = share_of(residual_impulse, ground_impulse);
     Ok((out, report))
 }

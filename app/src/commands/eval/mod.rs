@@ -26,7 +26,8 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 /// 2: the projection plants feet and caps the upward residual at 0.3 mg (2026-12-14).
 /// 3: entries carry the SHA-256 of their outcome (`physdiff::evaluation::read_cache_entry`).
 /// 4: samples ask for a style; outcomes carry the requested and the judged style.
-const EVAL_VERSION: u32 = 4;
+/// 5: the stance legs carry the root tracker's wrench, the residual is a hard bound (2026-12-15).
+const EVAL_VERSION: u32 = 5;
 
 /// Most seeds per class (a full run of 8 takes about 10 minutes on 2 cores).
 const MAX_SEEDS: usize = 1000;
