@@ -127,7 +127,7 @@ fn artifacts_are_removed_by_projection() {
 /// A body that drifts 0.5 m/s faster than its gait (the feet slide forward 17 mm per stance
 /// frame): planting the feet would need strides 0.4 m longer than the reference's, which a
 /// tracking controller does not invent, so the feet are dragged instead (lowered clips: skate
-/// 14.7 -> 14.9 mm per frame with the old residual, 14.7 -> 19.9 with the stance legs and the
+/// 14.7 -> 14.9 mm per frame with the old residual, 14.7 -> 17.8 with the stance legs and the
 /// small residual, 2026-12-15: the legs now push the body after its target through friction).
 /// The open part of the physics issue; run with `--ignored`.
 #[test]

@@ -139,3 +139,78 @@ pub(crate) fn carry(
     }
     share
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::character::{PoseVelocity, SimSettings, finite_difference_velocity};
+    use crate::physics::planting::legs;
+
+    fn standing() -> (SimCharacter, Vec<Leg>) {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let h = crate::formats::asset::load_humanoid(&root.join("assets/humanoid.glb"))
+            .expect("humanoid");
+        let clip = crate::formats::deepmimic::read_deepmimic(
+            &root.join("assets/clips/deepmimic/walk.txt"),
+            &h,
+        )
+        .expect("walk clip")
+        .to_motion(30.0, Default::default());
+        let pose = crate::physics::projection::grounded(&h, &clip.frames[0]);
+        let mut sim = SimCharacter::new(&h, SimSettings::default()).expect("sim");
+        let vel = finite_difference_velocity(&clip.frames, 0, 30.0);
+        sim.set_state(&pose, &PoseVelocity::zero(vel.joints.len()))
+            .expect("state");
+        // Held in the pose by its joints for a sixth of a second, standing on the ground.
+        let rates = vec![Vec3::ZERO; pose.joints.len()];
+        for _ in 0..30 {
+            sim.clear_forces();
+            sim.drive_joints(&pose.joints, &rates);
+            sim.step(1.0 / 180.0);
+        }
+        (sim, legs(&h))
+    }
+
+    #[test]
+    fn feet_share_a_push_inside_their_friction_cones() {
+        let (mut sim, legs) = standing();
+        let ground = sim.ground_forces(1.0 / 180.0);
+        let weight = sim.mass() * crate::physics::projection::GRAVITY;
+        let load: f32 = ground.iter().map(|g| g.force.y).sum();
+        assert!(load > 0.5 * weight, "standing: the ground carries {load} N");
+        let s = StanceSettings::default();
+        let com = sim.root_com();
+        // Far more than friction allows: every foot's share is clipped to its cone.
+        let push = Vec3::new(2.0 * weight, -2.0 * weight, 0.0);
+        let share = carry(&mut sim, &legs, &ground, com, push, Vec3::ZERO, &s);
+        assert!(!share.feet.is_empty());
+        for (ankle, f) in &share.feet {
+            let n = ground
+                .iter()
+                .find(|g| g.joint == *ankle)
+                .map_or(0.0, |g| g.force.y);
+            assert!(f.y >= -s.unload * n - 1e-3, "unloads by {} of {n}", f.y);
+            let h = Vec3::new(f.x, 0.0, f.z).length();
+            assert!(
+                h <= s.friction_use * (n + f.y) + 1e-3,
+                "{h} N beyond the cone"
+            );
+        }
+        let sum: Vec3 = share.feet.iter().map(|(_, f)| *f).sum();
+        assert!((sum - share.force).length() < 1e-3);
+        assert!(share.force.x > 0.0 && share.force.x < push.x);
+        // Off: nothing carried, nothing applied.
+        let off = StanceSettings {
+            enabled: false,
+            ..s
+        };
+        let none = carry(&mut sim, &legs, &ground, com, push, Vec3::ZERO, &off);
+        assert_eq!(none, StanceShare::default());
+        // No contact, no share.
+        assert!(
+            carry(&mut sim, &legs, &[], com, push, Vec3::ZERO, &s)
+                .feet
+                .is_empty()
+        );
+    }
+}
