@@ -160,6 +160,18 @@ impl PoseVelocity {
     }
 }
 
+/// `x` scaled down to norm `max` when it is longer (`x max / |x|`); zero when not finite.
+pub(crate) fn clip_norm(x: Vec3, max: f32) -> Vec3 {
+    let n = x.length();
+    if !x.is_finite() {
+        Vec3::ZERO
+    } else if n > max && n > 0.0 {
+        x * (max / n)
+    } else {
+        x
+    }
+}
+
 /// `log(a b^-1)` as a rotation vector (shortest path): the rotation that takes `b` to `a`, applied
 /// on the left.
 pub(crate) fn rotation_error(a: Quat, b: Quat) -> Vec3 {
@@ -821,35 +833,19 @@ impl SimCharacter {
     /// torque by its norm to `limits.torque`. The wrench is an
     /// explicit force, held over the step, so what is applied is exactly what this returns
     /// (the budget is a bound by construction; [`SimCharacter::applied_root_residual`]).
-    pub fn apply_residual(
-        &mut self,
-        force: Vec3,
-        torque: Vec3,
-        limits: &RootLimits,
-    ) -> (Vec3, Vec3) {
-        let clip = |x: Vec3, max: f32| {
-            let n = x.length();
-            if !x.is_finite() {
-                Vec3::ZERO
-            } else if n > max {
-                x * (max / n)
-            } else {
-                x
-            }
-        };
-        let h = clip(Vec3::new(force.x, 0.0, force.z), limits.horizontal);
+    pub fn apply_residual(&mut self, force: Vec3, torque: Vec3, limits: &RootLimits) {
+        let h = clip_norm(Vec3::new(force.x, 0.0, force.z), limits.horizontal);
         let fy = if force.y.is_finite() {
             force.y.clamp(-limits.down, limits.up)
         } else {
             0.0
         };
-        let f = clip(Vec3::new(h.x, fy, h.z), limits.total);
-        let t = clip(torque, limits.torque);
+        let f = clip_norm(Vec3::new(h.x, fy, h.z), limits.total);
+        let t = clip_norm(torque, limits.torque);
         if let Some(rb) = self.world.bodies.get_mut(self.bodies[0]) {
             rb.add_force(f, true);
             rb.add_torque(t, true);
         }
-        (f, t)
     }
 
     /// The residual force and torque (world frame) applied on the root in the last step, read

@@ -565,8 +565,8 @@ fn simulate(
                 &limits.scaled(scale),
             );
             last_target = action.root.com;
-            // What rapier holds on the pelvis, read back before the step clears nothing: the
-            // force the body will feel over this step.
+            // The residual the body will feel over this step, read back from rapier's forces on
+            // the pelvis (not from the clipping above).
             let (force, torque) = sim.applied_root_residual();
             sim.step(dt);
             ground = sim.ground_forces(dt);

@@ -17,7 +17,7 @@
 
 use glam::Vec3;
 
-use super::character::{GroundForce, SimCharacter};
+use super::character::{GroundForce, SimCharacter, clip_norm};
 use super::planting::Leg;
 
 /// How much of the wanted wrench the stance legs may carry.
@@ -70,11 +70,6 @@ pub struct StanceShare {
     pub feet: Vec<(usize, Vec3)>,
 }
 
-fn clip(x: Vec3, max: f32) -> Vec3 {
-    let n = x.length();
-    if n > max && n > 0.0 { x * (max / n) } else { x }
-}
-
 /// Shares the wanted `force` and `torque` (about the pelvis' centre of mass `com`) among the
 /// stance feet in `contacts` (the last step's ground forces) in proportion to their normal
 /// force, keeps each share inside its cone (module docs), and applies the leg torques on `sim`.
@@ -114,7 +109,7 @@ pub(crate) fn carry(
         let w = n / total;
         let mut f = force * w;
         f.y = f.y.clamp(-s.unload * n, s.push * weight);
-        let h = clip(
+        let h = clip_norm(
             Vec3::new(f.x, 0.0, f.z),
             s.friction_use * (n + f.y).max(0.0),
         );
@@ -123,7 +118,7 @@ pub(crate) fn carry(
         let own = (g.cop - com).cross(f);
         let want = torque * w - own;
         let load = (n + f.y).max(0.0);
-        let tilt = clip(Vec3::new(want.x, 0.0, want.z), load * s.sole_half);
+        let tilt = clip_norm(Vec3::new(want.x, 0.0, want.z), load * s.sole_half);
         let twist = want.y.clamp(
             -s.friction_use * load * s.twist_arm,
             s.friction_use * load * s.twist_arm,
