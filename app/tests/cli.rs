@@ -907,3 +907,94 @@ fn videos_decode_with_an_independent_decoder_and_bad_requests_are_refused() {
     );
     assert!(!Path::new(&bad).exists(), "nothing half-written");
 }
+
+/// `screenshot --forces`: the ground's force (yellow) and the residual (magenta) are drawn as
+/// arrows in the physics view only, and only when asked; the view's label gives both in body
+/// weights. A schedule whose result is not a projection's output is refused in one line.
+#[test]
+fn screenshot_draws_the_forces_when_asked() {
+    let dir = common::temp_dir("cli-forces");
+    let walk = common::repo()
+        .join("assets/clips/walk.json")
+        .display()
+        .to_string();
+    let backflip = common::repo()
+        .join("assets/clips/backflip.json")
+        .display()
+        .to_string();
+    let shot = |name: &str, clip: &str, frame: &str, forces: bool| {
+        let out = dir.join(name).display().to_string();
+        let mut args = vec![
+            "screenshot",
+            "--in",
+            clip,
+            "--frame",
+            frame,
+            "--size",
+            "640x320",
+            "--out",
+            &out,
+        ];
+        if forces {
+            args.push("--forces");
+        }
+        let r = physdiff(&args);
+        (out, r)
+    };
+    let (with, r) = shot("with.png", &walk, "20", true);
+    if no_graphics_adapter(&r) {
+        return;
+    }
+    let (without, _) = shot("without.png", &walk, "20", false);
+    // In the backflip's flight (frame 25) the residual is the only force, and large.
+    let (flight, _) = shot("flight.png", &backflip, "25", true);
+    let count = |path: &str, x0: u32, x1: u32, pred: &dyn Fn(u8, u8, u8) -> bool| {
+        let (w, hgt, px) = png_pixels(path);
+        let mut n = 0;
+        for y in 0..hgt {
+            for x in x0..x1.min(w) {
+                let i = ((y * w + x) * 4) as usize;
+                if pred(px[i], px[i + 1], px[i + 2]) {
+                    n += 1;
+                }
+            }
+        }
+        n
+    };
+    // The arrows' colours (scene::GROUND_RGB, RESIDUAL_RGB), shaded.
+    let yellow = |r: u8, g: u8, b: u8| r > 150 && g > 110 && b < 60 && r > g;
+    let magenta =
+        |r: u8, g: u8, b: u8| u16::from(r) > u16::from(g) + 60 && u16::from(b) > u16::from(g) + 60;
+    let m_flight = count(&flight, 320, 640, &magenta);
+    assert!(m_flight > 20, "residual arrow pixels in flight {m_flight}");
+    assert_eq!(count(&flight, 0, 320, &magenta), 0);
+    let y_right = count(&with, 320, 640, &yellow);
+    assert!(y_right > 40, "ground arrow pixels {y_right}");
+    assert_eq!(
+        count(&with, 0, 320, &yellow),
+        0,
+        "no arrows in the input view"
+    );
+    assert!(
+        count(&without, 320, 640, &yellow) < y_right / 4,
+        "without --forces the arrows are not drawn"
+    );
+    assert!(
+        count(&with, 320, 640, &magenta) > 0,
+        "the residual arrow or its label"
+    );
+    fails_with(
+        &[
+            "screenshot",
+            "--action",
+            "walk",
+            "--schedule",
+            "none",
+            "--forces",
+            "--out",
+            &dir.join("x.png").display().to_string(),
+        ],
+        "--forces: the right view is not the output of a projection",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

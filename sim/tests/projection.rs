@@ -428,3 +428,49 @@ fn residual_stays_within_its_budget_on_every_clip() {
         }
     }
 }
+
+/// The per-frame forces the viewer draws agree with the report's totals: one entry a frame, the
+/// residual within the frame's mean magnitude, the walk carried by its feet (the vertical ground
+/// impulse m g T within 10 %), every centre of pressure on the ground under a foot.
+#[test]
+fn frame_forces_match_the_report() {
+    let h = common::humanoid();
+    let mg = h.total_mass() * sim::physics::projection::GRAVITY;
+    let m = looped("walk", 2.0);
+    let (_, r, _) = projected(&m);
+    assert_eq!(r.forces.len(), m.frames.len());
+    let dt = 1.0 / m.fps;
+    let mut vertical = 0.0f32;
+    for (t, f) in r.forces.iter().enumerate() {
+        assert!(
+            f.residual.length() / mg <= r.residual_mg[t] + 1e-4,
+            "frame {t}: mean residual {} mg above its mean magnitude {} mg",
+            f.residual.length() / mg,
+            r.residual_mg[t]
+        );
+        assert!(f.residual_at.is_finite() && f.residual_at.y > 0.5, "{f:?}");
+        for g in &f.ground {
+            let name = &h.joints()[g.joint].name;
+            assert!(
+                name.ends_with("ankle"),
+                "frame {t}: the walk touches with {name}"
+            );
+            assert!(
+                g.cop.y.abs() < 0.03,
+                "frame {t}: cop {:?} off the ground",
+                g.cop
+            );
+        }
+        vertical += f.ground.iter().map(|g| g.force.y).sum::<f32>() * dt;
+    }
+    let weight = mg * dt * (m.frames.len() - 1) as f32;
+    assert!(
+        (vertical - weight).abs() < 0.1 * weight,
+        "vertical ground impulse {vertical} N s vs m g T {weight} N s"
+    );
+    assert!(
+        vertical <= r.ground_impulse * 1.001,
+        "{vertical} vs {}",
+        r.ground_impulse
+    );
+}

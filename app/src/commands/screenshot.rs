@@ -8,10 +8,11 @@ use physdiff::assets::Assets;
 use physdiff::session::{Session, SessionSettings};
 use sampler::ProjectionSchedule;
 use sim::Motion;
+use sim::physics::ProjectionReport;
 
 use crate::args::ProjectionArgs;
 use crate::render::offscreen::{ShotView, headless_device, render_views, save_png};
-use crate::render::scene::scene;
+use crate::render::scene::{ForceArrows, scene};
 use crate::render::{Camera, Meshes};
 
 /// What the views show: a motion file beside its projection, or a sample without and with
@@ -52,6 +53,10 @@ pub struct Args {
     /// Output PNG.
     #[arg(long)]
     out: PathBuf,
+    /// Draw the projection's forces at the frame as arrows on the right view: the residual on the
+    /// pelvis (magenta) and the ground's force on each body (yellow), 0.8 m per body weight.
+    #[arg(long)]
+    forces: bool,
 }
 
 pub fn parse_size(s: &str) -> Result<(u32, u32)> {
@@ -91,7 +96,11 @@ pub fn session_settings(
 
 /// The two motions of `src` and their labels: the file and its projection, or the sample
 /// without projection and with `--schedule`.
-pub fn two_motions(src: &Source, assets: &Assets) -> Result<(Motion, Motion, [String; 2])> {
+/// The left and right motions, their labels, and the report of the projection that made the right
+/// one (none when the schedule's last step does not project and nothing is post-processed).
+pub type TwoMotions = (Motion, Motion, [String; 2], Option<ProjectionReport>);
+
+pub fn two_motions(src: &Source, assets: &Assets) -> Result<TwoMotions> {
     let hu = &assets.humanoid;
     match (&src.input, &src.action) {
         (Some(p), _) => {
@@ -110,19 +119,28 @@ pub fn two_motions(src: &Source, assets: &Assets) -> Result<(Motion, Motion, [St
                     "input (kinematic)".to_string(),
                     "physics projection".to_string(),
                 ],
+                Some(r),
             ))
         }
         (None, Some(action)) => {
             let schedule: ProjectionSchedule = src.schedule.parse()?;
             let (model, mut denoiser) = physdiff::model::load_denoiser(&assets.dir, hu, 2)?;
-            let mut sample = |schedule: &ProjectionSchedule| -> Result<Motion> {
-                let settings = session_settings(src, action, schedule)?;
-                let mut session = Session::new(&model, hu, settings)?;
-                let history = session.run(&mut denoiser, &mut |_| true)?;
-                Ok(session.decode(&history.result)?)
-            };
-            let kin = sample(&ProjectionSchedule::None)?;
-            let phys = sample(&schedule)?;
+            let mut sample =
+                |schedule: &ProjectionSchedule| -> Result<(Motion, Option<ProjectionReport>)> {
+                    let settings = session_settings(src, action, schedule)?;
+                    let steps = settings.sampling.steps;
+                    let mut session = Session::new(&model, hu, settings)?;
+                    let history = session.run(&mut denoiser, &mut |_| true)?;
+                    // The result is the last projection's output when the schedule projects
+                    // the last step (sigma_next = 0: x_0 = x^) or post-processes.
+                    let last = schedule.post() > 0 || schedule.mask(steps).last() == Some(&true);
+                    let report = last
+                        .then(|| session.projection.reports.last().cloned())
+                        .flatten();
+                    Ok((session.decode(&history.result)?, report))
+                };
+            let (kin, _) = sample(&ProjectionSchedule::None)?;
+            let (phys, report) = sample(&schedule)?;
             Ok((
                 kin,
                 phys,
@@ -130,6 +148,7 @@ pub fn two_motions(src: &Source, assets: &Assets) -> Result<(Motion, Motion, [St
                     "none (kinematic model)".to_string(),
                     format!("{schedule} (PhysDiff)"),
                 ],
+                report,
             ))
         }
         (None, None) => bail!("give --in FILE or --action NAME"),
@@ -146,7 +165,30 @@ pub fn run(a: Args) -> Result<()> {
     let (w, h) = parse_size(&a.size)?;
     let assets = Assets::load()?;
     let hu = &assets.humanoid;
-    let (left, right, labels) = two_motions(&a.source, &assets)?;
+    let (left, right, mut labels, report) = two_motions(&a.source, &assets)?;
+    let mg = hu.total_mass() * sim::physics::projection::GRAVITY;
+    let forces = match (&report, a.forces) {
+        (Some(r), true) => Some(
+            r.forces
+                .get(a.frame.min(right.frames.len() - 1))
+                .ok_or_else(|| {
+                    anyhow::anyhow!("the projection has no forces at frame {}", a.frame)
+                })?,
+        ),
+        (None, true) => bail!(
+            "--forces: the right view is not the output of a projection (schedule {:?} does not \
+             project the last step)",
+            a.source.schedule
+        ),
+        _ => None,
+    };
+    if let Some(f) = forces {
+        labels[1] = format!(
+            "{}: {}",
+            labels[1],
+            crate::render::scene::forces_line(f, mg)
+        );
+    }
     let (device, queue) = headless_device()?;
     let meshes = Meshes::of(hu);
     let frame = a.frame.min(left.frames.len() - 1);
@@ -155,7 +197,17 @@ pub fn run(a: Args) -> Result<()> {
         .zip(&labels)
         .map(|((m, contacts), l)| ShotView {
             camera: camera_for(&left, frame),
-            list: scene(hu, meshes, m, frame, None, *contacts),
+            list: scene(
+                hu,
+                meshes,
+                m,
+                frame,
+                None,
+                *contacts,
+                forces
+                    .filter(|_| *contacts)
+                    .map(|forces| ForceArrows { forces, mg }),
+            ),
             label: l.clone(),
         })
         .collect();

@@ -56,7 +56,7 @@ pub fn run(a: Args) -> Result<()> {
         let history = session.run(&mut denoiser, &mut |_| true)?;
         diffusion_film(hu, &model.feature_space(), &history, a.step_seconds)?
     } else {
-        let (left, right, [l, r]) = two_motions(&a.source, &assets)?;
+        let (left, right, [l, r], _) = two_motions(&a.source, &assets)?;
         vec![side_by_side(
             FilmView {
                 motion: Some(left),

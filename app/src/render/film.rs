@@ -185,7 +185,7 @@ pub fn write_video(
                     list: v
                         .motion
                         .as_ref()
-                        .map(|m| scene(h, meshes, m, index(m), None, v.contacts))
+                        .map(|m| scene(h, meshes, m, index(m), None, v.contacts, None))
                         .unwrap_or_default(),
                     label: v.label.clone(),
                 })

@@ -92,10 +92,12 @@ impl Camera {
     }
 }
 
-/// What to draw in one view: shape instances (mesh index, `world_from_shape`, colour).
+/// What to draw in one view: shape instances (mesh index, `world_from_shape`, colour), and
+/// overlay instances drawn last over everything (the force arrows, which run through the body).
 #[derive(Debug, Clone, Default)]
 pub struct DrawList {
     items: Vec<(usize, Mat4, [f32; 4])>,
+    overlay: Vec<(usize, Mat4, [f32; 4])>,
 }
 
 /// The colour of a joint's shapes: left blue, right red, centre warm grey (as in the asset).
@@ -143,6 +145,46 @@ impl DrawList {
         ));
     }
 
+    /// An arrow from `from` along `vector` (its length in metres): a thin shaft and a thicker
+    /// head over the last fifth (at most 6 cm), both boxes turned from +y onto the direction,
+    /// drawn over the body (an overlay: a foot's force runs up through its leg). Nothing for a
+    /// vector shorter than 1 mm.
+    pub fn arrow(&mut self, mesh: usize, from: Vec3, vector: Vec3, rgb: [f32; 3]) {
+        let len = vector.length();
+        if !(len.is_finite() && len > 1e-3) {
+            return;
+        }
+        let dir = vector / len;
+        let rot = glam::Quat::from_rotation_arc(Vec3::Y, dir);
+        let head = (len * 0.2).min(0.06);
+        let shaft = len - head;
+        let colour = [rgb[0], rgb[1], rgb[2], 1.0];
+        self.overlay.push((
+            mesh,
+            Mat4::from_scale_rotation_translation(
+                Vec3::new(0.008, shaft / 2.0, 0.008),
+                rot,
+                from + dir * (shaft / 2.0),
+            ),
+            colour,
+        ));
+        self.overlay.push((
+            mesh,
+            Mat4::from_scale_rotation_translation(
+                Vec3::new(0.022, head / 2.0, 0.022),
+                rot,
+                from + dir * (shaft + head / 2.0),
+            ),
+            colour,
+        ));
+    }
+
+    /// Shapes in the list (tests count what a scene drew).
+    #[cfg(test)]
+    pub fn shapes(&self) -> usize {
+        self.items.len() + self.overlay.len()
+    }
+
     /// A small flat marker on the ground at `at` (a contact or a sliding foot).
     pub fn marker(&mut self, mesh: usize, at: Vec3, size: f32, rgb: [f32; 3]) {
         self.items.push((
@@ -167,6 +209,8 @@ struct ViewGpu {
     draws: Vec<(usize, u32)>,
     /// How many of `draws` are opaque (drawn without blending).
     opaque_draws: usize,
+    /// Where the overlays start in `draws` (after the ghosts).
+    overlay_draws: usize,
 }
 
 /// Mesh indices the scene needs. The renderer uploads one mesh per shape of the humanoid, in
@@ -199,6 +243,8 @@ pub struct Renderer {
     pipeline: wgpu::RenderPipeline,
     /// Ghosts: alpha-blended.
     ghost_pipeline: wgpu::RenderPipeline,
+    /// Overlays (force arrows): drawn last, over everything (no depth test).
+    overlay_pipeline: wgpu::RenderPipeline,
     /// The sky and the ground: one full-viewport triangle, no depth test.
     sky_pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
@@ -287,7 +333,7 @@ impl Renderer {
         let instance_attrs = wgpu::vertex_attr_array![
             2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4
         ];
-        let make = |blend: bool| {
+        let make = |blend: bool, overlay: bool| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("physdiff pipeline"),
                 layout: Some(&pipeline_layout),
@@ -315,8 +361,12 @@ impl Renderer {
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    depth_write_enabled: Some(!overlay),
+                    depth_compare: Some(if overlay {
+                        wgpu::CompareFunction::Always
+                    } else {
+                        wgpu::CompareFunction::Less
+                    }),
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
@@ -335,8 +385,9 @@ impl Renderer {
                 cache: None,
             })
         };
-        let pipeline = make(false);
-        let ghost_pipeline = make(true);
+        let pipeline = make(false, false);
+        let ghost_pipeline = make(true, false);
+        let overlay_pipeline = make(false, true);
         let sky_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("physdiff sky and ground"),
             layout: Some(&pipeline_layout),
@@ -376,6 +427,7 @@ impl Renderer {
         Self {
             pipeline,
             ghost_pipeline,
+            overlay_pipeline,
             sky_pipeline,
             layout,
             vertices,
@@ -417,6 +469,7 @@ impl Renderer {
                 capacity: 64,
                 draws: Vec::new(),
                 opaque_draws: 0,
+                overlay_draws: 0,
             });
         }
         let eye = camera.eye();
@@ -429,18 +482,24 @@ impl Renderer {
         };
         let v = &mut self.views[view];
         queue.write_buffer(&v.uniforms, 0, bytemuck::bytes_of(&u));
-        // The opaque shapes first, then ghosts (blended over them).
+        // The opaque shapes first, then ghosts (blended over them), then the overlays.
         let mut order: Vec<usize> = (0..list.items.len()).collect();
         order.sort_by_key(|&i| list.items[i].2[3] < 0.99);
         v.opaque_draws = order
             .iter()
             .filter(|&&i| list.items[i].2[3] >= 0.99)
             .count();
-        let instances: Vec<Instance> = order
+        v.overlay_draws = order.len();
+        let all: Vec<&(usize, Mat4, [f32; 4])> = order
             .iter()
-            .map(|&i| Instance {
-                model: list.items[i].1.to_cols_array_2d(),
-                color: list.items[i].2,
+            .map(|&i| &list.items[i])
+            .chain(&list.overlay)
+            .collect();
+        let instances: Vec<Instance> = all
+            .iter()
+            .map(|item| Instance {
+                model: item.1.to_cols_array_2d(),
+                color: item.2,
             })
             .collect();
         if instances.len() > v.capacity {
@@ -448,11 +507,12 @@ impl Renderer {
             v.instances = instance_buffer(device, v.capacity);
         }
         queue.write_buffer(&v.instances, 0, bytemuck::cast_slice(&instances));
-        v.draws = order
+        // The draw index k of each instance decides its pipeline (paint); a mesh out of range is
+        // skipped without shifting the others' pipelines.
+        v.draws = all
             .iter()
             .enumerate()
-            .map(|(k, &i)| (list.items[i].0, k as u32))
-            .filter(|(m, _)| *m < self.meshes.len())
+            .map(|(k, item)| (item.0, k as u32))
             .collect();
     }
 
@@ -475,7 +535,12 @@ impl Renderer {
             if k == v.opaque_draws {
                 pass.set_pipeline(&self.ghost_pipeline);
             }
-            let m = self.meshes[mesh];
+            if k == v.overlay_draws {
+                pass.set_pipeline(&self.overlay_pipeline);
+            }
+            let Some(&m) = self.meshes.get(mesh) else {
+                continue;
+            };
             pass.draw_indexed(
                 m.first_index..m.first_index + m.count,
                 m.base_vertex,

@@ -1,17 +1,68 @@
 //! What a view shows of a motion at one frame: the character (over the renderer's sky and
 //! ground), and its artifacts made
 //! visible (parts below the ground are tinted red by the shader; the gap under a floating body is a
-//! blue bar; feet in contact get a green mark, feet sliding while in contact an orange one).
+//! blue bar; feet in contact get a green mark, feet sliding while in contact an orange one), and,
+//! for a projection, the forces that carried the body as arrows ([`ForceArrows`]): the residual
+//! force on the pelvis in magenta, the ground's force on each body from its centre of pressure in
+//! yellow, both at [`ARROW_M_PER_MG`].
 
 use glam::Vec3;
 use sim::Humanoid;
 use sim::fk::{body_lowest_points, forward_kinematics};
 use sim::motion::Motion;
+use sim::physics::FrameForces;
 use sim::physics::metrics::GROUND_TOLERANCE;
 
 use super::{DrawList, Meshes};
 
-/// The draw list of `motion` at `frame`; `ghost` is drawn translucent inside it.
+/// Arrow length per body weight: a force of `m g` is drawn 0.8 m long.
+pub const ARROW_M_PER_MG: f32 = 0.8;
+
+/// The residual's colour (magenta: the help no leg gives).
+pub const RESIDUAL_RGB: [f32; 3] = [0.85, 0.1, 0.75];
+/// The ground forces' colour (yellow).
+pub const GROUND_RGB: [f32; 3] = [0.95, 0.75, 0.05];
+
+/// The forces of one frame of a projection to draw, and the body weight `m g` (N) that scales
+/// them.
+#[derive(Debug, Clone, Copy)]
+pub struct ForceArrows<'a> {
+    /// The frame's forces.
+    pub forces: &'a FrameForces,
+    /// The body weight (N).
+    pub mg: f32,
+}
+
+impl ForceArrows<'_> {
+    /// Draws the arrows: `F_r` from the pelvis's centre of mass, each ground force from its
+    /// centre of pressure, length `|F| / (m g) * ARROW_M_PER_MG`.
+    pub fn draw(&self, list: &mut DrawList, mesh: usize) {
+        let k = ARROW_M_PER_MG / self.mg.max(1e-3);
+        list.arrow(
+            mesh,
+            self.forces.residual_at,
+            self.forces.residual * k,
+            RESIDUAL_RGB,
+        );
+        for g in &self.forces.ground {
+            list.arrow(mesh, g.cop, g.force * k, GROUND_RGB);
+        }
+    }
+}
+
+/// One line about a frame's forces, in body weights: `|F_r| / (m g)` of the residual and
+/// `|sum F_ground| / (m g)` of the ground, e.g. "residual 0.03 mg  ground 0.98 mg".
+pub fn forces_line(f: &FrameForces, mg: f32) -> String {
+    let ground: glam::Vec3 = f.ground.iter().map(|g| g.force).sum();
+    format!(
+        "residual {:.2} mg   ground {:.2} mg",
+        f.residual.length() / mg,
+        ground.length() / mg
+    )
+}
+
+/// The draw list of `motion` at `frame`; `ghost` is drawn translucent inside it, `forces` (the
+/// projection's at this frame) as arrows.
 pub fn scene(
     h: &Humanoid,
     meshes: Meshes,
@@ -19,6 +70,7 @@ pub fn scene(
     frame: usize,
     ghost: Option<&Motion>,
     show_contacts: bool,
+    forces: Option<ForceArrows<'_>>,
 ) -> DrawList {
     let mut list = DrawList::default();
     let Some(pose) = motion
@@ -80,6 +132,9 @@ pub fn scene(
             };
             list.marker(meshes.unit_box, p, if slid { 0.07 } else { 0.05 }, rgb);
         }
+    }
+    if let Some(f) = forces {
+        f.draw(&mut list, meshes.unit_box);
     }
     list
 }

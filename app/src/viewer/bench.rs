@@ -102,6 +102,7 @@ impl eframe::App for BareApp {
                 self.playback.index(),
                 None,
                 false,
+                None,
             );
             let camera = Camera::default();
             ui.painter().add(egui_wgpu::Callback::new_paint_callback(

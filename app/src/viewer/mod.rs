@@ -205,6 +205,7 @@ impl eframe::App for ViewerApp {
         if std::mem::take(&mut self.shot_requested) {
             self.screenshot(frame);
         }
+        let frame_shown = self.playback.index();
         let (session, run) = (&mut self.settings.session, &mut self.run);
         // On a CPU renderer every filled pixel costs: the panels are not filled (the window is
         // cleared to their colour, see `clear_color`) and the 3D views shade each of their pixels
@@ -223,7 +224,17 @@ impl eframe::App for ViewerApp {
                         panels::settings::retarget_report_ui(ui, r);
                     }
                     ui.separator();
-                    panels::metrics::plots_ui(ui, &run.step_errors, &run.views);
+                    let mg = run.assets.as_ref().map_or(1.0, |a| {
+                        a.humanoid.total_mass() * sim::physics::projection::GRAVITY
+                    });
+                    panels::metrics::plots_ui(
+                        ui,
+                        &run.step_errors,
+                        &run.views,
+                        mg,
+                        session.projection.residual_budget,
+                        frame_shown,
+                    );
                     ui.separator();
                     panels::settings::motion_source_ui(ui, session, run, &mut self.file_path);
                 });

@@ -12,15 +12,16 @@ use physdiff::pipeline::SimProjection;
 use physdiff::session::{ProjectionSettings, Session, SessionSettings};
 use sampler::onnx::OnnxDenoiser;
 use sampler::worker::{Job, Request, spawn};
-use sampler::{History, ProjectionSchedule, Sample};
+use sampler::{History, Projection, ProjectionSchedule, Sample};
 use sim::Motion;
-use sim::physics::physics_metrics;
+use sim::physics::{ProjectionReport, physics_metrics};
 
 use super::task::{Task, poll};
 use super::views::{Shown, StepInfo, Views, lows_of};
 
-/// A projection computed off the UI thread: the projected motion and its resets.
-type ProjectionTask = Task<Result<(Motion, usize), String>>;
+/// A projection computed off the UI thread: the projected motion (none when the view already
+/// shows it: a fed-back step's report is computed again) and its report.
+type ProjectionTask = Task<Result<(Option<Motion>, ProjectionReport), String>>;
 
 /// A video being written off the UI thread: its result (the path, or why not) and its progress
 /// (frames done, frames in all).
@@ -42,6 +43,9 @@ pub struct RunState {
     space: Option<FeatureSpace>,
     denoiser: Option<OnnxDenoiser>,
     job: Option<Job<OnnxDenoiser, SimProjection>>,
+    /// The projection the last finished run used (its settings), to compute a fed-back step's
+    /// report again.
+    run_projection: Option<SimProjection>,
     job_started: Option<Instant>,
     /// The history of the last finished run.
     pub history: Option<History>,
@@ -366,12 +370,14 @@ impl RunState {
             return;
         }
         let Some(job) = self.job.take() else { return };
-        let Some((result, denoiser, _)) = job.join() else {
+        let Some((result, denoiser, mut run_projection)) = job.join() else {
             self.status = "the sampling thread stopped unexpectedly".into();
             self.error = Some("the sampler thread panicked; restart the viewer".into());
             return;
         };
         self.denoiser = Some(denoiser);
+        run_projection.reports.clear();
+        self.run_projection = Some(run_projection);
         let secs = self
             .job_started
             .map(|t| t.elapsed().as_secs_f64())
@@ -411,7 +417,14 @@ impl RunState {
             return;
         };
         match task.join() {
-            Ok(Ok((p, resets))) if current => self.views.set_physics(&a.humanoid, p, Some(resets)),
+            Ok(Ok((p, report))) if current => {
+                if let Some(p) = p {
+                    self.views.set_physics(&a.humanoid, p, Some(report.resets));
+                } else {
+                    self.views.phys_shown.resets = Some(report.resets);
+                }
+                self.views.report = Some(report);
+            }
             Ok(Ok(_)) => {}
             Ok(Err(e)) => self.status = format!("projection: {e}"),
             Err(()) => self.status = "the projection stopped unexpectedly".into(),
@@ -452,10 +465,32 @@ impl RunState {
         let (h, mut policy, config) = (a.humanoid.clone(), p.policy(), p.config());
         let task = Task::spawn(move || {
             sim::physics::project(&h, &m, &mut policy, &config)
-                .map(|(p, r)| (p, r.resets))
+                .map(|(p, r)| (Some(p), r))
                 .map_err(|e| e.to_string())
         });
         self.projecting = Some((step, task));
+    }
+
+    /// The report of a fed-back projection of step `step` (or of the final motion), computed
+    /// again off the UI thread: the run's own projection applied `times` times to `x` (the
+    /// step's x~, or the kinematic result before post-processing), the last report kept. The
+    /// simulation is deterministic, so this is the projection the run fed back.
+    fn report_in_background(&mut self, step: usize, x: Sample, times: usize) {
+        let Some(mut projection) = self.run_projection.clone() else {
+            return;
+        };
+        let task = Task::spawn(move || {
+            let mut x = x;
+            for _ in 0..times {
+                x = projection.project(&x).map_err(|e| e.to_string())?;
+            }
+            projection
+                .reports
+                .pop()
+                .map(|r| (None, r))
+                .ok_or_else(|| "no projection to report".to_string())
+        });
+        self.projecting = Some((Some(step), task));
     }
 
     /// Shows step `k` (sampling order; `steps` = the final result) in the two views. A step that
@@ -469,7 +504,10 @@ impl RunState {
         let n = h.steps.len();
         let mut noisy = None;
         let mut step = None;
+        // What the shown x^ was projected from, and how many times (post-processing).
+        let mut fed_back: Option<(Sample, usize)> = None;
         let (kin, phys, title) = if k >= n && h.schedule.post() > 0 {
+            fed_back = Some((h.kinematic_result.clone(), h.schedule.post()));
             let title = format!(
                 "final motion: {} post-processing projections",
                 h.schedule.post()
@@ -495,6 +533,9 @@ impl RunState {
                 )
             };
             let phys = st.projected.as_ref().and_then(|p| self.decode(p));
+            if st.projected.is_some() {
+                fed_back = Some((st.denoised.clone(), 1));
+            }
             if k < n {
                 // The denoiser's own input scale (sampler::onnx): x_vp = x_t / sqrt(1 + sigma^2).
                 let scale = (1.0 / (1.0 + st.sigma * st.sigma).sqrt()) as f32;
@@ -529,12 +570,15 @@ impl RunState {
             kinematic: kin,
             physics: phys,
             title,
+            report: None,
         };
         self.projecting = None;
         if self.views.preview
             && let Some(km) = self.views.kinematic.clone()
         {
             self.project_in_background(Some(k), km, projection);
+        } else if let (Some((x, times)), true) = (fed_back, self.views.physics.is_some()) {
+            self.report_in_background(k, x, times);
         }
     }
 

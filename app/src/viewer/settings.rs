@@ -21,6 +21,8 @@ pub struct Settings {
     pub looping: bool,
     /// Ghost of x~ inside the physics view.
     pub ghost: bool,
+    /// Arrows of the projection's forces in the physics view (residual and ground).
+    pub forces: bool,
     /// Screenshot size.
     pub shot_size: [u32; 2],
     /// Three views (x_t, x~, x^) instead of two (x~, x^).
@@ -39,6 +41,7 @@ impl Default for Settings {
             speed: 1.0,
             looping: true,
             ghost: true,
+            forces: true,
             shot_size: [1600, 800],
             three_views: false,
         }

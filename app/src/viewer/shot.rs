@@ -10,7 +10,7 @@ use super::run_state::RunState;
 use super::settings::Settings;
 use crate::render::Meshes;
 use crate::render::offscreen::{ShotView, render_views, save_png};
-use crate::render::scene::scene;
+use crate::render::scene::{ForceArrows, scene};
 
 /// Renders the shown views of `run` at `frame` and writes `physdiff-<action>-seed<S>-frame<F>.png`.
 pub fn save_screenshot(
@@ -25,6 +25,7 @@ pub fn save_screenshot(
         .as_ref()
         .ok_or_else(|| anyhow!("no assets for a screenshot"))?;
     let views = &run.views;
+    let mg = a.humanoid.total_mass() * sim::physics::projection::GRAVITY;
     let [w, h] = settings.shot_size;
     let shots: Vec<ShotView> = views
         .shown(settings.three_views)
@@ -36,7 +37,13 @@ pub fn save_screenshot(
             ShotView {
                 camera: settings.camera,
                 list: m
-                    .map(|m| scene(&a.humanoid, meshes, m, frame, ghost, physics))
+                    .map(|m| {
+                        let forces = (physics && settings.forces)
+                            .then(|| views.forces_at(frame))
+                            .flatten()
+                            .map(|forces| ForceArrows { forces, mg });
+                        scene(&a.humanoid, meshes, m, frame, ghost, physics, forces)
+                    })
                     .unwrap_or_default(),
                 label: label.into(),
             }

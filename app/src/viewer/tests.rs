@@ -121,6 +121,23 @@ fn toggling_a_step_recomputes_from_it() {
         "{}",
         h.state().run.views.title
     );
+    // The final motion is the last step's fed-back projection: its forces come from the run's
+    // projection computed again off the UI thread, and the plot of them shows.
+    let start = Instant::now();
+    while h.state().run.views.report.is_none() {
+        assert!(start.elapsed().as_secs() < 120, "the forces did not come");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+    h.run_steps(2);
+    let frames = h.state().run.views.physics.as_ref().map(|m| m.frames.len());
+    let report = h.state().run.views.report.clone().expect("a report");
+    assert_eq!(Some(report.forces.len()), frames);
+    assert!(report.ground_impulse > 0.0, "{report:?}");
+    assert!(
+        h.query_by_label_contains("what carried the body").is_some(),
+        "the forces plot is not in the window"
+    );
 }
 
 /// Physics metrics of the physics view (x^ of the selected step).
@@ -170,6 +187,38 @@ fn an_opened_clip_is_projected_off_the_ui_thread() {
         app.run.views.title.starts_with("walk"),
         "{}",
         app.run.views.title
+    );
+    // The forces of the projection arrive with it, and the physics view draws them as arrows
+    // (two shapes each: the residual and the feet on the ground) when asked.
+    let a = app.run.assets.as_ref().expect("assets");
+    let mg = a.humanoid.total_mass() * sim::physics::projection::GRAVITY;
+    let m = app.run.views.physics.as_ref().expect("the projection");
+    let f = app.run.views.forces_at(20).expect("forces at frame 20");
+    assert!(
+        !f.ground.is_empty(),
+        "the walk stands on a foot at frame 20"
+    );
+    let meshes = crate::render::Meshes::of(&a.humanoid);
+    let plain = crate::render::scene::scene(&a.humanoid, meshes, m, 20, None, true, None);
+    let arrows = crate::render::scene::scene(
+        &a.humanoid,
+        meshes,
+        m,
+        20,
+        None,
+        true,
+        Some(crate::render::scene::ForceArrows { forces: f, mg }),
+    );
+    let drawn = 2 * f.ground.len()
+        + if f.residual.length() > mg / 800.0 {
+            2
+        } else {
+            0
+        };
+    assert_eq!(arrows.shapes(), plain.shapes() + drawn);
+    assert!(
+        app.run.views.forces_at(100_000).is_some(),
+        "past the end: the last frame's"
     );
 }
 

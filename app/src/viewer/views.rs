@@ -3,7 +3,7 @@
 
 use sim::physics::metrics::lowest_heights;
 use sim::physics::projection::pose_distance;
-use sim::physics::{PhysicsMetrics, physics_metrics};
+use sim::physics::{FrameForces, PhysicsMetrics, ProjectionReport, physics_metrics};
 use sim::{Humanoid, Motion};
 
 /// Metrics of one motion shown in the panel.
@@ -63,6 +63,10 @@ pub struct Views {
     pub title: String,
     /// Lowest-point height (mm) per frame of each view, for the plot.
     pub lows: [Vec<[f64; 2]>; 2],
+    /// The report of the projection shown in the physics view (its forces per frame), once
+    /// known: a preview's or an opened motion's from its projection, a fed-back step's from the
+    /// same projection run again off the UI thread (deterministic: the same simulation).
+    pub report: Option<ProjectionReport>,
 }
 
 /// The selected sampling step, for the "what happens at this step" line.
@@ -99,12 +103,30 @@ impl Views {
         shown
     }
 
+    /// The physics view's forces at `frame` (the last frame's past the end), once known.
+    pub fn forces_at(&self, frame: usize) -> Option<&FrameForces> {
+        let f = &self.report.as_ref()?.forces;
+        f.get(frame.min(f.len().checked_sub(1)?))
+    }
+
     /// Sets the physics view to `p` (with its metrics and lowest points).
     pub fn set_physics(&mut self, h: &Humanoid, p: Motion, resets: Option<usize>) {
         self.phys_shown = Shown::projected(h, &p, self.kinematic.as_ref(), resets);
         self.lows[1] = lows_of(h, Some(&p));
         self.physics = Some(p);
     }
+}
+
+/// Per frame of `r`: the residual force's and the ground force's magnitude in body weights
+/// (`|F| / (m g)`), as plot points.
+pub fn force_curves(r: &ProjectionReport, mg: f32) -> [Vec<[f64; 2]>; 2] {
+    let mut out = [Vec::new(), Vec::new()];
+    for (t, f) in r.forces.iter().enumerate() {
+        let ground: glam::Vec3 = f.ground.iter().map(|g| g.force).sum();
+        out[0].push([t as f64, f64::from(f.residual.length() / mg)]);
+        out[1].push([t as f64, f64::from(ground.length() / mg)]);
+    }
+    out
 }
 
 /// The lowest point's height (mm) per frame of `m`, as plot points.

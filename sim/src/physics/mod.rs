@@ -17,7 +17,7 @@ pub mod policy;
 pub mod projection;
 pub mod stance;
 
-pub use character::{MAX_SUBSTEPS, SimCharacter, SimSettings};
+pub use character::{GroundForce, MAX_SUBSTEPS, SimCharacter, SimSettings};
 pub use metrics::{PhysicsMetrics, physics_metrics};
 pub use policy::{Action, Observation, Policy, TrackingPolicy};
-pub use projection::{ProjectionConfig, ProjectionReport, project};
+pub use projection::{FrameForces, ProjectionConfig, ProjectionReport, project};

@@ -221,6 +221,10 @@ pub struct ProjectionReport {
     pub residual_mg: Vec<f32>,
     /// Per frame: number of the character's colliders touching the ground.
     pub contacts: Vec<u16>,
+    /// Per frame: the residual and the ground's forces (means over its physics steps), for
+    /// drawing; the first frame (the grounded start, no step yet) has none.
+    #[serde(skip)]
+    pub forces: Vec<FrameForces>,
     /// Frames at which the character was reset.
     pub reset_frames: Vec<usize>,
     /// Number of resets.
@@ -229,6 +233,68 @@ pub struct ProjectionReport {
     pub physics_steps: usize,
     /// Segments the motion was simulated in (see [`ProjectionConfig::segments`]).
     pub segments: usize,
+}
+
+/// The forces on the body over one output frame: means over its physics steps.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FrameForces {
+    /// Residual force on the pelvis, `F_r = (1/S) sum_s F_r,s` (N, world).
+    pub residual: Vec3,
+    /// Residual torque on the pelvis, mean over the steps (N m, world).
+    pub residual_torque: Vec3,
+    /// Where the residual acts: the pelvis's centre of mass at the end of the frame (world, m).
+    pub residual_at: Vec3,
+    /// The ground's force on each body touching it: the mean force `(1/S) sum_s F_s` and the
+    /// centre of pressure `sum_s N_s c_s / sum_s N_s` weighted by the normal force `N_s`.
+    pub ground: Vec<GroundForce>,
+}
+
+/// Sums one frame's forces over its physics steps (see [`FrameForces`]).
+#[derive(Debug, Default)]
+struct FrameForceSum {
+    residual: Vec3,
+    torque: Vec3,
+    steps: usize,
+    /// Per joint: (joint, force sum, normal-weighted centre-of-pressure sum, normal sum, last cop).
+    ground: Vec<(usize, Vec3, Vec3, f32, Vec3)>,
+}
+
+impl FrameForceSum {
+    fn add(&mut self, residual: Vec3, torque: Vec3, ground: &[GroundForce]) {
+        self.residual += residual;
+        self.torque += torque;
+        self.steps += 1;
+        for g in ground {
+            let w = g.force.y.max(0.0);
+            match self.ground.iter_mut().find(|e| e.0 == g.joint) {
+                Some(e) => {
+                    e.1 += g.force;
+                    e.2 += g.cop * w;
+                    e.3 += w;
+                    e.4 = g.cop;
+                }
+                None => self.ground.push((g.joint, g.force, g.cop * w, w, g.cop)),
+            }
+        }
+    }
+
+    fn mean(self, at: Vec3) -> FrameForces {
+        let n = self.steps.max(1) as f32;
+        FrameForces {
+            residual: self.residual / n,
+            residual_torque: self.torque / n,
+            residual_at: at,
+            ground: self
+                .ground
+                .into_iter()
+                .map(|(joint, f, c, w, last)| GroundForce {
+                    joint,
+                    force: f / n,
+                    cop: if w > 0.0 { c / w } else { last },
+                })
+                .collect(),
+        }
+    }
 }
 
 /// `residual / (residual + ground)`, 0 when both are 0.
@@ -441,6 +507,9 @@ fn stitch(
             report.tracking_error_mm.push(error);
             report.contacts.push(r.contacts[t - start]);
             report.residual_mg.push(r.residual_mg[t - start]);
+            report
+                .forces
+                .push(r.forces.get(t - start).cloned().unwrap_or_default());
             out.push(pose);
         }
         report.reset_frames.extend(
@@ -506,6 +575,10 @@ fn simulate(
         .push(pose_distance(h, &first, &frames[0]) * 1000.0);
     report.contacts.push(0);
     report.residual_mg.push(0.0);
+    report.forces.push(FrameForces {
+        residual_at: sim.root_com(),
+        ..Default::default()
+    });
     out.push(first);
     let dt = 1.0 / (fps * cfg.sim.substeps as f32);
     let (mut force_sum, mut torque_sum, mut wrench_count) = (0.0f64, 0.0f64, 0usize);
@@ -514,6 +587,7 @@ fn simulate(
     let mut ground: Vec<GroundForce> = Vec::new();
     for t in 1..n {
         let mut frame_residual = 0.0f32;
+        let mut frame_forces = FrameForceSum::default();
         let target = &frames[t];
         let reference_com = target.root_pos + target.root_rot * root_com_local;
         let mut last_target = reference_com;
@@ -577,6 +651,7 @@ fn simulate(
             ground_impulse += (ground_force.length() * dt) as f64;
             residual_impulse += (force.length() * dt) as f64;
             frame_residual += force.length() / mg;
+            frame_forces.add(force, torque, &ground);
             wrench_count += 1;
             report.residual_force_max = report.residual_force_max.max(force.length() / mg);
             report.residual_up_max = report.residual_up_max.max(force.y / mg);
@@ -605,6 +680,7 @@ fn simulate(
         report
             .residual_mg
             .push(frame_residual / cfg.sim.substeps as f32);
+        report.forces.push(frame_forces.mean(sim.root_com()));
         let finite = pose.root_pos.is_finite()
             && pose.root_rot.is_finite()
             && pose.joints.iter().all(|j| match j {

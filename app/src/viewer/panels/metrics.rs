@@ -1,5 +1,6 @@
 //! The metrics panel: penetrate, float, skate and phys-err of both views, tracking and resets of
-//! the projection, and two plots (phys-err across sampling steps, the lowest point over frames).
+//! the projection, and three plots (phys-err across sampling steps, the lowest point over frames,
+//! what carried the body over frames: the residual force against its budget and the ground).
 
 use eframe::egui;
 
@@ -52,9 +53,17 @@ pub fn metrics_ui(ui: &mut egui::Ui, views: &Views) {
         });
 }
 
-/// Phys-err of x~ and x^ across the sampling steps, and the lowest point of both views over the
-/// frames.
-pub fn plots_ui(ui: &mut egui::Ui, step_errors: &StepErrors, views: &Views) {
+/// Phys-err of x~ and x^ across the sampling steps, the lowest point of both views over the
+/// frames, and the projection's residual and ground forces (body weights) over the frames with
+/// the residual budget `budget` (mg) and the frame shown `frame`.
+pub fn plots_ui(
+    ui: &mut egui::Ui,
+    step_errors: &StepErrors,
+    views: &Views,
+    mg: f32,
+    budget: f32,
+    frame: usize,
+) {
     use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
     ui.label("phys-err (mm) across sampling steps");
     let kin: PlotPoints = step_errors
@@ -88,5 +97,45 @@ pub fn plots_ui(ui: &mut egui::Ui, step_errors: &StepErrors, views: &Views) {
         .show(ui, |pl| {
             pl.line(Line::new("x~", k));
             pl.line(Line::new("x^", p));
+        });
+    forces_plot_ui(ui, views, mg, budget, frame);
+}
+
+/// What carried the body in the projection, per frame: the residual force `|F_r| / (m g)` (the
+/// help no leg gives, kept under its budget) and the ground's `|sum F_ground| / (m g)`.
+fn forces_plot_ui(ui: &mut egui::Ui, views: &Views, mg: f32, budget: f32, frame: usize) {
+    use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, VLine};
+    let Some(r) = views.report.as_ref() else {
+        ui.label("forces over frames: once the projection is known");
+        return;
+    };
+    ui.label(format!(
+        "what carried the body (mg): residual {:.0} % of the impulse",
+        r.residual_share * 100.0
+    ))
+    .on_hover_text(
+        "per frame, the residual force on the pelvis (magenta: no leg makes it) and the ground's force on the feet (yellow), in body weights; the dashed line is the residual budget",
+    );
+    let [residual, ground] = crate::viewer::views::force_curves(r, mg);
+    Plot::new("forces_plot")
+        .height(120.0)
+        .show_background(false)
+        .legend(Legend::default())
+        .include_y(0.0)
+        .show(ui, |pl| {
+            pl.line(
+                Line::new("residual", PlotPoints::from(residual))
+                    .color(egui::Color32::from_rgb(200, 30, 180)),
+            );
+            pl.line(
+                Line::new("ground", PlotPoints::from(ground))
+                    .color(egui::Color32::from_rgb(220, 170, 0)),
+            );
+            pl.hline(
+                HLine::new("budget", f64::from(budget))
+                    .color(egui::Color32::from_rgb(200, 30, 180))
+                    .style(egui_plot::LineStyle::dashed_loose()),
+            );
+            pl.vline(VLine::new("frame", frame as f64).color(egui::Color32::from_gray(120)));
         });
 }

@@ -55,6 +55,9 @@ pub fn timeline_ui(
         ui.checkbox(&mut settings.follow, "follow");
         ui.checkbox(&mut settings.ghost, "ghost of x~")
             .on_hover_text("the kinematic motion drawn faintly inside the physics view");
+        ui.checkbox(&mut settings.forces, "forces").on_hover_text(
+            "arrows in the physics view: the residual force on the pelvis (magenta, the help no leg gives) and the ground's force on each foot from its centre of pressure (yellow); 0.8 m per body weight",
+        );
         ui.checkbox(&mut settings.three_views, "x_t view").on_hover_text(
             "three views: the noisy input x_t of the step, the denoiser's estimate x~, the projection x^ (read left to right)",
         );

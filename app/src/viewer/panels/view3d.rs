@@ -4,7 +4,7 @@
 use eframe::egui;
 use eframe::egui_wgpu;
 
-use crate::render::scene::scene;
+use crate::render::scene::{ForceArrows, RESIDUAL_RGB, scene};
 use crate::render::{Camera, DrawList, Meshes, Renderer};
 use crate::viewer::run_state::RunState;
 use crate::viewer::settings::Settings;
@@ -54,12 +54,24 @@ pub fn view_ui(
         );
         return;
     };
+    let mg = a.humanoid.total_mass() * sim::physics::projection::GRAVITY;
+    let forces = (physics && settings.forces)
+        .then(|| views.forces_at(frame))
+        .flatten();
     // A view without a motion still gets its sky and ground (an empty draw list).
     let list = motion.as_ref().map_or_else(DrawList::default, |m| {
         let ghost = (physics && settings.ghost)
             .then_some(views.kinematic.as_ref())
             .flatten();
-        scene(&a.humanoid, meshes, m, frame, ghost, physics)
+        scene(
+            &a.humanoid,
+            meshes,
+            m,
+            frame,
+            ghost,
+            physics,
+            forces.map(|forces| ForceArrows { forces, mg }),
+        )
     });
     let cb = ViewCallback::new(id, settings.camera, rect, list);
     ui.painter()
@@ -86,6 +98,16 @@ pub fn view_ui(
         egui::FontId::proportional(15.0),
         egui::Color32::from_gray(20),
     );
+    if let Some(f) = forces.filter(|_| motion.is_some()) {
+        let [r, g, b] = RESIDUAL_RGB.map(|c| (c * 200.0) as u8);
+        ui.painter().text(
+            rect.left_bottom() + egui::vec2(8.0, -8.0),
+            egui::Align2::LEFT_BOTTOM,
+            crate::render::scene::forces_line(f, mg),
+            egui::FontId::proportional(14.0),
+            egui::Color32::from_rgb(r, g, b),
+        );
+    }
     if motion.is_none() {
         ui.painter().text(
             rect.center(),
