@@ -306,6 +306,18 @@ fn share_of(residual: f64, ground: f64) -> f32 {
     }
 }
 
+/// The reference pose lifted out of the ground if a part of it is under it, else as it is (a
+/// reset in a jump's flight restarts in the air, where the reference is, not on the ground).
+pub(crate) fn lifted(h: &Humanoid, pose: &Pose) -> Pose {
+    let mut p = pose.clone();
+    if let Some((low, _)) = lowest_point_of_pose(h, &forward_kinematics(h, pose))
+        && low.y < 0.0
+    {
+        p.root_pos.y -= low.y;
+    }
+    p
+}
+
 /// The reference pose moved vertically so that its lowest point touches the ground.
 pub(crate) fn grounded(h: &Humanoid, pose: &Pose) -> Pose {
     let mut p = pose.clone();
@@ -671,7 +683,10 @@ fn simulate(
             || head_height(h, &pose) < head_height(h, target) - cfg.reset_head_drop;
         if fallen {
             sim = SimCharacter::new(h, cfg.sim.clone())?;
-            sim.set_state(&grounded(h, target), &velocities[t])?;
+            // Restart where the reference is: out of the ground, but in the air if it flies (a
+            // grounded restart under a jump's flight fell again at once, its head below the
+            // reference's: 63.5 -> 27.5 resets per generated backflip, `eval --quick`).
+            sim.set_state(&lifted(h, target), &velocities[t])?;
             policy.reset();
             pose = sim.pose();
             report.reset_frames.push(offset + t);
@@ -711,4 +726,43 @@ fn simulate(
     report.residual_impulse = residual_impulse as f32;
     report.residual_share = share_of(residual_impulse, ground_impulse);
     Ok((out, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A reset restarts a flying reference in the air and lifts a sunk one out of the ground,
+    /// where the first frame is put on the ground either way.
+    #[test]
+    fn a_reset_keeps_the_flight_and_lifts_what_is_sunk() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let h = crate::formats::asset::load_humanoid(&root.join("assets/humanoid.glb"))
+            .expect("humanoid");
+        let clip = crate::formats::deepmimic::read_deepmimic(
+            &root.join("assets/clips/deepmimic/walk.txt"),
+            &h,
+        )
+        .expect("walk clip")
+        .to_motion(30.0, Default::default());
+        let on_ground = grounded(&h, &clip.frames[0]);
+        let low = |p: &Pose| {
+            lowest_point_of_pose(&h, &forward_kinematics(&h, p))
+                .map(|(l, _)| l.y)
+                .expect("a lowest point")
+        };
+        assert!(low(&on_ground).abs() < 1e-4);
+        for dy in [0.3f32, -0.1] {
+            let mut p = on_ground.clone();
+            p.root_pos.y += dy;
+            let restart = lifted(&h, &p);
+            let want = dy.max(0.0);
+            assert!(
+                (low(&restart) - want).abs() < 1e-4,
+                "{dy}: lowest point {} m",
+                low(&restart)
+            );
+            assert!(low(&grounded(&h, &p)).abs() < 1e-4);
+        }
+    }
 }

@@ -27,7 +27,8 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 /// 3: entries carry the SHA-256 of their outcome (`physdiff::evaluation::read_cache_entry`).
 /// 4: samples ask for a style; outcomes carry the requested and the judged style.
 /// 5: the stance legs carry the root tracker's wrench, the residual is a hard bound (2026-12-15).
-const EVAL_VERSION: u32 = 5;
+/// 6: a reset restarts where the reference is, in the air during a flight (2026-12-15).
+const EVAL_VERSION: u32 = 6;
 
 /// Most seeds per class (a full run of 8 takes about 10 minutes on 2 cores).
 const MAX_SEEDS: usize = 1000;
