@@ -33,7 +33,9 @@ def main():
         return evaluator_vector(args, meta)
     styles = len(meta.get("styles", []))
     model = Denoiser(meta["feature_dim"], len(meta["classes"]), styles, **meta["model"])
-    model.load_state_dict(torch.load(args.checkpoint, weights_only=False)["model"])
+    state = torch.load(args.checkpoint, weights_only=False)
+    # The exported ONNX holds the EMA weights when training kept them (train_denoiser.py --ema).
+    model.load_state_dict(state.get("ema") or state["model"])
     model.eval()
     rng = np.random.default_rng(1234)
     b, length, f = 2, 8, meta["feature_dim"]

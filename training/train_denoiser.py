@@ -91,6 +91,11 @@ def main():
     ap.add_argument("--min-len", type=int, default=30)
     ap.add_argument("--max-len", type=int, default=180)
     ap.add_argument("--lr", type=float, default=2e-4)
+    ap.add_argument("--lr-final", type=float, default=None,
+                    help="cosine-decay the learning rate to this over this run's --minutes (default: constant)")
+    ap.add_argument("--ema", type=float, default=0.0,
+                    help="keep an exponential moving average of the weights with this decay (e.g. 0.999); "
+                         "the export, the snapshots and the test vector use it")
     ap.add_argument("--drop-both", type=float, default=0.1)
     ap.add_argument("--drop-style", type=float, default=0.1)
     ap.add_argument("--drop-content", type=float, default=0.05)
@@ -134,6 +139,7 @@ def main():
         out.mkdir(parents=True, exist_ok=True)
     log = open(out / "denoiser-train.log", "a") if lead else open(os.devnull, "w")
     step, losses, elapsed, snapshots = 0, [], 0.0, 0
+    ema_state = None
     ck = ckdir / f"denoiser-{args.size}.pt"
     if ck.exists():
         state = torch.load(ck, weights_only=False, map_location=device)
@@ -141,6 +147,7 @@ def main():
         opt.load_state_dict(state["opt"])
         step, losses = state["step"], state["losses"]
         elapsed, snapshots = state.get("elapsed", 0.0), state.get("snapshots", 0)
+        ema_state = state.get("ema")
         print(f"resumed at step {step} ({elapsed / 60:.1f} min of training)", file=log, flush=True)
     rng = np.random.default_rng([args.seed, rank, step])
     net = torch.nn.parallel.DistributedDataParallel(model) if distributed else model
@@ -149,11 +156,24 @@ def main():
           f"{styles} styles + null, {len(regs)} training regions; {world} process(es) on {device}; "
           f"config {cfg}; args {vars(args)}", file=log, flush=True)
     start = time.time() - elapsed
+    run_start = time.time()
     last_ck = time.time()
+    # EMA of the weights: ema <- d ema + (1 - d) w after every step; it starts from the
+    # checkpoint's EMA if there is one, else from the current weights.
+    ema = None
+    if args.ema > 0:
+        ema = {k: v.detach().clone() for k, v in model.state_dict().items()}
+        if ema_state is not None:
+            ema = {k: v.to(device) for k, v in ema_state.items()}
+
+    def sampling_state():
+        return ema if ema is not None else model.state_dict()
 
     def save():
         state = {"model": model.state_dict(), "opt": opt.state_dict(), "step": step, "losses": losses,
                  "elapsed": time.time() - start, "snapshots": snapshots, "size": args.size, "config": cfg}
+        if ema is not None:
+            state["ema"] = ema
         tmp = ck.with_suffix(".tmp")
         torch.save(state, tmp)
         tmp.replace(ck)
@@ -177,10 +197,22 @@ def main():
         pred = net(xt, t, cls, sty, mask)
         err = ((pred - x0) ** 2).mean(-1)
         loss = (err * mask).sum() / mask.sum()
+        if args.lr_final is not None:
+            # lr(f) = lr_final + (lr - lr_final) (1 + cos(pi f)) / 2, f the fraction of this run's time
+            f = min(1.0, (time.time() - run_start) / max(1.0, args.minutes * 60 - (run_start - start)))
+            for g in opt.param_groups:
+                g["lr"] = args.lr_final + (args.lr - args.lr_final) * 0.5 * (1 + np.cos(np.pi * f))
         opt.zero_grad()
         loss.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
         opt.step()
+        if ema is not None:
+            with torch.no_grad():
+                for k, v in model.state_dict().items():
+                    if v.dtype.is_floating_point:
+                        ema[k].mul_(args.ema).add_(v.detach(), alpha=1 - args.ema)
+                    else:
+                        ema[k].copy_(v)
         step += 1
         losses.append(float(loss.detach()))
         if step % 50 == 0:
@@ -191,7 +223,7 @@ def main():
         if lead and args.snapshot_minutes > 0 and time.time() - start >= (snapshots + 1) * args.snapshot_minutes * 60:
             snapshots += 1
             minutes = round(snapshots * args.snapshot_minutes)
-            torch.save({"model": model.state_dict(), "step": step, "minutes": minutes, "size": args.size,
+            torch.save({"model": sampling_state(), "ema": ema is not None, "step": step, "minutes": minutes, "size": args.size,
                         "config": cfg}, ckdir / f"denoiser-{args.size}-{minutes:03d}min.pt")
             print(f"snapshot at {minutes} min, step {step}", file=log, flush=True)
     if lead:
@@ -205,6 +237,8 @@ def main():
         torch.distributed.destroy_process_group()
     if not lead or args.no_export:
         return
+    if ema is not None:
+        model.load_state_dict(ema)
     model.eval().cpu()
     export(model, feats, classes, styles, out / "denoiser.onnx")
     meta = {
