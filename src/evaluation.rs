@@ -368,14 +368,15 @@ pub struct Job {
 }
 
 /// The jobs of an evaluation: `seeds` per content of `plan`, seed `i` of content `c` being
-/// `base_seed + 1000 c + i`, asking for the content's `i mod n`-th style of its `n` (any style
-/// where it has none).
+/// `base_seed + 1000 c + i`, asking for the content's `(i + seeds c) mod n`-th style of its `n`
+/// (any style where it has none): each content starts where the one before left off, so that
+/// with fewer seeds than styles the contents between them still ask for every style.
 pub fn jobs(plan: &[(usize, Vec<usize>)], seeds: usize, base_seed: u64) -> Vec<Job> {
     plan.iter()
         .flat_map(|(c, styles)| {
             (0..seeds).map(move |i| Job {
                 class: *c,
-                style: (!styles.is_empty()).then(|| styles[i % styles.len()]),
+                style: (!styles.is_empty()).then(|| styles[(i + seeds * *c) % styles.len()]),
                 seed: base_seed + 1000 * *c as u64 + i as u64,
             })
         })
@@ -836,4 +837,29 @@ pub fn method_rows(methods: &[Method], outcomes: &[Outcome], reference: &[Vec<f3
             row(&m.name, &items, reference)
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With fewer seeds than styles the contents together still ask for every style, each seed
+    /// keeps its number, and a content without styles asks for any style.
+    #[test]
+    fn jobs_cycle_the_styles_across_the_contents() {
+        let styles: Vec<usize> = (10..15).collect();
+        let plan = vec![
+            (0, styles.clone()),
+            (1, styles.clone()),
+            (2, styles.clone()),
+            (3, Vec::new()),
+        ];
+        let js = jobs(&plan, 2, 7);
+        assert_eq!(js.len(), 8);
+        let asked: std::collections::BTreeSet<usize> = js.iter().filter_map(|j| j.style).collect();
+        assert_eq!(asked, styles.iter().copied().collect());
+        assert_eq!(js[2].seed, 7 + 1000);
+        assert_eq!(js[3].style, Some(13));
+        assert!(js[6].style.is_none() && js[7].style.is_none());
+    }
 }

@@ -46,7 +46,7 @@ pub(super) fn write_report(
     let mut md = String::new();
     md.push_str("# physdiff eval\n\n");
     md.push_str(&format!(
-        "{} seeds per content x {} contents (each seed asks for the next of the content's styles), {} frames, {} steps, guidance {}, eta {}, residual budget {}.\n",
+        "{} seeds per content x {} contents (each seed asks for the next of the content's styles, each content starting where the one before left off), {} frames, {} steps, guidance {}, eta {}, residual budget {}.\n",
         s.seeds,
         outcomes
             .iter()
