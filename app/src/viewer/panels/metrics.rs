@@ -136,6 +136,10 @@ fn forces_plot_ui(ui: &mut egui::Ui, views: &Views, mg: f32, budget: f32, frame:
                     .color(egui::Color32::from_rgb(200, 30, 180))
                     .style(egui_plot::LineStyle::dashed_loose()),
             );
-            pl.vline(VLine::new("frame", frame as f64).color(egui::Color32::from_gray(120)));
+            pl.vline(
+                VLine::new("frame", frame as f64)
+                    .color(egui::Color32::from_gray(200))
+                    .width(1.5),
+            );
         });
 }
