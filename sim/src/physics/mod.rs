@@ -16,6 +16,8 @@ pub mod planting;
 pub mod policy;
 pub mod projection;
 pub mod stance;
+#[cfg(test)]
+mod test_support;
 
 pub use character::{GroundForce, MAX_SUBSTEPS, SimCharacter, SimSettings};
 pub use metrics::{PhysicsMetrics, physics_metrics};

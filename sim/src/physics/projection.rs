@@ -736,15 +736,8 @@ mod tests {
     /// where the first frame is put on the ground either way.
     #[test]
     fn a_reset_keeps_the_flight_and_lifts_what_is_sunk() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        let h = crate::formats::asset::load_humanoid(&root.join("assets/humanoid.glb"))
-            .expect("humanoid");
-        let clip = crate::formats::deepmimic::read_deepmimic(
-            &root.join("assets/clips/deepmimic/walk.txt"),
-            &h,
-        )
-        .expect("walk clip")
-        .to_motion(30.0, Default::default());
+        let h = crate::physics::test_support::humanoid();
+        let clip = crate::physics::test_support::walk(&h);
         let on_ground = grounded(&h, &clip.frames[0]);
         let low = |p: &Pose| {
             lowest_point_of_pose(&h, &forward_kinematics(&h, p))

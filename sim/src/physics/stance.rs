@@ -142,15 +142,8 @@ mod tests {
     use crate::physics::planting::legs;
 
     fn standing() -> (SimCharacter, Vec<Leg>) {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        let h = crate::formats::asset::load_humanoid(&root.join("assets/humanoid.glb"))
-            .expect("humanoid");
-        let clip = crate::formats::deepmimic::read_deepmimic(
-            &root.join("assets/clips/deepmimic/walk.txt"),
-            &h,
-        )
-        .expect("walk clip")
-        .to_motion(30.0, Default::default());
+        let h = crate::physics::test_support::humanoid();
+        let clip = crate::physics::test_support::walk(&h);
         let pose = crate::physics::projection::grounded(&h, &clip.frames[0]);
         let mut sim = SimCharacter::new(&h, SimSettings::default()).expect("sim");
         let vel = finite_difference_velocity(&clip.frames, 0, 30.0);
