@@ -316,6 +316,13 @@ pub struct Outcome {
     pub resets: usize,
     /// Mean tracking error of the projections (mm), 0 without.
     pub tracking_mm: f32,
+    /// Mean residual force of the projections (fraction of `m g`), 0 without.
+    #[serde(default)]
+    pub residual_mg: f32,
+    /// The residual's share of what carried the body over the projections:
+    /// `sum residual impulse / sum (residual + ground) impulse`, 0 without.
+    #[serde(default)]
+    pub residual_share: f32,
 }
 
 /// What the evaluation needs: the character, the model files, the feature space, the data.
@@ -593,6 +600,20 @@ fn run_job(
             projections: reports.len(),
             resets: reports.iter().map(|r| r.resets).sum(),
             tracking_mm: tracking,
+            residual_mg: if reports.is_empty() {
+                0.0
+            } else {
+                reports.iter().map(|r| r.residual_force_mean).sum::<f32>() / reports.len() as f32
+            },
+            residual_share: {
+                let r: f64 = reports.iter().map(|r| f64::from(r.residual_impulse)).sum();
+                let g: f64 = reports.iter().map(|r| f64::from(r.ground_impulse)).sum();
+                if r + g > 0.0 {
+                    (r / (r + g)) as f32
+                } else {
+                    0.0
+                }
+            },
         };
         write_cached(&cache_path(cache, &m.name, job), &o)?;
         out[i] = Some(o);
@@ -735,6 +756,12 @@ pub struct Row {
     pub projections: f64,
     /// Resets per sample.
     pub resets: f64,
+    /// Mean residual force of the projections (fraction of `m g`).
+    #[serde(default)]
+    pub residual_mg: f64,
+    /// Mean over the samples of the residual's share of what carried the body.
+    #[serde(default)]
+    pub residual_share: f64,
 }
 
 /// One judged sample, as a report row sees it.
@@ -756,6 +783,10 @@ pub struct Item<'a> {
     pub projections: usize,
     /// Resets.
     pub resets: usize,
+    /// Mean residual force of the projections (mg).
+    pub residual_mg: f32,
+    /// The residual's share of the impulse that carried the body.
+    pub residual_share: f32,
 }
 
 /// Mean of the physics metrics.
@@ -812,6 +843,12 @@ pub fn row(method: &str, items: &[Item], reference: &[Vec<f32>]) -> Row {
         accuracy_halves: [acc(&|k| k % 2 == 0), acc(&|k| k % 2 == 1)],
         projections: items.iter().map(|i| i.projections).sum::<usize>() as f64 / n,
         resets: items.iter().map(|i| i.resets).sum::<usize>() as f64 / n,
+        residual_mg: items.iter().map(|i| f64::from(i.residual_mg)).sum::<f64>() / n,
+        residual_share: items
+            .iter()
+            .map(|i| f64::from(i.residual_share))
+            .sum::<f64>()
+            / n,
     }
 }
 
@@ -832,6 +869,8 @@ pub fn method_rows(methods: &[Method], outcomes: &[Outcome], reference: &[Vec<f3
                     metrics: o.metrics,
                     projections: o.projections,
                     resets: o.resets,
+                    residual_mg: o.residual_mg,
+                    residual_share: o.residual_share,
                 })
                 .collect();
             row(&m.name, &items, reference)

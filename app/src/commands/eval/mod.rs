@@ -28,7 +28,8 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 /// 4: samples ask for a style; outcomes carry the requested and the judged style.
 /// 5: the stance legs carry the root tracker's wrench, the residual is a hard bound (2026-12-15).
 /// 6: a reset restarts where the reference is, in the air during a flight (2026-12-15).
-const EVAL_VERSION: u32 = 6;
+/// 7: outcomes carry the projections' residual force and its share of the impulse.
+const EVAL_VERSION: u32 = 7;
 
 /// Most seeds per class (a full run of 8 takes about 10 minutes on 2 cores).
 const MAX_SEEDS: usize = 1000;
@@ -145,6 +146,8 @@ pub fn run(a: Args) -> Result<()> {
             metrics: *m,
             projections: 0,
             resets: 0,
+            residual_mg: 0.0,
+            residual_share: 0.0,
         })
         .collect();
     let real_row = row("real", &real_items, &reference);

@@ -14,7 +14,7 @@ fn pct(x: f64) -> String {
 
 fn table_row(r: &Row) -> String {
     format!(
-        "| {} | {:.2} | {:.2} | {:.2} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2} |",
+        "| {} | {:.2} | {:.2} | {:.2} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2} | {} |",
         r.method,
         r.fid,
         r.diversity,
@@ -26,7 +26,12 @@ fn table_row(r: &Row) -> String {
         r.metrics.skate_mm,
         r.metrics.phys_err_mm,
         r.projections,
-        r.resets
+        r.resets,
+        if r.projections > 0.0 {
+            format!("{:.2} / {}", r.residual_mg, pct(r.residual_share))
+        } else {
+            "-".into()
+        }
     )
 }
 
@@ -64,7 +69,7 @@ pub(super) fn write_report(
         pct(heldout),
         s.reference_per_class
     ));
-    let header = "| method | FID | diversity | multimodality | content accuracy % | style accuracy % | penetrate | float | skate | phys-err | projections | resets |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    let header = "| method | FID | diversity | multimodality | content accuracy % | style accuracy % | penetrate | float | skate | phys-err | projections | resets | residual mg / share % |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     // The paper's tables: Table 2 (the real data, MDM = none, PhysDiff = end4space1), Table 4 (the
     // schedules), the data of Figures 5 and 6; then every row.
     let names = |ms: Vec<Method>| -> Vec<String> { ms.into_iter().map(|m| m.name).collect() };
@@ -353,7 +358,13 @@ fn per_class(
         let n = v.len().max(1) as f64;
         let resets = mine().map(|o| o.resets as f64).sum::<f64>() / n;
         let tracking = mine().map(|o| o.tracking_mm as f64).sum::<f64>() / n;
-        (mean_metrics(&v), (resets, tracking), !v.is_empty())
+        let residual = mine().map(|o| o.residual_mg as f64).sum::<f64>() / n;
+        let share = mine().map(|o| o.residual_share as f64).sum::<f64>() / n;
+        (
+            mean_metrics(&v),
+            (resets, tracking, residual, share),
+            !v.is_empty(),
+        )
     };
     let accuracy = |method: &str, c: usize| {
         let v: Vec<_> = outcomes
@@ -363,13 +374,13 @@ fn per_class(
         v.iter().filter(|o| o.predicted == c).count() as f64 / v.len().max(1) as f64
     };
     let mut md = String::from(
-        "\n## Per content: none vs end4space1\n\n| content | accuracy % none / end4space1 | real float | none: penetrate / float / skate = phys-err | end4space1: penetrate / float / skate = phys-err | change | resets per sample | tracking error (mm) |\n|---|---|---|---|---|---|---|---|\n",
+        "\n## Per content: none vs end4space1\n\n| content | accuracy % none / end4space1 | real float | none: penetrate / float / skate = phys-err | end4space1: penetrate / float / skate = phys-err | change | resets per sample | tracking error (mm) | residual mg / share % |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     let (mut g_none, mut g_pd) = (Vec::new(), Vec::new());
     let mut ground = Vec::new();
     for (c, name) in classes.iter().enumerate() {
         let (n, _, ok_n) = of("none", c);
-        let (p, (resets, tracking), ok_p) = of("end4space1", c);
+        let (p, (resets, tracking, residual, share), ok_p) = of("end4space1", c);
         if !ok_n || !ok_p {
             continue;
         }
@@ -377,11 +388,12 @@ fn per_class(
         let real_float = mean_metrics(&rf).float_mm;
         let change = 100.0 * (p.phys_err_mm / n.phys_err_mm.max(1e-6) - 1.0);
         md.push_str(&format!(
-            "| {name} | {} / {} | {real_float:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {change:+.0} % | {resets:.1} | {tracking:.0} |\n",
+            "| {name} | {} / {} | {real_float:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {change:+.0} % | {resets:.1} | {tracking:.0} | {residual:.2} / {} |\n",
             pct(accuracy("none", c)),
             pct(accuracy("end4space1", c)),
             n.penetrate_mm, n.float_mm, n.skate_mm, n.phys_err_mm,
-            p.penetrate_mm, p.float_mm, p.skate_mm, p.phys_err_mm
+            p.penetrate_mm, p.float_mm, p.skate_mm, p.phys_err_mm,
+            pct(share)
         ));
         if real_float < 15.0 {
             g_none.push(n);
