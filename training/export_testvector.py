@@ -35,7 +35,7 @@ def main():
     model = Denoiser(meta["feature_dim"], len(meta["classes"]), styles, **meta["model"])
     state = torch.load(args.checkpoint, weights_only=False)
     # The exported ONNX holds the EMA weights when training kept them (train_denoiser.py --ema).
-    model.load_state_dict(state.get("ema") or state["model"])
+    model.load_state_dict(state["ema"] if isinstance(state.get("ema"), dict) else state["model"])
     model.eval()
     rng = np.random.default_rng(1234)
     b, length, f = 2, 8, meta["feature_dim"]

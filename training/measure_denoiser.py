@@ -132,7 +132,9 @@ def main():
     for path in args.snapshots:
         snap = torch.load(path, weights_only=False)
         model = Denoiser(feats, classes, styles, **snap["config"])
-        model.load_state_dict(snap["model"])
+        # A training checkpoint with an EMA of its weights is sampled with the EMA (as exported);
+        # a snapshot's "model" already is what it samples with.
+        model.load_state_dict(snap["ema"] if isinstance(snap.get("ema"), dict) else snap["model"])
         model.eval()
         x = sample(model, content, style, data["null_class_id"], data["null_style_id"], args.frames, feats,
                    args.steps, args.guidance, 0)
