@@ -605,15 +605,10 @@ fn run_job(
             } else {
                 reports.iter().map(|r| r.residual_force_mean).sum::<f32>() / reports.len() as f32
             },
-            residual_share: {
-                let r: f64 = reports.iter().map(|r| f64::from(r.residual_impulse)).sum();
-                let g: f64 = reports.iter().map(|r| f64::from(r.ground_impulse)).sum();
-                if r + g > 0.0 {
-                    (r / (r + g)) as f32
-                } else {
-                    0.0
-                }
-            },
+            residual_share: sim::physics::projection::share_of(
+                reports.iter().map(|r| f64::from(r.residual_impulse)).sum(),
+                reports.iter().map(|r| f64::from(r.ground_impulse)).sum(),
+            ),
         };
         write_cached(&cache_path(cache, &m.name, job), &o)?;
         out[i] = Some(o);

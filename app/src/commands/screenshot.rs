@@ -166,15 +166,13 @@ pub fn run(a: Args) -> Result<()> {
     let assets = Assets::load()?;
     let hu = &assets.humanoid;
     let (left, right, mut labels, report) = two_motions(&a.source, &assets)?;
-    let mg = hu.total_mass() * sim::physics::projection::GRAVITY;
+    let mg = sim::physics::projection::weight(hu);
     let forces = match (&report, a.forces) {
-        (Some(r), true) => Some(
-            r.forces
-                .get(a.frame.min(right.frames.len() - 1))
-                .ok_or_else(|| {
-                    anyhow::anyhow!("the projection has no forces at frame {}", a.frame)
-                })?,
-        ),
+        (Some(r), true) => {
+            Some(r.forces_at(a.frame).ok_or_else(|| {
+                anyhow::anyhow!("the projection has no forces at frame {}", a.frame)
+            })?)
+        }
         (None, true) => bail!(
             "--forces: the right view is not the output of a projection (schedule {:?} does not \
              project the last step)",

@@ -53,11 +53,10 @@ impl ForceArrows<'_> {
 /// One line about a frame's forces, in body weights: `|F_r| / (m g)` of the residual and
 /// `|sum F_ground| / (m g)` of the ground, e.g. "residual 0.03 mg  ground 0.98 mg".
 pub fn forces_line(f: &FrameForces, mg: f32) -> String {
-    let ground: glam::Vec3 = f.ground.iter().map(|g| g.force).sum();
     format!(
         "residual {:.2} mg   ground {:.2} mg",
         f.residual.length() / mg,
-        ground.length() / mg
+        f.ground_force().length() / mg
     )
 }
 

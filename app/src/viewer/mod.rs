@@ -224,9 +224,10 @@ impl eframe::App for ViewerApp {
                         panels::settings::retarget_report_ui(ui, r);
                     }
                     ui.separator();
-                    let mg = run.assets.as_ref().map_or(1.0, |a| {
-                        a.humanoid.total_mass() * sim::physics::projection::GRAVITY
-                    });
+                    let mg = run
+                        .assets
+                        .as_ref()
+                        .map_or(1.0, |a| sim::physics::projection::weight(&a.humanoid));
                     panels::metrics::plots_ui(
                         ui,
                         &run.step_errors,

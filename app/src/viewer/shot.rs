@@ -25,7 +25,7 @@ pub fn save_screenshot(
         .as_ref()
         .ok_or_else(|| anyhow!("no assets for a screenshot"))?;
     let views = &run.views;
-    let mg = a.humanoid.total_mass() * sim::physics::projection::GRAVITY;
+    let mg = sim::physics::projection::weight(&a.humanoid);
     let [w, h] = settings.shot_size;
     let shots: Vec<ShotView> = views
         .shown(settings.three_views)

@@ -191,7 +191,7 @@ fn an_opened_clip_is_projected_off_the_ui_thread() {
     // The forces of the projection arrive with it, and the physics view draws them as arrows
     // (two shapes each: the residual and the feet on the ground) when asked.
     let a = app.run.assets.as_ref().expect("assets");
-    let mg = a.humanoid.total_mass() * sim::physics::projection::GRAVITY;
+    let mg = sim::physics::projection::weight(&a.humanoid);
     let m = app.run.views.physics.as_ref().expect("the projection");
     let f = app.run.views.forces_at(20).expect("forces at frame 20");
     assert!(

@@ -105,8 +105,7 @@ impl Views {
 
     /// The physics view's forces at `frame` (the last frame's past the end), once known.
     pub fn forces_at(&self, frame: usize) -> Option<&FrameForces> {
-        let f = &self.report.as_ref()?.forces;
-        f.get(frame.min(f.len().checked_sub(1)?))
+        self.report.as_ref()?.forces_at(frame)
     }
 
     /// Sets the physics view to `p` (with its metrics and lowest points).
@@ -122,9 +121,8 @@ impl Views {
 pub fn force_curves(r: &ProjectionReport, mg: f32) -> [Vec<[f64; 2]>; 2] {
     let mut out = [Vec::new(), Vec::new()];
     for (t, f) in r.forces.iter().enumerate() {
-        let ground: glam::Vec3 = f.ground.iter().map(|g| g.force).sum();
         out[0].push([t as f64, f64::from(f.residual.length() / mg)]);
-        out[1].push([t as f64, f64::from(ground.length() / mg)]);
+        out[1].push([t as f64, f64::from(f.ground_force().length() / mg)]);
     }
     out
 }

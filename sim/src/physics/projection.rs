@@ -249,6 +249,26 @@ pub struct FrameForces {
     pub ground: Vec<GroundForce>,
 }
 
+impl FrameForces {
+    /// The ground's whole force on the body, `sum_b F_b` over the bodies touching it (N).
+    pub fn ground_force(&self) -> Vec3 {
+        self.ground.iter().map(|g| g.force).sum()
+    }
+}
+
+impl ProjectionReport {
+    /// The forces at `frame`, the last frame's past the end; `None` without any.
+    pub fn forces_at(&self, frame: usize) -> Option<&FrameForces> {
+        self.forces
+            .get(frame.min(self.forces.len().checked_sub(1)?))
+    }
+}
+
+/// The humanoid's weight `m g` (N), the unit of the residual's budget and of the report's `mg`.
+pub fn weight(h: &Humanoid) -> f32 {
+    h.total_mass() * GRAVITY
+}
+
 /// Sums one frame's forces over its physics steps (see [`FrameForces`]).
 #[derive(Debug, Default)]
 struct FrameForceSum {
@@ -298,7 +318,7 @@ impl FrameForceSum {
 }
 
 /// `residual / (residual + ground)`, 0 when both are 0.
-fn share_of(residual: f64, ground: f64) -> f32 {
+pub fn share_of(residual: f64, ground: f64) -> f32 {
     if residual + ground > 0.0 {
         (residual / (residual + ground)) as f32
     } else {
@@ -306,25 +326,24 @@ fn share_of(residual: f64, ground: f64) -> f32 {
     }
 }
 
-/// The reference pose lifted out of the ground if a part of it is under it, else as it is (a
-/// reset in a jump's flight restarts in the air, where the reference is, not on the ground).
-pub(crate) fn lifted(h: &Humanoid, pose: &Pose) -> Pose {
+/// `pose` moved up by `lift(y)`, `y` the height of its lowest point (unmoved without one).
+fn raised(h: &Humanoid, pose: &Pose, lift: impl Fn(f32) -> f32) -> Pose {
     let mut p = pose.clone();
-    if let Some((low, _)) = lowest_point_of_pose(h, &forward_kinematics(h, pose))
-        && low.y < 0.0
-    {
-        p.root_pos.y -= low.y;
+    if let Some((low, _)) = lowest_point_of_pose(h, &forward_kinematics(h, pose)) {
+        p.root_pos.y += lift(low.y);
     }
     p
 }
 
+/// The reference pose lifted out of the ground if a part of it is under it, else as it is (a
+/// reset in a jump's flight restarts in the air, where the reference is, not on the ground).
+pub(crate) fn lifted(h: &Humanoid, pose: &Pose) -> Pose {
+    raised(h, pose, |low| (-low).max(0.0))
+}
+
 /// The reference pose moved vertically so that its lowest point touches the ground.
 pub(crate) fn grounded(h: &Humanoid, pose: &Pose) -> Pose {
-    let mut p = pose.clone();
-    if let Some((low, _)) = lowest_point_of_pose(h, &forward_kinematics(h, pose)) {
-        p.root_pos.y -= low.y;
-    }
-    p
+    raised(h, pose, |low| -low)
 }
 
 fn head_height(h: &Humanoid, pose: &Pose) -> f32 {

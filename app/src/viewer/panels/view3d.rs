@@ -54,7 +54,7 @@ pub fn view_ui(
         );
         return;
     };
-    let mg = a.humanoid.total_mass() * sim::physics::projection::GRAVITY;
+    let mg = sim::physics::projection::weight(&a.humanoid);
     let forces = (physics && settings.forces)
         .then(|| views.forces_at(frame))
         .flatten();
