@@ -107,6 +107,10 @@ def main():
     ap.add_argument("--no-export", action="store_true", help="skip the ONNX export (tests)")
     ap.add_argument("--dump-weights", help="every rank writes its final weights to DIR/rank<R>.pt (tests)")
     args = ap.parse_args()
+    if not 0.0 <= args.ema < 1.0:
+        ap.error(f"--ema must be 0 (off) or a decay in (0, 1), got {args.ema}")
+    if args.lr_final is not None and not 0.0 < args.lr_final <= args.lr:
+        ap.error(f"--lr-final must be positive and at most --lr ({args.lr}), got {args.lr_final}")
 
     distributed = int(os.environ.get("WORLD_SIZE", "1")) > 1
     rank = int(os.environ.get("RANK", "0"))
