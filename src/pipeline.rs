@@ -6,6 +6,7 @@
 
 use sampler::{Projection, Sample, SampleError};
 use sim::codec::{Features, Placement, decode, encode};
+use sim::physics::planting::PlantSettings;
 use sim::physics::{ProjectionConfig, ProjectionReport, TrackingPolicy, project};
 use sim::{Humanoid, Motion};
 
@@ -68,9 +69,9 @@ pub struct SimProjection {
     pub space: FeatureSpace,
     /// The report of every projection so far.
     pub reports: Vec<ProjectionReport>,
-    /// Whether the tracking policy plants the reference's stance feet (`sim::physics::planting`; on by
-    /// default, see [`SimProjection::with_foot_planting`]).
-    pub foot_planting: bool,
+    /// How the tracking policy plants the reference's stance feet (`sim::physics::planting`; on by
+    /// default, `None`: off, see [`SimProjection::with_planting`]).
+    pub planting: Option<PlantSettings>,
 }
 
 impl SimProjection {
@@ -81,14 +82,20 @@ impl SimProjection {
             config,
             space,
             reports: Vec::new(),
-            foot_planting: true,
+            planting: Some(PlantSettings::default()),
         }
     }
 
     /// The same projection with foot planting on or off (off: the reference imitated as it is,
     /// [`TrackingPolicy::raw`]).
     pub fn with_foot_planting(mut self, on: bool) -> Self {
-        self.foot_planting = on;
+        self.planting = on.then(PlantSettings::default);
+        self
+    }
+
+    /// The same projection with these foot-planting settings (`None`: none).
+    pub fn with_planting(mut self, planting: Option<PlantSettings>) -> Self {
+        self.planting = planting;
         self
     }
 }
@@ -102,7 +109,7 @@ impl Projection for SimProjection {
         let (projected, report) = project(
             &self.humanoid,
             &motion,
-            &mut TrackingPolicy::with_foot_planting(self.foot_planting),
+            &mut TrackingPolicy::with_planting(self.planting),
             &self.config,
         )
         .map_err(|e| SampleError::Projection(e.to_string()))?;

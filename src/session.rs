@@ -13,6 +13,7 @@ use sampler::{
     Condition, Denoiser, History, NoiseSchedule, Progress, ProjectionSchedule, Sample, SampleError,
     Sampler,
 };
+use sim::physics::planting::PlantSettings;
 use sim::physics::{ProjectionConfig, SimSettings, TrackingPolicy};
 use sim::{Humanoid, Motion};
 
@@ -139,6 +140,9 @@ pub struct ProjectionSettings {
     pub segments: usize,
     /// Whether the tracking policy plants the reference's stance feet (`sim::physics::planting`).
     pub foot_planting: bool,
+    /// Whether the root follows the planted feet, so that a body drifting faster than its gait
+    /// lags behind the reference instead of dragging its feet ([`PlantSettings::following`]).
+    pub root_follow: bool,
 }
 
 impl Default for ProjectionSettings {
@@ -150,6 +154,7 @@ impl Default for ProjectionSettings {
             substeps: config.sim.substeps,
             segments: config.segments,
             foot_planting: true,
+            root_follow: false,
         }
     }
 }
@@ -193,15 +198,26 @@ impl ProjectionSettings {
         }
     }
 
+    /// The foot planting of the tracking policy (`None`: off).
+    pub fn planting(&self) -> Option<PlantSettings> {
+        self.foot_planting.then(|| {
+            if self.root_follow {
+                PlantSettings::following()
+            } else {
+                PlantSettings::default()
+            }
+        })
+    }
+
     /// The imitation policy: the tracking controller, with or without foot planting.
     pub fn policy(&self) -> TrackingPolicy {
-        TrackingPolicy::with_foot_planting(self.foot_planting)
+        TrackingPolicy::with_planting(self.planting())
     }
 
     /// The projection on the normalised features of `space`, for `humanoid`.
     pub fn projection(&self, humanoid: &Humanoid, space: &FeatureSpace) -> SimProjection {
         SimProjection::new(humanoid.clone(), space.clone(), self.config())
-            .with_foot_planting(self.foot_planting)
+            .with_planting(self.planting())
     }
 }
 

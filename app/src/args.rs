@@ -54,6 +54,10 @@ pub struct ProjectionArgs {
     /// Imitate the motion as it is, without planting its stance feet (`sim::physics::planting`).
     #[arg(long)]
     pub no_foot_planting: bool,
+    /// Let the root follow the planted feet: a body whose feet slide lags behind the motion
+    /// instead of dragging them (`sim::physics::planting`; off by default).
+    #[arg(long, conflicts_with = "no_foot_planting")]
+    pub root_follow: bool,
 }
 
 impl ProjectionArgs {
@@ -64,6 +68,7 @@ impl ProjectionArgs {
             substeps: self.substeps,
             segments: self.segments,
             foot_planting: !self.no_foot_planting,
+            root_follow: self.root_follow,
         };
         s.validate()?;
         Ok(s)

@@ -8,6 +8,7 @@ use glam::{Quat, Vec3};
 use sim::Motion;
 use sim::formats::deepmimic::read_deepmimic;
 use sim::motion::JointValue;
+use sim::physics::planting::PlantSettings;
 use sim::physics::{PhysicsMetrics, physics_metrics};
 use sim::physics::{ProjectionConfig, ProjectionReport, TrackingPolicy, project};
 
@@ -24,14 +25,15 @@ fn looped(name: &str, seconds: f32) -> Motion {
 }
 
 fn projected(m: &Motion) -> (Motion, ProjectionReport, PhysicsMetrics) {
+    projected_with(m, TrackingPolicy::new())
+}
+
+fn projected_with(
+    m: &Motion,
+    mut policy: TrackingPolicy,
+) -> (Motion, ProjectionReport, PhysicsMetrics) {
     let h = common::humanoid();
-    let (p, r) = project(
-        &h,
-        m,
-        &mut TrackingPolicy::new(),
-        &ProjectionConfig::default(),
-    )
-    .unwrap();
+    let (p, r) = project(&h, m, &mut policy, &ProjectionConfig::default()).unwrap();
     let metrics = physics_metrics(&h, &p);
     (p, r, metrics)
 }
@@ -126,15 +128,47 @@ fn artifacts_are_removed_by_projection() {
 
 /// A body that drifts 0.5 m/s faster than its gait (the feet slide forward 17 mm per stance
 /// frame): planting the feet would need strides 0.4 m longer than the reference's, which a
-/// tracking controller does not invent, so the feet are dragged instead (lowered clips: skate
-/// 14.7 -> 14.9 mm per frame with the old residual, 14.7 -> 17.8 with the stance legs and the
-/// small residual, 2026-12-15: the legs now push the body after its target through friction).
-/// The open part of the physics issue; run with `--ignored`.
+/// tracking controller does not invent, so by default the feet are dragged instead (lowered
+/// clips: skate 14.7 -> 17.8 mm per frame, 2026-12-15: the legs push the body after its target
+/// through friction). With the root following the planted feet (`PlantSettings::following`) the
+/// body lags behind instead: 14.7 -> 9.6 (-35 %, 2026-12-16), short of the 70 % asked; the
+/// rest slides in the frames where neither reference foot counts as in stance (a fifth of
+/// them: the drift keeps a landing foot faster than the stance threshold). The open part of
+/// the physics issue; run with `--ignored`.
 #[test]
 #[ignore = "known shortfall: a body drifting faster than its gait still drags its feet (see the README)"]
 fn drifting_body_does_not_drag_its_feet() {
     let artifacts: [Artifact; 1] = [("drifting", drifting, true)];
-    check_artifacts(&artifacts);
+    check_artifacts_with(&artifacts, following);
+}
+
+fn following() -> TrackingPolicy {
+    TrackingPolicy::with_planting(Some(PlantSettings::following()))
+}
+
+/// The root following the planted feet: a drifting body slides at most 3/4 as much as without
+/// (the walk: 11.2 against 24.1 mm per frame, 2026-12-16), and a clean walk still tracks without
+/// resets.
+#[test]
+fn a_following_root_lets_a_drifting_body_slide_less() {
+    let h = common::humanoid();
+    let clean = grounded_clip(&h, &looped("walk", 4.0));
+    let m = drifting(&clean);
+    let (_, _, fixed) = projected(&m);
+    let (_, r, follows) = projected_with(&m, following());
+    println!(
+        "drifting walk skate {} -> {} following, tracking {} mm",
+        fixed.skate_mm, follows.skate_mm, r.mean_tracking_error_mm
+    );
+    assert!(
+        follows.skate_mm < 0.75 * fixed.skate_mm,
+        "skate {} (following) vs {} (not)",
+        follows.skate_mm,
+        fixed.skate_mm
+    );
+    assert!(r.mean_tracking_error_mm > 200.0, "the body lags: {r:?}");
+    let (_, clean_report, _) = projected_with(&clean, following());
+    assert_eq!(clean_report.resets, 0);
 }
 
 /// The clip moved vertically so that its median lowest point is on the ground.
@@ -145,6 +179,10 @@ fn grounded_clip(h: &sim::Humanoid, m: &Motion) -> Motion {
 }
 
 fn check_artifacts(artifacts: &[Artifact]) {
+    check_artifacts_with(artifacts, TrackingPolicy::new);
+}
+
+fn check_artifacts_with(artifacts: &[Artifact], policy: fn() -> TrackingPolicy) {
     let h = common::humanoid();
     let clips = [
         "walk",
@@ -156,7 +194,7 @@ fn check_artifacts(artifacts: &[Artifact]) {
         .iter()
         .map(|c| grounded_clip(&h, &looped(c, 4.0)))
         .collect();
-    let runs: Vec<_> = clean.iter().map(projected).collect();
+    let runs: Vec<_> = clean.iter().map(|m| projected_with(m, policy())).collect();
     assert!(
         runs.iter().all(|r| r.1.resets == 0),
         "the clean clips track without resets"
@@ -170,7 +208,12 @@ fn check_artifacts(artifacts: &[Artifact]) {
                 .map(|m| physics_metrics(&h, m))
                 .collect::<Vec<_>>(),
         );
-        let after = mean(&inputs.iter().map(|m| projected(m).2).collect::<Vec<_>>());
+        let after = mean(
+            &inputs
+                .iter()
+                .map(|m| projected_with(m, policy()).2)
+                .collect::<Vec<_>>(),
+        );
         println!("{what}: before {before:?}\n  after {after:?}\n  clean projected {reference:?}");
         assert!(
             (after.penetrate_mm - reference.penetrate_mm).abs() <= 3.0,

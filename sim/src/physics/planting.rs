@@ -25,9 +25,22 @@
 //! - the leg is solved for the ankle at `ankle_ref + delta` and the reference foot's world
 //!   rotation ([`solve_leg`]), from the reference pelvis.
 //!
+//! - **the root follows the feet** (optional, [`PlantSettings::following`]; off by default): what
+//!   a held foot's correction would need beyond the cap moves the whole body instead, so that a
+//!   body drifting faster than its gait lags behind the reference rather than dragging its feet:
+//!   with `w_i = delta_{t-1,i} - s_{t,i} - g r_{t-1}` the correction foot `i` wants, the root's
+//!   horizontal shift is `r_t = (1 - g) r_{t-1} + f mean_i (w_i - clamp(w_i))` (mean over the
+//!   feet beyond the cap, `f` = [`PlantSettings::root_follow`], `g` =
+//!   [`PlantSettings::root_return`]: the body also walks back towards the reference as far as
+//!   the legs can hold the feet through it), and each held foot keeps `delta_{t,i} = clamp(w_i -
+//!   f mean_i (w_i - clamp(w_i)))`. Only while the body stands on its feet (pelvis above
+//!   [`PlantSettings::follow_height`] leg lengths over the lowest foot); with no foot held the
+//!   shift coasts at its last rate, fading by [`PlantSettings::root_coast`] a frame (a gap
+//!   between two stances keeps the body's speed). The policy's root target moves with it.
+//!
 //! This is kinematic foot-skate clean-up (Kovar et al. 2002) used as the policy's target: the
 //! simulation still decides what happens, and the root residual still pulls the pelvis toward
-//! the reference.
+//! the (shifted) reference.
 
 use glam::{Quat, Vec3};
 
@@ -176,6 +189,29 @@ pub struct PlantSettings {
     pub overreach: f32,
     /// A step ends when the correction is smaller than this (m).
     pub step_done: f32,
+    /// The fraction of a stance correction beyond `max_correction` that moves the whole body
+    /// (0: none, the foot slides with the reference; 1: all of it, the body lags behind it).
+    pub root_follow: f32,
+    /// The largest horizontal shift of the root behind (or ahead of) the reference (m).
+    pub max_root_shift: f32,
+    /// The fraction of the shift the body takes back towards the reference per frame while a
+    /// foot is in stance (its leg holding the foot through it, within `max_correction`).
+    pub root_return: f32,
+    /// Without a foot in stance, the shift goes on at its last rate, times this per frame.
+    pub root_coast: f32,
+    /// The root follows the feet only while the pelvis is higher than this fraction of the leg's
+    /// length above the lowest foot.
+    pub follow_height: f32,
+}
+
+impl PlantSettings {
+    /// The defaults with the root following the planted feet ([`PlantSettings::root_follow`] 1).
+    pub fn following() -> Self {
+        Self {
+            root_follow: 1.0,
+            ..Self::default()
+        }
+    }
 }
 
 impl Default for PlantSettings {
@@ -191,6 +227,11 @@ impl Default for PlantSettings {
             max_correction: 0.05,
             smoothing: 0.5,
             clearance: 0.05,
+            root_follow: 0.0,
+            max_root_shift: 10.0,
+            root_return: 0.1,
+            follow_height: 0.0,
+            root_coast: 0.8,
         }
     }
 }
@@ -217,6 +258,11 @@ pub struct FootPlanter {
     fps: f32,
     legs: Vec<Leg>,
     state: Vec<LegState>,
+    /// Hip to ankle of the first leg, stretched (m).
+    leg_length: f32,
+    /// Horizontal shift of the root (m), and its rate (m/s).
+    shift: Vec3,
+    shift_rate: Vec3,
 }
 
 impl FootPlanter {
@@ -224,17 +270,25 @@ impl FootPlanter {
     pub fn new(h: &Humanoid, settings: PlantSettings, fps: f32) -> Self {
         let legs = legs(h);
         let state = vec![LegState::default(); legs.len()];
+        let leg_length = legs.first().map_or(0.0, |l| {
+            h.joints()[l.knee].offset.length() + h.joints()[l.ankle].offset.length()
+        });
         Self {
+            leg_length,
             settings,
             fps,
             legs,
             state,
+            shift: Vec3::ZERO,
+            shift_rate: Vec3::ZERO,
         }
     }
 
     /// Forgets every stance and correction.
     pub fn reset(&mut self) {
         self.state.iter_mut().for_each(|s| *s = LegState::default());
+        self.shift = Vec3::ZERO;
+        self.shift_rate = Vec3::ZERO;
     }
 
     /// Whether each leg ([`legs`] order) was in stance at the last [`FootPlanter::plant`].
@@ -242,15 +296,25 @@ impl FootPlanter {
         self.state.iter().map(|s| s.stance).collect()
     }
 
-    /// The next reference pose with its legs re-solved so that stance feet stay put.
+    /// The horizontal shift of the root the last [`FootPlanter::plant`] added (m), and its rate
+    /// (m/s, the difference to the frame before times the frame rate).
+    pub fn root_shift(&self) -> (Vec3, Vec3) {
+        (self.shift, self.shift_rate)
+    }
+
+    /// The next reference pose with its stance feet kept where they landed: the root shifted
+    /// after the feet and the legs re-solved (see the module docs).
     pub fn plant(&mut self, h: &Humanoid, reference: &Pose) -> Pose {
         let world_from_body = forward_kinematics(h, reference);
         let lows = body_lowest_points(h, &world_from_body);
         let mut out = reference.clone();
         let world_from_pelvis = world_from_body[0];
+        // Pass 1, from the reference alone: each foot's slip and whether it is in stance.
+        let mut feet: Vec<Option<Foot>> = Vec::with_capacity(self.legs.len());
         for (leg, state) in self.legs.iter().zip(self.state.iter_mut()) {
             let foot = world_from_body[leg.ankle];
             let Some(low) = lows[leg.ankle] else {
+                feet.push(None);
                 continue;
             };
             let was = state.stance;
@@ -272,11 +336,97 @@ impl FootPlanter {
                 } else {
                     low.y < self.settings.contact_height && speed < self.settings.contact_speed
                 };
+            state.previous = Some((foot, low));
+            feet.push(Some(Foot {
+                world_from_foot: foot,
+                low,
+                slip,
+                speed,
+                held: was && state.stance,
+            }));
+        }
+        // The correction each foot held in stance wants: `delta_t = delta_{t-1} - s_t`. What is
+        // beyond the cap moves the whole body instead (the root follows the feet), the mean
+        // over the feet that overflow: `r_t = r_{t-1} + f mean_i (delta_i - clamp(delta_i))`.
+        // While a foot is held, the body also returns towards the reference by a fraction of
+        // its shift, `-g r_{t-1}`, as far as the legs can hold the feet through it.
+        let cap = self.settings.max_correction;
+        let any_held = feet.iter().flatten().any(|f| f.held);
+        let returned = if any_held {
+            -self.shift * self.settings.root_return
+        } else {
+            Vec3::ZERO
+        };
+        let wants: Vec<Option<Vec3>> = self
+            .state
+            .iter()
+            .zip(&feet)
+            .map(|(state, foot)| match foot {
+                Some(f) if f.held => Some(state.delta - f.slip - returned),
+                _ => None,
+            })
+            .collect();
+        let overflows: Vec<Vec3> = wants
+            .iter()
+            .flatten()
+            .map(|w| *w - w.clamp_length_max(cap))
+            .filter(|o| *o != Vec3::ZERO)
+            .collect();
+        // Only a body standing on its feet follows them (not a roll or a crawl, whose feet
+        // slide under a body carried by its hands, back or knees).
+        let lowest_foot = feet
+            .iter()
+            .flatten()
+            .map(|f| f.low.y)
+            .fold(f32::INFINITY, f32::min);
+        let upright = world_from_pelvis.translation.y - lowest_foot
+            > self.settings.follow_height * self.leg_length;
+        let follow = if upright {
+            self.settings.root_follow
+        } else {
+            0.0
+        };
+        let before = self.shift;
+        self.shift += returned;
+        if !any_held {
+            // No foot holds the body: it coasts on at its last shift rate, fading (a short gap
+            // between two stances in a gait, or a flight, keeps the body's horizontal velocity).
+            self.shift += self.shift_rate * self.settings.root_coast / self.fps;
+        }
+        if !overflows.is_empty() {
+            let mean = overflows.iter().sum::<Vec3>() / overflows.len() as f32;
+            self.shift =
+                (self.shift + mean * follow).clamp_length_max(self.settings.max_root_shift);
+        }
+        let moved = self.shift - before;
+        self.shift_rate = if any_held {
+            moved * self.fps
+        } else {
+            self.shift_rate * self.settings.root_coast
+        };
+        out.root_pos += self.shift;
+        // Pass 2: each leg's correction, relative to the shifted body.
+        for (((leg, state), foot), want) in self
+            .legs
+            .iter()
+            .zip(self.state.iter_mut())
+            .zip(feet)
+            .zip(wants)
+        {
+            let Some(Foot {
+                world_from_foot: foot,
+                low,
+                speed,
+                ..
+            }) = foot
+            else {
+                continue;
+            };
             if state.stance {
-                if was {
-                    state.delta -= slip;
-                    // A correction larger than this lets the foot slide with the reference.
-                    state.delta = state.delta.clamp_length_max(self.settings.max_correction);
+                if let Some(want) = want {
+                    // A correction larger than the cap (after the body's move) lets the foot
+                    // slide with the reference.
+                    state.delta = (want - (moved - returned)).clamp_length_max(cap);
                 }
                 // Out of the leg's reach: step, i.e. lift the foot and bring it back to the
                 // reference through the air.
@@ -292,7 +442,6 @@ impl FootPlanter {
             if !state.stance {
                 state.delta *= self.settings.release_decay;
             }
-            state.previous = Some((foot, low));
             if state.delta.length_squared() < 1e-8 {
                 state.delta = Vec3::ZERO;
             }
@@ -313,6 +462,8 @@ impl FootPlanter {
             else {
                 continue;
             };
+            // Solved in the reference's place: the shift moves the whole body rigidly, so the
+            // joint angles are the same.
             if let Some((hip, knee, ankle)) = solve_leg(
                 h,
                 leg,
@@ -329,6 +480,20 @@ impl FootPlanter {
         }
         out
     }
+}
+
+/// One foot of the reference in one frame, as [`FootPlanter::plant`]'s first pass saw it.
+#[derive(Debug, Clone, Copy)]
+struct Foot {
+    world_from_foot: Iso3,
+    /// Its lowest point (world).
+    low: Vec3,
+    /// The horizontal slip of that point since the frame before.
+    slip: Vec3,
+    /// The smoothed slip speed (m/s).
+    speed: f32,
+    /// In stance in this frame and the one before.
+    held: bool,
 }
 
 #[cfg(test)]
@@ -472,6 +637,37 @@ mod tests {
         assert!(mean < 0.01, "mean joint displacement {mean} m");
         let (before, after) = (physics_metrics(&h, &m), physics_metrics(&h, &p));
         assert!(after.skate_mm <= before.skate_mm, "{before:?} -> {after:?}");
+    }
+
+    /// The walk drifting 0.5 m/s faster than its gait: following, the planted motion hardly
+    /// slides and its root lags behind; by default the root is never shifted.
+    #[test]
+    fn a_following_root_takes_the_drift_the_legs_cannot_hold() {
+        let h = humanoid();
+        let mut m = grounded(&h, &walk(&h));
+        let fps = m.fps;
+        for (t, f) in m.frames.iter_mut().enumerate() {
+            f.root_pos.x += 0.5 * t as f32 / fps;
+        }
+        let run = |settings: PlantSettings| {
+            let mut planter = FootPlanter::new(&h, settings, fps);
+            let mut out = m.clone();
+            for f in &mut out.frames {
+                *f = planter.plant(&h, f);
+            }
+            (out, planter.root_shift().0)
+        };
+        let before = physics_metrics(&h, &m).skate_mm;
+        let (fixed, no_shift) = run(PlantSettings::default());
+        assert_eq!(no_shift, Vec3::ZERO);
+        let (followed, shift) = run(PlantSettings::following());
+        let after = physics_metrics(&h, &followed).skate_mm;
+        assert!(
+            before > 10.0 && after < 0.1 * before,
+            "skate {before} -> {after}"
+        );
+        assert!(shift.x < -0.5, "the body lags behind: {shift}");
+        assert!(physics_metrics(&h, &fixed).skate_mm > 2.0 * after);
     }
 
     #[test]

@@ -57,6 +57,13 @@ pub trait Policy {
     fn act(&mut self, obs: &Observation) -> Action;
     /// Forget any state: called at the start of a projection and after every reset.
     fn reset(&mut self) {}
+    /// Called after [`Policy::reset`] when a segment starts inside the motion
+    /// ([`ProjectionConfig::segments`]), with the reference frames the segment before it
+    /// tracks: a policy with a memory of the reference (the foot planter's) takes them in, so that
+    /// it starts the segment in the state it would have had tracking the whole motion.
+    ///
+    /// [`ProjectionConfig::segments`]: super::ProjectionConfig::segments
+    fn warm_start(&mut self, _h: &Humanoid, _frames: &[Pose], _fps: f32) {}
     /// A fresh copy for another thread, if the policy can be copied: a projection in several
     /// segments ([`ProjectionConfig::segments`]) runs one copy per segment, and runs in one
     /// segment when this is `None`.
@@ -80,8 +87,16 @@ pub trait Policy {
 pub struct TrackingPolicy {
     plant: Option<PlantSettings>,
     planter: Option<FootPlanter>,
-    /// The planted joint targets of the frame last seen.
-    cached: Option<(usize, Vec<JointValue>)>,
+    /// The planted joint targets of the frame last seen, with the root's shift and its rate.
+    cached: Option<(usize, Planted)>,
+}
+
+/// The foot planter's answer for one frame.
+#[derive(Debug, Clone, PartialEq)]
+struct Planted {
+    joints: Vec<JointValue>,
+    shift: Vec3,
+    shift_rate: Vec3,
 }
 
 impl Default for TrackingPolicy {
@@ -116,19 +131,29 @@ impl TrackingPolicy {
         }
     }
 
-    fn targets(&mut self, obs: &Observation) -> Vec<JointValue> {
+    fn targets(&mut self, obs: &Observation) -> Planted {
         let Some(settings) = self.plant else {
-            return obs.reference.joints.clone();
+            return Planted {
+                joints: obs.reference.joints.clone(),
+                shift: Vec3::ZERO,
+                shift_rate: Vec3::ZERO,
+            };
         };
         let planter = self
             .planter
             .get_or_insert_with(|| FootPlanter::new(obs.humanoid, settings, obs.fps));
         match &self.cached {
-            Some((frame, joints)) if *frame == obs.frame => joints.clone(),
+            Some((frame, planted)) if *frame == obs.frame => planted.clone(),
             _ => {
                 let joints = planter.plant(obs.humanoid, obs.reference).joints;
-                self.cached = Some((obs.frame, joints.clone()));
-                joints
+                let (shift, shift_rate) = planter.root_shift();
+                let planted = Planted {
+                    joints,
+                    shift,
+                    shift_rate,
+                };
+                self.cached = Some((obs.frame, planted.clone()));
+                planted
             }
         }
     }
@@ -146,16 +171,32 @@ impl Policy for TrackingPolicy {
         self.cached = None;
     }
 
+    fn warm_start(&mut self, h: &Humanoid, frames: &[Pose], fps: f32) {
+        if let Some(settings) = self.plant {
+            let planter = self
+                .planter
+                .get_or_insert_with(|| FootPlanter::new(h, settings, fps));
+            for f in frames {
+                planter.plant(h, f);
+            }
+        }
+        self.cached = None;
+    }
+
+    /// The planted pose's joints as PD targets and the reference's root, shifted with the
+    /// planted feet ([`FootPlanter::root_shift`]), as the root's target.
     fn act(&mut self, obs: &Observation) -> Action {
         let v = obs.reference_velocity;
+        let planted = self.targets(obs);
         let lin_vel = v.root_linear
             + v.root_angular
-                .cross(obs.reference_com - obs.reference.root_pos);
+                .cross(obs.reference_com - obs.reference.root_pos)
+            + planted.shift_rate;
         Action {
-            targets: self.targets(obs),
+            targets: planted.joints,
             target_rates: v.joints.clone(),
             root: RootTarget {
-                com: obs.reference_com,
+                com: obs.reference_com + planted.shift,
                 rot: obs.reference.root_rot,
                 lin_vel,
                 ang_vel: v.root_angular,

@@ -419,7 +419,7 @@ pub fn project(
         None
     };
     let (out, report) = match forks {
-        None => simulate(h, frames, &velocities, 0, fps, policy, cfg)?,
+        None => simulate(h, frames, &velocities, 0, &[], fps, policy, cfg)?,
         Some(mut forks) => {
             // Cuts that give every segment the same number of frames `(n + (k - 1)(W + B)) / k`:
             // `c_j = W + j (n - W - B) / k`.
@@ -449,6 +449,7 @@ pub fn project(
                                 &frames[a..b],
                                 &velocities[a..b],
                                 a,
+                                frames.get(1..=a).unwrap_or(&[]),
                                 fps,
                                 fork.as_mut(),
                                 cfg,
@@ -462,6 +463,7 @@ pub fn project(
                     &frames[a..b],
                     &velocities[a..b],
                     a,
+                    &[],
                     fps,
                     policy,
                     cfg,
@@ -571,12 +573,16 @@ fn stitch(
 }
 
 /// One simulation tracking `frames` (with their `velocities`) from the grounded first frame;
-/// `offset` is the index of `frames[0]` in the whole motion (for the reset frames reported).
+/// `offset` is the index of `frames[0]` in the whole motion (for the reset frames reported),
+/// `history` the frames a simulation of the whole motion would have tracked before it
+/// (`Policy::warm_start`).
+#[allow(clippy::too_many_arguments)]
 fn simulate(
     h: &Humanoid,
     frames: &[Pose],
     velocities: &[PoseVelocity],
     offset: usize,
+    history: &[Pose],
     fps: f32,
     policy: &mut dyn Policy,
     cfg: &ProjectionConfig,
@@ -595,6 +601,9 @@ fn simulate(
     );
     sim.set_state(&grounded(h, &frames[0]), &velocities[0])?;
     policy.reset();
+    if !history.is_empty() {
+        policy.warm_start(h, history, fps);
+    }
     let mut out = Vec::with_capacity(n);
     let mut report = ProjectionReport {
         segments: 1,

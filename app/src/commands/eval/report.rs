@@ -51,7 +51,7 @@ pub(super) fn write_report(
     let mut md = String::new();
     md.push_str("# physdiff eval\n\n");
     md.push_str(&format!(
-        "{} seeds per content x {} contents (each seed asks for the next of the content's styles, each content starting where the one before left off), {} frames, {} steps, guidance {}, eta {}, residual budget {}.\n",
+        "{} seeds per content x {} contents (each seed asks for the next of the content's styles, each content starting where the one before left off), {} frames, {} steps, guidance {}, eta {}, residual budget {}{}.\n",
         s.seeds,
         outcomes
             .iter()
@@ -62,7 +62,12 @@ pub(super) fn write_report(
         s.sampling.steps,
         s.sampling.guidance,
         s.sampling.eta,
-        s.projection.residual_budget
+        s.projection.residual_budget,
+        match (s.projection.foot_planting, s.projection.root_follow) {
+            (false, _) => ", no foot planting",
+            (true, true) => ", the root following the planted feet (`--root-follow`)",
+            (true, false) => "",
+        }
     ));
     md.push_str(&format!(
         "Evaluator held-out content accuracy: {} % ({held_windows} windows of held-out takes). FID reference: {} windows per content of the training takes; the real row: as many of the held-out takes.\n\n",

@@ -96,6 +96,18 @@ pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
         );
         rerun |= ui.checkbox(&mut r.foot_planting, "on").changed();
         ui.end_row();
+        ui.label("root follows feet").on_hover_text(
+            "when on, a body whose planted feet the motion slides lags behind the motion (it \
+             walks as far as its steps carry it) instead of dragging its feet; needs foot \
+             planting",
+        );
+        rerun |= ui
+            .add_enabled(
+                r.foot_planting,
+                egui::Checkbox::new(&mut r.root_follow, "on"),
+            )
+            .changed();
+        ui.end_row();
     });
     let busy = run.busy();
     if rerun && !busy {
