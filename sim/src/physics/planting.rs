@@ -61,6 +61,13 @@ pub(crate) struct Leg {
     pub slots: [usize; 3],
 }
 
+impl Leg {
+    /// The stretched leg, hip to ankle: `|knee offset| + |ankle offset|` (m).
+    pub fn length(&self, h: &Humanoid) -> f32 {
+        h.joints()[self.knee].offset.length() + h.joints()[self.ankle].offset.length()
+    }
+}
+
 /// The legs of a humanoid: every `X_hip` / `X_knee` / `X_ankle` chain (`X` any prefix) with a
 /// spherical hip, a revolute knee and a spherical ankle, each the parent of the next.
 pub(crate) fn legs(h: &Humanoid) -> Vec<Leg> {
@@ -270,9 +277,7 @@ impl FootPlanter {
     pub fn new(h: &Humanoid, settings: PlantSettings, fps: f32) -> Self {
         let legs = legs(h);
         let state = vec![LegState::default(); legs.len()];
-        let leg_length = legs.first().map_or(0.0, |l| {
-            h.joints()[l.knee].offset.length() + h.joints()[l.ankle].offset.length()
-        });
+        let leg_length = legs.first().map_or(0.0, |l| l.length(h));
         Self {
             leg_length,
             settings,
@@ -399,6 +404,8 @@ impl FootPlanter {
                 (self.shift + mean * follow).clamp_length_max(self.settings.max_root_shift);
         }
         let moved = self.shift - before;
+        // The part of the move the overflowing feet asked for (`returned` is already in `want`).
+        let followed = moved - returned;
         self.shift_rate = if any_held {
             moved * self.fps
         } else {
@@ -424,16 +431,15 @@ impl FootPlanter {
             };
             if state.stance {
                 if let Some(want) = want {
-                    // A correction larger than the cap (after the body's move) lets the foot
-                    // slide with the reference.
-                    state.delta = (want - (moved - returned)).clamp_length_max(cap);
+                    // What the body's follow took is off the foot's correction; a correction
+                    // still larger than the cap lets the foot slide with the reference.
+                    state.delta = (want - followed).clamp_length_max(cap);
                 }
                 // Out of the leg's reach: step, i.e. lift the foot and bring it back to the
                 // reference through the air.
                 let hip = world_from_pelvis.transform_point(h.joints()[leg.hip].offset);
-                let reach =
-                    h.joints()[leg.knee].offset.length() + h.joints()[leg.ankle].offset.length();
-                if (foot.translation + state.delta - hip).length() > reach + self.settings.overreach
+                if (foot.translation + state.delta - hip).length()
+                    > leg.length(h) + self.settings.overreach
                 {
                     state.stance = false;
                     state.stepping = true;

@@ -131,6 +131,16 @@ impl TrackingPolicy {
         }
     }
 
+    /// The planter, made on first use.
+    fn planter<'a>(
+        planter: &'a mut Option<FootPlanter>,
+        settings: PlantSettings,
+        h: &Humanoid,
+        fps: f32,
+    ) -> &'a mut FootPlanter {
+        planter.get_or_insert_with(|| FootPlanter::new(h, settings, fps))
+    }
+
     fn targets(&mut self, obs: &Observation) -> Planted {
         let Some(settings) = self.plant else {
             return Planted {
@@ -139,9 +149,7 @@ impl TrackingPolicy {
                 shift_rate: Vec3::ZERO,
             };
         };
-        let planter = self
-            .planter
-            .get_or_insert_with(|| FootPlanter::new(obs.humanoid, settings, obs.fps));
+        let planter = Self::planter(&mut self.planter, settings, obs.humanoid, obs.fps);
         match &self.cached {
             Some((frame, planted)) if *frame == obs.frame => planted.clone(),
             _ => {
@@ -173,9 +181,7 @@ impl Policy for TrackingPolicy {
 
     fn warm_start(&mut self, h: &Humanoid, frames: &[Pose], fps: f32) {
         if let Some(settings) = self.plant {
-            let planter = self
-                .planter
-                .get_or_insert_with(|| FootPlanter::new(h, settings, fps));
+            let planter = Self::planter(&mut self.planter, settings, h, fps);
             for f in frames {
                 planter.plant(h, f);
             }
