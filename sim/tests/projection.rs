@@ -339,6 +339,18 @@ fn vertical_residual_never_holds_the_body_up() {
     );
 }
 
+/// A fall is judged by the posture: a reference floating 45 cm up (its head higher than the
+/// character's on the ground by more than the 35 cm of the head criterion) is no fall. Judged by
+/// the head's height above the ground, as before 2026-12-16, it reset the character at once and
+/// again after every restart in the air.
+#[test]
+fn a_floating_reference_is_no_fall() {
+    let m = shifted(&looped("walk", 2.0), 0.45);
+    let (_, r, after) = projected(&m);
+    assert_eq!(r.resets, 0, "resets at {:?}", r.reset_frames);
+    assert!(after.float_mm < 10.0, "floats {} mm", after.float_mm);
+}
+
 #[test]
 fn garbage_in_gives_an_error_or_a_sane_result() {
     let h = common::humanoid();

@@ -11,7 +11,8 @@
 //! at most `b m g` in norm (horizontal at most `b m g`, vertical within `[-b m g, min(b, up_fraction,
 //! 0.9) m g]`, defaults: budget 1.0, up_fraction 0.3) and the torque at most `b m g * torque_arm` (2
 //! m), all of it scaled by [`ProjectionConfig::residual_scale`] (a fifth of it while the root is on
-//! its target, all of it 25 cm or 0.6 rad off). The residual is an explicit force held over each
+//! its target, all of it 25 cm or 0.6 rad off), and horizontally at most `min(b, 0.5) m g` while a
+//! foot stands on the ground ([`ProjectionConfig::stance_horizontal_fraction`]). The residual is an explicit force held over each
 //! physics step, so the applied force is the clipped one: the budget is a hard bound by
 //! construction. The vertical push never reaches the body's weight, so a floating reference is
 //! pulled down by gravity, not held up.
@@ -19,9 +20,13 @@
 //! The projection starts from the reference's first frame, lowered or lifted so that its lowest
 //! point touches the ground, with finite-difference velocities; it steps the simulation
 //! `substeps` times per frame and records the simulated pose every frame, read back from rapier.
-//! When the character falls (root more than 0.5 m away horizontally from the policy's root target, root orientation more than
-//! 1.2 rad off, or the head 0.35 m below the reference's) or the simulation blows up, it is reset to
-//! the reference pose of that frame on the ground, and the reset is counted.
+//! When the character falls or is lost, it is reset to the reference pose of that frame (lifted out
+//! of the ground, in the air if the reference flies), and the reset is counted: its root more than
+//! 0.5 m away horizontally from the policy's root target (2.0 m while it stands upright, its head
+//! at least 0.75 of its standing height above its lowest point: an upright body that lags catches
+//! up on its legs), its root orientation more than 1.2 rad off, its head 0.35 m lower above its own
+//! lowest point than the reference's above the reference's (the posture, so that a reference that
+//! floats or flies does not count as a fall of a body on the ground), or the simulation blown up.
 //!
 //! What carried the body is reported ([`ProjectionReport`]): the impulse of the ground's contacts
 //! and of the residual over the motion, the residual's share of the two, its mean and peak force
@@ -89,6 +94,17 @@ pub struct ProjectionConfig {
     /// 0.5 raised the walk family's tracking error from 17 to 20 mm and did not stop a sliding
     /// reference from dragging the feet).
     pub horizontal_fraction: f32,
+    /// Cap of the horizontal residual force while a foot stands on the ground (carries at least
+    /// [`StanceSettings::min_load`] of the weight), as a fraction of `m g`, whatever the scale of
+    /// [`ProjectionConfig::residual_scale`]: a body on its feet is moved by what its legs push
+    /// through friction, and a residual stronger than that drags the planted feet along (the
+    /// issue of a horizontal 1 mg beyond friction's 0.9). 0.5 by measurement (2026-12-16, `eval
+    /// --quick --methods none,end4space1 --seeds 4`, with the posture's fall criterion and an
+    /// upright reach of 2 m): end4space1 phys-err 15.50 -> 13.92 mm (run's skate 34.9 -> 29.7,
+    /// dash's 62.7 -> 48.0), FID 2.71 -> 2.70, resets per sample 1.19 -> 1.25; the 20 clips
+    /// 53.5 -> 54.0 mm of tracking error, the walk family unchanged. 0.3: 13.93 mm but 2.02
+    /// resets (upright reach 1 m), the clips 56.5 mm. 1.0: no cap.
+    pub stance_horizontal_fraction: f32,
     /// The share of the budget the residual may use while the character tracks well: it grows
     /// linearly from this to the whole budget as the root strays from its target (see
     /// [`ProjectionConfig::residual_scale`]). 1: the whole budget always.
@@ -102,11 +118,27 @@ pub struct ProjectionConfig {
     pub stance: StanceSettings,
     /// The simulated character.
     pub sim: SimSettings,
-    /// Reset when the root is this far from the reference horizontally (m).
+    /// Reset when the root is this far from the policy's root target horizontally (m).
     pub reset_distance: f32,
+    /// The same while the character stands upright ([`ProjectionConfig::upright_fraction`]) (m):
+    /// a body on its feet that lags catches up as fast as its legs carry it, rather than being
+    /// put back. By measurement (`eval --quick --methods none,end4space1 --seeds 4`, 2026-12-16,
+    /// with the posture's head criterion; resets per sample of end4space1): 0.5 (as when not
+    /// upright) 1.63; 1.0 1.19 (phys-err 15.50 mm), 1.5 1.13 (15.76 mm); with the horizontal
+    /// residual capped on the feet ([`ProjectionConfig::stance_horizontal_fraction`]) 1.0 1.52
+    /// (14.46 mm), **2.0 1.25 (13.92 mm)**, unbounded 1.20 (13.91 mm). The clips keep their
+    /// resets either way (a roll's body lies on the ground when it strays).
+    pub upright_reset_distance: f32,
+    /// The character stands upright while its head is at least this fraction of its standing
+    /// height (the zero pose's head above its lowest point) above its own lowest point.
+    pub upright_fraction: f32,
     /// Reset when the root orientation is this far off (rad).
     pub reset_angle: f32,
-    /// Reset when the head is this much lower than the reference's (m).
+    /// Reset when the head stands this much lower above the body's lowest point than the
+    /// reference's above its own (m). Measured from the lowest point (the posture) rather than the
+    /// ground since 2026-12-16: a reference floating above the ground (generated spins float 14
+    /// cm) or flying made a body on the ground "fall" at once after each reset (`eval --quick`:
+    /// resets per sample 1.81 -> 1.63, phys-err 17.55 -> 15.91 mm; the 20 clips' resets 3 -> 2).
     pub reset_head_drop: f32,
     /// Split the motion into this many segments simulated in parallel, one thread each (1: the
     /// whole motion in one simulation, as in the paper). See [`project`]. 2 by default, for the
@@ -150,10 +182,21 @@ impl ProjectionConfig {
         if !(0.0..=100.0).contains(&self.torque_arm)
             || !(0.0..=1.0).contains(&self.up_fraction)
             || !(0.0..=1.0).contains(&self.horizontal_fraction)
+            || !(0.0..=1.0).contains(&self.stance_horizontal_fraction)
         {
             return Err(SimError::Invalid(format!(
-                "the torque arm must be 0 to 100 m and the residual fractions 0 to 1, got {}, {} and {}",
-                self.torque_arm, self.up_fraction, self.horizontal_fraction
+                "the torque arm must be 0 to 100 m and the residual fractions 0 to 1, got {}, {}, {} and {}",
+                self.torque_arm,
+                self.up_fraction,
+                self.horizontal_fraction,
+                self.stance_horizontal_fraction
+            )));
+        }
+        let reaches = self.reset_distance > 0.0 && self.upright_reset_distance > 0.0;
+        if !(reaches && (0.0..=1.0).contains(&self.upright_fraction)) {
+            return Err(SimError::Invalid(format!(
+                "the reset distances must be positive and the upright fraction 0 to 1, got {} m, {} m and {}",
+                self.reset_distance, self.upright_reset_distance, self.upright_fraction
             )));
         }
         let ramps = self.residual_ramp_distance > 0.0 && self.residual_ramp_angle > 0.0;
@@ -172,6 +215,20 @@ impl ProjectionConfig {
     }
 }
 
+impl ProjectionConfig {
+    /// How far (m) the root may stray horizontally from its target before a reset, for a body
+    /// whose head stands `posture` above its lowest point and `standing` when it stands in its
+    /// zero pose: [`ProjectionConfig::upright_reset_distance`] while `posture >=
+    /// upright_fraction * standing`, else [`ProjectionConfig::reset_distance`].
+    pub fn reset_reach(&self, posture: f32, standing: f32) -> f32 {
+        if posture >= self.upright_fraction * standing {
+            self.upright_reset_distance
+        } else {
+            self.reset_distance
+        }
+    }
+}
+
 impl Default for ProjectionConfig {
     fn default() -> Self {
         Self {
@@ -179,12 +236,15 @@ impl Default for ProjectionConfig {
             torque_arm: 2.0,
             up_fraction: 0.3,
             horizontal_fraction: 1.0,
+            stance_horizontal_fraction: 0.5,
             residual_floor: 0.2,
             residual_ramp_distance: 0.25,
             residual_ramp_angle: 0.6,
             stance: StanceSettings::default(),
             sim: SimSettings::default(),
             reset_distance: 0.5,
+            upright_reset_distance: 2.0,
+            upright_fraction: 0.75,
             reset_angle: 1.2,
             reset_head_drop: 0.35,
             segments: 2,
@@ -346,10 +406,32 @@ pub(crate) fn grounded(h: &Humanoid, pose: &Pose) -> Pose {
     raised(h, pose, |low| -low)
 }
 
-fn head_height(h: &Humanoid, pose: &Pose) -> f32 {
-    let wfb = forward_kinematics(h, pose);
-    let head = h.joint_index("neck").unwrap_or(wfb.len() - 1);
-    wfb[head].translation.y
+/// The head's (neck's) height above the lowest point of the body's collision shapes (m): the
+/// posture, whatever the height of the body above the ground.
+fn head_above_lowest(h: &Humanoid, pose: &Pose) -> f32 {
+    let world_from_body = forward_kinematics(h, pose);
+    let head = h.joint_index("neck").unwrap_or(world_from_body.len() - 1);
+    let low = lowest_point_of_pose(h, &world_from_body).map_or(0.0, |(p, _)| p.y);
+    world_from_body[head].translation.y - low
+}
+
+/// [`head_above_lowest`] of the humanoid standing in its zero pose (every joint at rest).
+fn standing_head_height(h: &Humanoid) -> f32 {
+    use crate::humanoid::JointKind;
+    let joints = h
+        .motion_joints()
+        .iter()
+        .map(|&i| match h.joints()[i].kind {
+            JointKind::Revolute { .. } => JointValue::Angle(0.0),
+            _ => JointValue::Rot(glam::Quat::IDENTITY),
+        })
+        .collect();
+    let pose = Pose {
+        root_pos: Vec3::ZERO,
+        root_rot: glam::Quat::IDENTITY,
+        joints,
+    };
+    head_above_lowest(h, &pose)
 }
 
 /// Mean distance (m) between the joint positions of two poses.
@@ -361,6 +443,15 @@ pub fn pose_distance(h: &Humanoid, a: &Pose, b: &Pose) -> f32 {
         .map(|(x, y)| (x.translation - y.translation).length())
         .sum::<f32>()
         / pa.len().max(1) as f32
+}
+
+/// Whether a foot of `legs` carries at least [`StanceSettings::min_load`] of the body's weight
+/// in the last step's `ground` forces.
+fn on_feet(legs: &[planting::Leg], ground: &[GroundForce], mass: f32, s: &StanceSettings) -> bool {
+    let weight = mass * GRAVITY;
+    ground
+        .iter()
+        .any(|g| g.force.y >= s.min_load * weight && legs.iter().any(|l| l.ankle == g.joint))
 }
 
 /// The residual actuator's limits for budget `b` (see the module docs).
@@ -599,6 +690,12 @@ fn simulate(
         cfg.up_fraction,
         cfg.horizontal_fraction,
     );
+    let stance_horizontal = cfg
+        .residual_budget
+        .max(0.0)
+        .min(cfg.stance_horizontal_fraction)
+        * mass
+        * GRAVITY;
     sim.set_state(&grounded(h, &frames[0]), &velocities[0])?;
     policy.reset();
     if !history.is_empty() {
@@ -624,6 +721,7 @@ fn simulate(
     let (mut force_sum, mut torque_sum, mut wrench_count) = (0.0f64, 0.0f64, 0usize);
     let (mut ground_impulse, mut residual_impulse) = (0.0f64, 0.0f64);
     let legs = planting::legs(h);
+    let standing = standing_head_height(h);
     let mut ground: Vec<GroundForce> = Vec::new();
     for t in 1..n {
         let mut frame_residual = 0.0f32;
@@ -673,10 +771,14 @@ fn simulate(
                 (action.root.com - com).length(),
                 rotation_error(action.root.rot, sim.pose_root_rot()).length(),
             );
+            let mut step_limits = limits.scaled(scale);
+            if on_feet(&legs, &ground, mass, &cfg.stance) {
+                step_limits.horizontal = step_limits.horizontal.min(stance_horizontal);
+            }
             sim.apply_residual(
                 want_force - share.force,
                 want_torque - share.torque,
-                &limits.scaled(scale),
+                &step_limits,
             );
             last_target = action.root.com;
             // The residual the body will feel over this step, read back from rapier's forces on
@@ -699,6 +801,8 @@ fn simulate(
             report.physics_steps += 1;
         }
         let mut pose = sim.pose();
+        let posture = head_above_lowest(h, &pose);
+        let reach = cfg.reset_reach(posture, standing);
         let fallen = sim.blown_up()
             || !pose.root_pos.is_finite()
             || glam::Vec2::new(
@@ -706,9 +810,9 @@ fn simulate(
                 sim.root_com().z - last_target.z,
             )
             .length()
-                > cfg.reset_distance
+                > reach
             || rotation_error(target.root_rot, pose.root_rot).length() > cfg.reset_angle
-            || head_height(h, &pose) < head_height(h, target) - cfg.reset_head_drop;
+            || posture < head_above_lowest(h, target) - cfg.reset_head_drop;
         if fallen {
             sim = SimCharacter::new(h, cfg.sim.clone())?;
             // Restart where the reference is: out of the ground, but in the air if it flies (a
@@ -759,6 +863,34 @@ fn simulate(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The posture is the same at any height above the ground; the body standing in its zero pose
+    /// is upright (the long reach), lying on its back it is not.
+    #[test]
+    fn the_posture_ignores_height_and_decides_the_reach() {
+        let h = crate::physics::test_support::humanoid();
+        let clip = crate::physics::test_support::walk(&h);
+        let standing = standing_head_height(&h);
+        assert!(standing > 1.0 && standing < 1.8, "standing {standing} m");
+        let pose = grounded(&h, &clip.frames[0]);
+        let mut up = pose.clone();
+        up.root_pos.y += 0.45;
+        let posture = head_above_lowest(&h, &pose);
+        assert!((head_above_lowest(&h, &up) - posture).abs() < 1e-4);
+        let cfg = ProjectionConfig::default();
+        assert_eq!(
+            cfg.reset_reach(posture, standing),
+            cfg.upright_reset_distance
+        );
+        let mut lying = pose.clone();
+        lying.root_rot = glam::Quat::from_rotation_z(std::f32::consts::FRAC_PI_2) * lying.root_rot;
+        let flat = head_above_lowest(&h, &lying);
+        assert!(
+            flat < 0.5 * standing,
+            "lying: head {flat} m above the lowest point"
+        );
+        assert_eq!(cfg.reset_reach(flat, standing), cfg.reset_distance);
+    }
 
     /// A reset restarts a flying reference in the air and lifts a sunk one out of the ground,
     /// where the first frame is put on the ground either way.

@@ -29,7 +29,10 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 /// 5: the stance legs carry the root tracker's wrench, the residual is a hard bound (2026-12-15).
 /// 6: a reset restarts where the reference is, in the air during a flight (2026-12-15).
 /// 7: outcomes carry the projections' residual force and its share of the impulse.
-const EVAL_VERSION: u32 = 7;
+/// 8: a fall is judged by the posture (head above the body's lowest point), an upright body may
+///    lag 2 m before it is reset, the horizontal residual is capped at 0.5 mg on the feet
+///    (2026-12-16).
+const EVAL_VERSION: u32 = 8;
 
 /// Most seeds per class (a full run of 8 takes about 10 minutes on 2 cores).
 const MAX_SEEDS: usize = 1000;
