@@ -11,11 +11,11 @@
 //! at most `b m g` in norm (horizontal at most `b m g`, vertical within `[-b m g, min(b, up_fraction,
 //! 0.9) m g]`, defaults: budget 1.0, up_fraction 0.3) and the torque at most `b m g * torque_arm` (2
 //! m), all of it scaled by [`ProjectionConfig::residual_scale`] (a fifth of it while the root is on
-//! its target, all of it 25 cm or 0.6 rad off), and horizontally at most `min(b, 0.5) m g` while a
-//! foot stands on the ground ([`ProjectionConfig::stance_horizontal_fraction`]). The residual is an explicit force held over each
-//! physics step, so the applied force is the clipped one: the budget is a hard bound by
-//! construction. The vertical push never reaches the body's weight, so a floating reference is
-//! pulled down by gravity, not held up.
+//! its target, all of it 25 cm or 0.6 rad off), and horizontally at most `min(b, 0.5) m g` while
+//! a foot stands on the ground ([`ProjectionConfig::stance_horizontal_fraction`]). The residual
+//! is an explicit force held over each physics step, so the applied force is the clipped one: the
+//! budget is a hard bound by construction. The vertical push never reaches the body's weight, so
+//! a floating reference is pulled down by gravity, not held up.
 //!
 //! The projection starts from the reference's first frame, lowered or lifted so that its lowest
 //! point touches the ground, with finite-difference velocities; it steps the simulation
@@ -154,6 +154,18 @@ pub struct ProjectionConfig {
 }
 
 impl ProjectionConfig {
+    /// How far (m) the root may stray horizontally from its target before a reset, for a body
+    /// whose head stands `posture` above its lowest point and `standing` when it stands in its
+    /// zero pose: [`ProjectionConfig::upright_reset_distance`] while `posture >=
+    /// upright_fraction * standing`, else [`ProjectionConfig::reset_distance`].
+    pub fn reset_reach(&self, posture: f32, standing: f32) -> f32 {
+        if posture >= self.upright_fraction * standing {
+            self.upright_reset_distance
+        } else {
+            self.reset_distance
+        }
+    }
+
     /// The fraction of the budget the residual may use now: `f + (1 - f) min(1, max(d / d_1,
     /// a / a_1))` for a root `d` metres and `a` radians off its target, with `f` the
     /// [`ProjectionConfig::residual_floor`] and `d_1`, `a_1` the ramps. The residual is a last
@@ -170,7 +182,8 @@ impl ProjectionConfig {
     }
 
     /// An error (one line) unless the budget is a non-negative number, the torque arm 0 to 100 m,
-    /// the residual fractions 0 to 1, the segments at least 1 and the simulation's settings valid
+    /// the residual fractions 0 to 1, the reset distances positive, the upright fraction 0 to 1,
+    /// the segments at least 1 and the simulation's settings valid
     /// ([`SimSettings::validate`]).
     pub fn validate(&self) -> Result<()> {
         if !(self.residual_budget.is_finite() && self.residual_budget >= 0.0) {
@@ -212,20 +225,6 @@ impl ProjectionConfig {
             ));
         }
         self.sim.validate()
-    }
-}
-
-impl ProjectionConfig {
-    /// How far (m) the root may stray horizontally from its target before a reset, for a body
-    /// whose head stands `posture` above its lowest point and `standing` when it stands in its
-    /// zero pose: [`ProjectionConfig::upright_reset_distance`] while `posture >=
-    /// upright_fraction * standing`, else [`ProjectionConfig::reset_distance`].
-    pub fn reset_reach(&self, posture: f32, standing: f32) -> f32 {
-        if posture >= self.upright_fraction * standing {
-            self.upright_reset_distance
-        } else {
-            self.reset_distance
-        }
     }
 }
 
