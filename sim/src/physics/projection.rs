@@ -444,15 +444,6 @@ pub fn pose_distance(h: &Humanoid, a: &Pose, b: &Pose) -> f32 {
         / pa.len().max(1) as f32
 }
 
-/// Whether a foot of `legs` carries at least [`StanceSettings::min_load`] of the body's weight
-/// in the last step's `ground` forces.
-fn on_feet(legs: &[planting::Leg], ground: &[GroundForce], mass: f32, s: &StanceSettings) -> bool {
-    let weight = mass * GRAVITY;
-    ground
-        .iter()
-        .any(|g| g.force.y >= s.min_load * weight && legs.iter().any(|l| l.ankle == g.joint))
-}
-
 /// The residual actuator's limits for budget `b` (see the module docs).
 pub(crate) fn root_limits(
     mass: f32,
@@ -771,7 +762,10 @@ fn simulate(
                 rotation_error(action.root.rot, sim.pose_root_rot()).length(),
             );
             let mut step_limits = limits.scaled(scale);
-            if on_feet(&legs, &ground, mass, &cfg.stance) {
+            if stance::stance_feet(&legs, &ground, mass * GRAVITY, &cfg.stance)
+                .next()
+                .is_some()
+            {
                 step_limits.horizontal = step_limits.horizontal.min(stance_horizontal);
             }
             sim.apply_residual(

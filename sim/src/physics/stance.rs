@@ -70,6 +70,21 @@ pub struct StanceShare {
     pub feet: Vec<(usize, Vec3)>,
 }
 
+/// The legs whose foot is in stance: its ground force in `contacts` (the last step's) carries at
+/// least [`StanceSettings::min_load`] of the body's `weight` (N), with that force.
+pub(crate) fn stance_feet<'a>(
+    legs: &'a [Leg],
+    contacts: &'a [GroundForce],
+    weight: f32,
+    s: &StanceSettings,
+) -> impl Iterator<Item = (&'a Leg, &'a GroundForce)> {
+    let min = s.min_load * weight;
+    legs.iter().filter_map(move |leg| {
+        let g = contacts.iter().find(|g| g.joint == leg.ankle)?;
+        (g.force.y >= min).then_some((leg, g))
+    })
+}
+
 /// Shares the wanted `force` and `torque` (about the pelvis' centre of mass `com`) among the
 /// stance feet in `contacts` (the last step's ground forces) in proportion to their normal
 /// force, keeps each share inside its cone (module docs), and applies the leg torques on `sim`.
@@ -88,13 +103,7 @@ pub(crate) fn carry(
         return share;
     }
     let weight = sim.mass() * super::projection::GRAVITY;
-    let stance: Vec<(&Leg, &GroundForce)> = legs
-        .iter()
-        .filter_map(|leg| {
-            let g = contacts.iter().find(|g| g.joint == leg.ankle)?;
-            (g.force.y >= s.min_load * weight).then_some((leg, g))
-        })
-        .collect();
+    let stance: Vec<(&Leg, &GroundForce)> = stance_feet(legs, contacts, weight, s).collect();
     let total: f32 = stance.iter().map(|(_, g)| g.force.y).sum();
     if stance.is_empty() || total <= 0.0 {
         return share;
