@@ -126,8 +126,68 @@ impl SamplingSettings {
     }
 }
 
+/// When the root follows the planted feet ([`PlantSettings::following`]): a body drifting faster
+/// than its gait then lags behind the reference instead of dragging its feet.
+///
+/// By default it follows in the motions the model generates (the sampler's projection `P_pi` and
+/// the viewer's previews of its steps) and not in a given motion (a clip or a file that `project`
+/// tracks): a denoised root that outruns its steps is the error the projection is there to take
+/// out, while a captured motion is to be tracked where it goes. Measured 2026-12-16 (`physdiff
+/// eval --quick --methods none,end4space1 --seeds 8`, the full eval's samples): end4space1
+/// phys-err 14.48 -> 12.86 mm, resets per sample 1.43 -> 1.15, FID 2.35 -> 2.32; on the 20 clips
+/// the follow would cost 54 -> 125 mm of tracking error (a roll's feet slide under a body on its
+/// back; the walker clips' loop seams leave a lag).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RootFollow {
+    /// In generated motions only.
+    #[default]
+    Generated,
+    /// In every projection.
+    Always,
+    /// In none.
+    Never,
+}
+
+impl RootFollow {
+    /// The names the command line takes, in order.
+    pub const NAMES: [&'static str; 3] = ["generated", "always", "never"];
+
+    /// Whether the root follows the feet in a projection of a `generated` motion (else a given
+    /// one).
+    pub fn follows(self, generated: bool) -> bool {
+        match self {
+            RootFollow::Generated => generated,
+            RootFollow::Always => true,
+            RootFollow::Never => false,
+        }
+    }
+}
+
+impl std::fmt::Display for RootFollow {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(Self::NAMES[*self as usize])
+    }
+}
+
+impl std::str::FromStr for RootFollow {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "generated" => Ok(RootFollow::Generated),
+            "always" => Ok(RootFollow::Always),
+            "never" => Ok(RootFollow::Never),
+            _ => Err(format!(
+                "unknown root follow {s:?}; valid: {}",
+                Self::NAMES.join(", ")
+            )),
+        }
+    }
+}
+
 /// How the physics projection `P_pi` runs: the residual budget, physics substeps, parallel
-/// segments and whether the tracking policy plants the stance feet.
+/// segments, whether the tracking policy plants the stance feet and when the root follows them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct ProjectionSettings {
@@ -140,9 +200,8 @@ pub struct ProjectionSettings {
     pub segments: usize,
     /// Whether the tracking policy plants the reference's stance feet (`sim::physics::planting`).
     pub foot_planting: bool,
-    /// Whether the root follows the planted feet, so that a body drifting faster than its gait
-    /// lags behind the reference instead of dragging its feet ([`PlantSettings::following`]).
-    pub root_follow: bool,
+    /// When the root follows the planted feet ([`RootFollow`]).
+    pub root_follow: RootFollow,
 }
 
 impl Default for ProjectionSettings {
@@ -154,7 +213,7 @@ impl Default for ProjectionSettings {
             substeps: config.sim.substeps,
             segments: config.segments,
             foot_planting: true,
-            root_follow: false,
+            root_follow: RootFollow::Generated,
         }
     }
 }
@@ -198,10 +257,11 @@ impl ProjectionSettings {
         }
     }
 
-    /// The foot planting of the tracking policy (`None`: off).
-    pub fn planting(&self) -> Option<PlantSettings> {
+    /// The foot planting of the tracking policy for a `generated` motion or a given one (`None`:
+    /// off), the root following the feet as [`RootFollow::follows`] says.
+    pub fn planting(&self, generated: bool) -> Option<PlantSettings> {
         self.foot_planting.then(|| {
-            if self.root_follow {
+            if self.root_follow.follows(generated) {
                 PlantSettings::following()
             } else {
                 PlantSettings::default()
@@ -209,15 +269,22 @@ impl ProjectionSettings {
         })
     }
 
-    /// The imitation policy: the tracking controller, with or without foot planting.
+    /// The imitation policy for a given motion (a clip or a file, tracked where it goes): the
+    /// tracking controller, with or without foot planting.
     pub fn policy(&self) -> TrackingPolicy {
-        TrackingPolicy::with_planting(self.planting())
+        TrackingPolicy::with_planting(self.planting(false))
     }
 
-    /// The projection on the normalised features of `space`, for `humanoid`.
+    /// The imitation policy for a motion the model generated (a preview of a sampling step).
+    pub fn generated_policy(&self) -> TrackingPolicy {
+        TrackingPolicy::with_planting(self.planting(true))
+    }
+
+    /// The sampler's projection `P_pi` of generated motions on the normalised features of
+    /// `space`, for `humanoid`.
     pub fn projection(&self, humanoid: &Humanoid, space: &FeatureSpace) -> SimProjection {
         SimProjection::new(humanoid.clone(), space.clone(), self.config())
-            .with_planting(self.planting())
+            .with_planting(self.planting(true))
     }
 }
 
@@ -419,6 +486,30 @@ mod tests {
     }
 
     #[test]
+    fn the_root_follows_generated_motions_by_default() {
+        let s = ProjectionSettings::default();
+        assert_eq!(s.planting(true), Some(PlantSettings::following()));
+        assert_eq!(s.planting(false), Some(PlantSettings::default()));
+        assert_ne!(s.generated_policy(), s.policy());
+        for (name, follow) in RootFollow::NAMES.iter().zip([
+            RootFollow::Generated,
+            RootFollow::Always,
+            RootFollow::Never,
+        ]) {
+            assert_eq!(name.parse::<RootFollow>(), Ok(follow));
+            assert_eq!(follow.to_string(), *name);
+        }
+        assert!(RootFollow::Always.follows(false) && !RootFollow::Never.follows(true));
+        let err = "sometimes".parse::<RootFollow>().unwrap_err();
+        assert!(err.contains("generated, always, never"), "{err}");
+        let off = ProjectionSettings {
+            foot_planting: false,
+            ..Default::default()
+        };
+        assert_eq!(off.planting(true), None);
+    }
+
+    #[test]
     fn settings_round_trip_as_json() {
         let mut s = SessionSettings {
             schedule: "start2end2".parse().unwrap(),
@@ -426,6 +517,7 @@ mod tests {
         };
         s.sampling.steps = 20;
         s.projection.foot_planting = false;
+        s.projection.root_follow = RootFollow::Always;
         let text = serde_json::to_string(&s).unwrap();
         assert!(text.contains("\"schedule\":\"start2end2\""), "{text}");
         let back: SessionSettings = serde_json::from_str(&text).unwrap();

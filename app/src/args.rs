@@ -3,7 +3,7 @@
 //! defaults live.
 
 use clap::Args;
-use physdiff::session::{ProjectionSettings, SamplingSettings, SessionError};
+use physdiff::session::{ProjectionSettings, RootFollow, SamplingSettings, SessionError};
 
 /// The sampler's settings (`sample`, `eval`).
 #[derive(Debug, Args)]
@@ -54,10 +54,14 @@ pub struct ProjectionArgs {
     /// Imitate the motion as it is, without planting its stance feet (`sim::physics::planting`).
     #[arg(long)]
     pub no_foot_planting: bool,
-    /// Let the root follow the planted feet: a body whose feet slide lags behind the motion
-    /// instead of dragging them (`sim::physics::planting`; off by default).
-    #[arg(long, conflicts_with = "no_foot_planting")]
-    pub root_follow: bool,
+    /// When the root follows the planted feet, so that a body whose feet slide lags behind the
+    /// motion instead of dragging them: in generated motions (the sampler's projection), always
+    /// (also in a given motion that `project` tracks) or never; `--root-follow` alone: always
+    /// (`physdiff::session::RootFollow`).
+    #[arg(long, value_name = "WHEN", num_args = 0..=1, default_value_t = RootFollow::default(),
+          default_missing_value = "always", value_parser = parse_root_follow,
+          conflicts_with = "no_foot_planting")]
+    pub root_follow: RootFollow,
 }
 
 impl ProjectionArgs {
@@ -93,6 +97,10 @@ pub struct MotionInputArgs {
 
 fn parse_units(s: &str) -> Result<sim::retarget::Units, String> {
     sim::retarget::Units::parse(s).ok_or_else(|| format!("{s:?}: expected mm, cm, m or in"))
+}
+
+fn parse_root_follow(s: &str) -> Result<RootFollow, String> {
+    s.parse()
 }
 
 fn parse_up(s: &str) -> Result<sim::retarget::UpAxis, String> {

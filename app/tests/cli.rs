@@ -361,6 +361,14 @@ fn sample_is_deterministic_and_refuses_bad_input() {
         "unknown projection schedule",
     );
     fails_with(&["sample", "--eta", "2", "--out", &a], "eta");
+    // A bad flag value is clap's usage error, its first line saying what is wrong.
+    let out = physdiff(&["sample", "--root-follow", "sometimes", "--out", &a]);
+    let first = String::from_utf8_lossy(&out.stderr)
+        .lines()
+        .next()
+        .unwrap_or_default()
+        .to_string();
+    assert!(!out.status.success() && first.contains("valid: generated, always, never"));
     // Bad projection settings are refused before sampling, not at the first projected step.
     fails_with(&["sample", "--segments", "0", "--out", &a], "segments");
     fails_with(&["sample", "--substeps", "0", "--out", &a], "substeps");

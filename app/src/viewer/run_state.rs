@@ -462,7 +462,13 @@ impl RunState {
         let Some(a) = self.assets.as_ref() else {
             return;
         };
-        let (h, mut policy, config) = (a.humanoid.clone(), p.policy(), p.config());
+        // A step's preview is of a generated motion; the opened motion is given.
+        let policy = if step.is_some() {
+            p.generated_policy()
+        } else {
+            p.policy()
+        };
+        let (h, mut policy, config) = (a.humanoid.clone(), policy, p.config());
         let task = Task::spawn(move || {
             sim::physics::project(&h, &m, &mut policy, &config)
                 .map(|(p, r)| (Some(p), r))

@@ -158,6 +158,15 @@ impl PoseVelocity {
             joints: vec![Vec3::ZERO; n],
         }
     }
+
+    /// Every velocity times `s`: `(s v_root, s w_root, s w_j)`.
+    pub fn scaled(&self, s: f32) -> Self {
+        Self {
+            root_linear: self.root_linear * s,
+            root_angular: self.root_angular * s,
+            joints: self.joints.iter().map(|&w| w * s).collect(),
+        }
+    }
 }
 
 /// `x` scaled down to norm `max` when it is longer (`x max / |x|`); zero when not finite.

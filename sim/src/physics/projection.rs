@@ -21,10 +21,11 @@
 //! point touches the ground, with finite-difference velocities; it steps the simulation
 //! `substeps` times per frame and records the simulated pose every frame, read back from rapier.
 //! When the character falls or is lost, it is reset to the reference pose of that frame (lifted out
-//! of the ground, in the air if the reference flies), and the reset is counted: its root more than
+//! of the ground, in the air if the reference flies) with half the reference's velocity, and the
+//! reset is counted: its root more than
 //! 0.5 m away horizontally from the policy's root target (2.0 m while it stands upright, its head
 //! at least 0.75 of its standing height above its lowest point: an upright body that lags catches
-//! up on its legs), its root orientation more than 1.2 rad off, its head 0.35 m lower above its own
+//! up on its legs), its root orientation more than 1.2 rad off, its head 0.5 m lower above its own
 //! lowest point than the reference's above the reference's (the posture, so that a reference that
 //! floats or flies does not count as a fall of a body on the ground), or the simulation blown up.
 //!
@@ -139,7 +140,21 @@ pub struct ProjectionConfig {
     /// ground since 2026-12-16: a reference floating above the ground (generated spins float 14
     /// cm) or flying made a body on the ground "fall" at once after each reset (`eval --quick`:
     /// resets per sample 1.81 -> 1.63, phys-err 17.55 -> 15.91 mm; the 20 clips' resets 3 -> 2).
+    /// 0.5 since the later 2026-12-16 (it was 0.35): a body crouching while its reference stands
+    /// up is not fallen and its legs may still raise it (`eval --quick --methods none,end4space1
+    /// --seeds 4`, the root following the feet: resets per sample 0.95 -> 0.84, phys-err 12.10 ->
+    /// 12.07 mm, generated spins 5.0 -> 3.0 resets; the 20 clips 54.0 -> 54.3 mm, 2 resets).
     pub reset_head_drop: f32,
+    /// The share of the reference's velocity that a reset starts with (0 to 1): `v = s v_ref`
+    /// for the root's linear and angular velocity and every joint's. 0.5 by measurement (`eval
+    /// --quick --methods none,end4space1 --seeds 4`, 2026-12-16, the root following the feet):
+    /// where a generated motion throws the body off, its finite-difference velocity is often the
+    /// impossible part (a generated spin's root rises 0.5 m in one frame, 15 m/s) and a restart at
+    /// full speed launched the body into the next fall: resets per sample 0.95 -> 0.84 at 0.5
+    /// (with the head drop of 0.5 as well 0.84 -> 0.76), phys-err 12.10 -> 12.21 mm; 0 (at rest)
+    /// no better than 0.5 (0.55 against 0.54 resets with a 0.8 m reach). The 20 clips: 54.3 ->
+    /// 54.2 mm.
+    pub reset_velocity_scale: f32,
     /// Split the motion into this many segments simulated in parallel, one thread each (1: the
     /// whole motion in one simulation, as in the paper). See [`project`]. 2 by default, for the
     /// two cores of a small laptop: over the 20 clips (4 s each) the mean tracking error was 35.8
@@ -182,8 +197,8 @@ impl ProjectionConfig {
     }
 
     /// An error (one line) unless the budget is a non-negative number, the torque arm 0 to 100 m,
-    /// the residual fractions 0 to 1, the reset distances positive, the upright fraction 0 to 1,
-    /// the segments at least 1 and the simulation's settings valid
+    /// the residual fractions 0 to 1, the reset distances positive, the upright fraction and the
+    /// reset's velocity scale 0 to 1, the segments at least 1 and the simulation's settings valid
     /// ([`SimSettings::validate`]).
     pub fn validate(&self) -> Result<()> {
         if !(self.residual_budget.is_finite() && self.residual_budget >= 0.0) {
@@ -206,10 +221,15 @@ impl ProjectionConfig {
             )));
         }
         let reaches = self.reset_distance > 0.0 && self.upright_reset_distance > 0.0;
-        if !(reaches && (0.0..=1.0).contains(&self.upright_fraction)) {
+        let shares = (0.0..=1.0).contains(&self.upright_fraction)
+            && (0.0..=1.0).contains(&self.reset_velocity_scale);
+        if !(reaches && shares) {
             return Err(SimError::Invalid(format!(
-                "the reset distances must be positive and the upright fraction 0 to 1, got {} m, {} m and {}",
-                self.reset_distance, self.upright_reset_distance, self.upright_fraction
+                "the reset distances must be positive and the upright fraction and the reset's velocity scale 0 to 1, got {} m, {} m, {} and {}",
+                self.reset_distance,
+                self.upright_reset_distance,
+                self.upright_fraction,
+                self.reset_velocity_scale
             )));
         }
         let ramps = self.residual_ramp_distance > 0.0 && self.residual_ramp_angle > 0.0;
@@ -245,7 +265,8 @@ impl Default for ProjectionConfig {
             upright_reset_distance: 2.0,
             upright_fraction: 0.75,
             reset_angle: 1.2,
-            reset_head_drop: 0.35,
+            reset_head_drop: 0.5,
+            reset_velocity_scale: 0.5,
             segments: 2,
             segment_warmup: 10,
             segment_blend: 4,
@@ -811,7 +832,10 @@ fn simulate(
             // Restart where the reference is: out of the ground, but in the air if it flies (a
             // grounded restart under a jump's flight fell again at once, its head below the
             // reference's: 63.5 -> 27.5 resets per generated backflip, `eval --quick`).
-            sim.set_state(&lifted(h, target), &velocities[t])?;
+            sim.set_state(
+                &lifted(h, target),
+                &velocities[t].scaled(cfg.reset_velocity_scale),
+            )?;
             policy.reset();
             pose = sim.pose();
             report.reset_frames.push(offset + t);

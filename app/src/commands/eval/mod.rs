@@ -32,7 +32,9 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 /// 8: a fall is judged by the posture (head above the body's lowest point), an upright body may
 ///    lag 2 m before it is reset, the horizontal residual is capped at 0.5 mg on the feet
 ///    (2026-12-16).
-const EVAL_VERSION: u32 = 8;
+/// 9: the root follows the planted feet in generated motions, a fall is a head 0.5 m low, a reset
+///    starts with half the reference's velocity (2026-12-16).
+const EVAL_VERSION: u32 = 9;
 
 /// Most seeds per class (a full run of 8 takes about 10 minutes on 2 cores).
 const MAX_SEEDS: usize = 1000;

@@ -63,10 +63,10 @@ pub(super) fn write_report(
         s.sampling.guidance,
         s.sampling.eta,
         s.projection.residual_budget,
-        match (s.projection.foot_planting, s.projection.root_follow) {
+        match (s.projection.foot_planting, s.projection.root_follow.follows(true)) {
             (false, _) => ", no foot planting",
-            (true, true) => ", the root following the planted feet (`--root-follow`)",
-            (true, false) => "",
+            (true, true) => ", the root following the planted feet",
+            (true, false) => ", the root not following the planted feet (`--root-follow never`)",
         }
     ));
     md.push_str(&format!(

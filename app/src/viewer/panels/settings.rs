@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use eframe::egui;
-use physdiff::session::SessionSettings;
+use physdiff::session::{RootFollow, SessionSettings};
 
 use crate::viewer::run_state::RunState;
 
@@ -97,16 +97,13 @@ pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
         rerun |= ui.checkbox(&mut r.foot_planting, "on").changed();
         ui.end_row();
         ui.label("root follows feet").on_hover_text(
-            "when on, a body whose planted feet the motion slides lags behind the motion (it \
-             walks as far as its steps carry it) instead of dragging its feet; needs foot \
-             planting",
+            "where it follows, a body whose planted feet the motion slides lags behind the \
+             motion (it walks as far as its steps carry it) instead of dragging its feet: by \
+             default in generated motions, not in an opened clip or file; needs foot planting",
         );
         rerun |= ui
-            .add_enabled(
-                r.foot_planting,
-                egui::Checkbox::new(&mut r.root_follow, "on"),
-            )
-            .changed();
+            .add_enabled_ui(r.foot_planting, |ui| root_follow_ui(ui, &mut r.root_follow))
+            .inner;
         ui.end_row();
     });
     let busy = run.busy();
@@ -228,6 +225,29 @@ pub fn retarget_report_ui(ui: &mut egui::Ui, r: &sim::retarget::RetargetReport) 
 
 /// One row of a settings grid: a label with its hover text and a slider; `true` when a drag of
 /// the slider ended (the moment to recompute).
+/// A picker of when the root follows the planted feet; true when it changed.
+fn root_follow_ui(ui: &mut egui::Ui, follow: &mut RootFollow) -> bool {
+    let mut changed = false;
+    egui::ComboBox::from_id_salt("root_follow")
+        .selected_text(follow.to_string())
+        .show_ui(ui, |ui| {
+            for (f, hover) in [
+                (
+                    RootFollow::Generated,
+                    "in generated motions, not in a clip or file",
+                ),
+                (RootFollow::Always, "also in an opened clip or file"),
+                (RootFollow::Never, "nowhere"),
+            ] {
+                changed |= ui
+                    .selectable_value(follow, f, f.to_string())
+                    .on_hover_text(hover)
+                    .changed();
+            }
+        });
+    changed
+}
+
 fn slider_row_ui(ui: &mut egui::Ui, label: &str, hover: &str, slider: egui::Slider) -> bool {
     ui.label(label).on_hover_text(hover);
     let done = ui.add(slider).drag_stopped();
