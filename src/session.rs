@@ -137,8 +137,11 @@ impl SamplingSettings {
 /// phys-err 14.48 -> 12.86 mm, resets per sample 1.43 -> 1.15, FID 2.35 -> 2.32; on the 20 clips
 /// the follow would cost 54 -> 125 mm of tracking error (a roll's feet slide under a body on its
 /// back; the walker clips' loop seams leave a lag).
+///
+/// Read from JSON as its name, or as the boolean of settings saved before it had three values
+/// (`true`: always; `false`, the old default: the new default).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "lowercase", try_from = "RootFollowJson")]
 pub enum RootFollow {
     /// In generated motions only.
     #[default]
@@ -160,6 +163,26 @@ impl RootFollow {
             RootFollow::Generated => generated,
             RootFollow::Always => true,
             RootFollow::Never => false,
+        }
+    }
+}
+
+/// What a saved [`RootFollow`] may be: its name or the old boolean.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RootFollowJson {
+    Old(bool),
+    Name(String),
+}
+
+impl TryFrom<RootFollowJson> for RootFollow {
+    type Error = String;
+
+    fn try_from(v: RootFollowJson) -> Result<Self, String> {
+        match v {
+            RootFollowJson::Old(true) => Ok(RootFollow::Always),
+            RootFollowJson::Old(false) => Ok(RootFollow::default()),
+            RootFollowJson::Name(name) => name.parse(),
         }
     }
 }
@@ -524,5 +547,16 @@ mod tests {
         assert_eq!(back, s);
         let bad = serde_json::from_str::<SessionSettings>(r#"{"schedule": "sometimes"}"#);
         assert!(bad.is_err());
+        // Settings saved when the follow was a boolean still read.
+        for (old, follow) in [
+            ("true", RootFollow::Always),
+            ("false", RootFollow::Generated),
+        ] {
+            let text = format!(r#"{{"root_follow": {old}}}"#);
+            let back: SessionSettings = serde_json::from_str(&text).unwrap();
+            assert_eq!(back.projection.root_follow, follow);
+        }
+        let bad = r#"{"root_follow": "sometimes"}"#;
+        assert!(serde_json::from_str::<SessionSettings>(bad).is_err());
     }
 }
