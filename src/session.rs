@@ -282,12 +282,21 @@ impl ProjectionSettings {
 
     /// The foot planting of the tracking policy for a `generated` motion or a given one (`None`:
     /// off), the root following the feet as [`RootFollow::follows`] says.
+    /// A given motion is planted with [`PlantSettings::given`]'s larger correction.
     pub fn planting(&self, generated: bool) -> Option<PlantSettings> {
         self.foot_planting.then(|| {
-            if self.root_follow.follows(generated) {
-                PlantSettings::following()
-            } else {
+            let base = if generated {
                 PlantSettings::default()
+            } else {
+                PlantSettings::given()
+            };
+            PlantSettings {
+                root_follow: if self.root_follow.follows(generated) {
+                    PlantSettings::following().root_follow
+                } else {
+                    base.root_follow
+                },
+                ..base
             }
         })
     }
@@ -504,7 +513,7 @@ mod tests {
         assert_eq!(config.sim, d.sim);
         assert_eq!(
             ProjectionSettings::default().policy(),
-            TrackingPolicy::new()
+            TrackingPolicy::with_planting(Some(PlantSettings::given()))
         );
     }
 
@@ -512,7 +521,14 @@ mod tests {
     fn the_root_follows_generated_motions_by_default() {
         let s = ProjectionSettings::default();
         assert_eq!(s.planting(true), Some(PlantSettings::following()));
-        assert_eq!(s.planting(false), Some(PlantSettings::default()));
+        assert_eq!(s.planting(false), Some(PlantSettings::given()));
+        let always = ProjectionSettings {
+            root_follow: RootFollow::Always,
+            ..Default::default()
+        };
+        let given = always.planting(false).unwrap();
+        assert_eq!(given.root_follow, PlantSettings::following().root_follow);
+        assert_eq!(given.max_correction, PlantSettings::given().max_correction);
         assert_ne!(s.generated_policy(), s.policy());
         for (name, follow) in RootFollow::NAMES.iter().zip([
             RootFollow::Generated,

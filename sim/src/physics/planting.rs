@@ -219,6 +219,20 @@ impl PlantSettings {
             ..Self::default()
         }
     }
+
+    /// The planting of a given motion (a captured clip or a file, tracked where it goes): the
+    /// defaults with a stance correction of up to 8 cm ([`PlantSettings::max_correction`]; 5 cm
+    /// by default, the cap that keeps the legs of generated motions, whose feet slide much
+    /// more, near the data: 8 cm there raised `eval --quick`'s FID 3.20 -> 3.40). Measured
+    /// 2026-12-16 (`physdiff project-clips`): the walk family tracks at 24-29 mm (24-31 at 5 cm,
+    /// 24-28 at 10 cm), its skate 0.5-0.9 mm per frame (0.5-1.0), the 20 clips 54.2 -> 53.7 mm,
+    /// 2 resets either way.
+    pub fn given() -> Self {
+        Self {
+            max_correction: 0.08,
+            ..Self::default()
+        }
+    }
 }
 
 impl Default for PlantSettings {
