@@ -223,8 +223,6 @@ pub fn retarget_report_ui(ui: &mut egui::Ui, r: &sim::retarget::RetargetReport) 
         });
 }
 
-/// One row of a settings grid: a label with its hover text and a slider; `true` when a drag of
-/// the slider ended (the moment to recompute).
 /// A picker of when the root follows the planted feet; true when it changed.
 fn root_follow_ui(ui: &mut egui::Ui, follow: &mut RootFollow) -> bool {
     let mut changed = false;
@@ -248,6 +246,8 @@ fn root_follow_ui(ui: &mut egui::Ui, follow: &mut RootFollow) -> bool {
     changed
 }
 
+/// One row of a settings grid: a label with its hover text and a slider; `true` when a drag of
+/// the slider ended (the moment to recompute).
 fn slider_row_ui(ui: &mut egui::Ui, label: &str, hover: &str, slider: egui::Slider) -> bool {
     ui.label(label).on_hover_text(hover);
     let done = ui.add(slider).drag_stopped();
