@@ -128,15 +128,14 @@ fn artifacts_are_removed_by_projection() {
 
 /// A body that drifts 0.5 m/s faster than its gait (the feet slide forward 17 mm per stance
 /// frame): planting the feet would need strides 0.4 m longer than the reference's, which a
-/// tracking controller does not invent, so by default the feet are dragged instead (lowered
-/// clips: skate 14.7 -> 17.8 mm per frame, 2026-12-15: the legs push the body after its target
-/// through friction). With the root following the planted feet (`PlantSettings::following`) the
-/// body lags behind instead: 14.7 -> 9.6 (-35 %, 2026-12-16), short of the 70 % asked; the
-/// rest slides in the frames where neither reference foot counts as in stance (a fifth of
-/// them: the drift keeps a landing foot faster than the stance threshold). The open part of
-/// the physics issue; run with `--ignored`.
+/// tracking controller does not invent, so without the root's follow the feet are dragged
+/// (lowered clips: skate 14.7 -> 17.8 mm per frame, 2026-12-15). With the root following the
+/// planted feet (`PlantSettings::following`) the body lags behind instead: 14.7 -> 2.6 mm (-82 %,
+/// 2026-12-16; -35 % before three changes: a segment inside the motion starts where the shifted
+/// targets are, not at the reference; stance is decided on the foot as the shifted body carries
+/// it; the swing foot's clearance 5 -> 6.5 cm, since the lagging body's swing feet brushed the
+/// ground at 3-4 m/s).
 #[test]
-#[ignore = "known shortfall: a body drifting faster than its gait still drags its feet (see the README)"]
 fn drifting_body_does_not_drag_its_feet() {
     let artifacts: [Artifact; 1] = [("drifting", drifting, true)];
     check_artifacts_with(&artifacts, following);
@@ -147,7 +146,7 @@ fn following() -> TrackingPolicy {
 }
 
 /// The root following the planted feet: a drifting body slides at most 3/4 as much as without
-/// (the walk: 11.2 against 24.1 mm per frame, 2026-12-16), and a clean walk still tracks without
+/// (the walk: 2.8 against 12.8 mm per frame, 2026-12-16), and a clean walk still tracks without
 /// resets.
 #[test]
 fn a_following_root_lets_a_drifting_body_slide_less() {

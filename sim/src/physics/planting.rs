@@ -4,7 +4,8 @@
 //!
 //! Per leg (a `*_hip` spherical, `*_knee` revolute and `*_ankle` spherical chain), frame by frame:
 //! - the foot is in **stance** while the reference foot's lowest point is below
-//!   [`PlantSettings::contact_height`] and its slip (smoothed, [`PlantSettings::smoothing`]) is
+//!   [`PlantSettings::contact_height`] and its slip as the shifted body carries it (`s_t + dr/dt
+//!   / fps`, with `r` the root's follow below; smoothed, [`PlantSettings::smoothing`]) is
 //!   slower than [`PlantSettings::contact_speed`]; it leaves stance above
 //!   [`PlantSettings::release_height`] or [`PlantSettings::release_speed`] (height alone is not
 //!   enough: DeepMimic's walk skims the ground at 2-3 m/s before its heel strikes);
@@ -186,7 +187,10 @@ pub struct PlantSettings {
     /// Out of stance, the correction shrinks by this factor per frame.
     pub release_decay: f32,
     /// A swing foot (not in stance, faster than `contact_speed`) is lifted so that its lowest
-    /// point is at least this high (m).
+    /// point is at least this high (m). 6.5 cm by default: at 5 cm the swing feet of a body
+    /// lagging behind its reference (the root's follow) brushed the ground at 3-4 m/s, and a
+    /// drifting walk's skate was 4.5 mm per frame instead of 2.6 (`drifting_body_does_not_drag_
+    /// its_feet`); 5 cm for given motions ([`PlantSettings::given`]).
     pub clearance: f32,
     /// Weight of the past in the smoothed slip speed that decides stance.
     pub smoothing: f32,
@@ -223,13 +227,15 @@ impl PlantSettings {
     /// The planting of a given motion (a captured clip or a file, tracked where it goes): the
     /// defaults with a stance correction of up to 8 cm ([`PlantSettings::max_correction`]; 5 cm
     /// by default, the cap that keeps the legs of generated motions, whose feet slide much
-    /// more, near the data: 8 cm there raised `eval --quick`'s FID 3.20 -> 3.40). Measured
-    /// 2026-12-16 (`physdiff project-clips`): the walk family tracks at 24-29 mm (24-31 at 5 cm,
-    /// 24-28 at 10 cm), its skate 0.5-0.9 mm per frame (0.5-1.0), the 20 clips 54.2 -> 53.7 mm,
-    /// 2 resets either way.
+    /// more, near the data: 8 cm there raised `eval --quick`'s FID 3.20 -> 3.40), and the swing
+    /// feet's clearance of 5 cm ([`PlantSettings::clearance`]: 6.5 cm took walker_turn_left1's
+    /// tracking error 28 -> 32 mm, over the walk family's 30). Measured 2026-12-16 (`physdiff
+    /// project-clips`): the walk family tracks at 24-29 mm (24-31 at 5 cm, 24-28 at 10 cm), its
+    /// skate 0.5-0.9 mm per frame (0.5-1.0), the 20 clips 54.2 -> 53.7 mm, 2 resets either way.
     pub fn given() -> Self {
         Self {
             max_correction: 0.08,
+            clearance: 0.05,
             ..Self::default()
         }
     }
@@ -247,7 +253,7 @@ impl Default for PlantSettings {
             step_done: 0.01,
             max_correction: 0.05,
             smoothing: 0.5,
-            clearance: 0.05,
+            clearance: 0.065,
             root_follow: 0.0,
             max_root_shift: 10.0,
             root_return: 0.1,
@@ -343,9 +349,13 @@ impl FootPlanter {
                 let s = foot.transform_point(material) - prev_low;
                 Vec3::new(s.x, 0.0, s.z)
             });
-            // Decided on a smoothed slip, so that jitter alone does not end a stance.
-            state.smoothed =
-                state.smoothed * self.settings.smoothing + slip * (1.0 - self.settings.smoothing);
+            // Decided on a smoothed slip, so that jitter alone does not end a stance, and on
+            // the slip of the foot as the shifted body carries it (`s_t + dr/dt / fps`): a body
+            // that drifts faster than its gait, and that the root's follow holds back, lands
+            // its feet at the gait's speed, not at the drift's.
+            let carried = slip + self.shift_rate / self.fps;
+            state.smoothed = state.smoothed * self.settings.smoothing
+                + carried * (1.0 - self.settings.smoothing);
             let speed = state.smoothed.length() * self.fps;
             let stepping = state.stepping && state.delta.length() > self.settings.step_done;
             state.stepping = stepping;

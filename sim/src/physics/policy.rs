@@ -64,6 +64,13 @@ pub trait Policy {
     ///
     /// [`ProjectionConfig::segments`]: super::ProjectionConfig::segments
     fn warm_start(&mut self, _h: &Humanoid, _frames: &[Pose], _fps: f32) {}
+    /// The horizontal shift of the root that the policy's targets carry now, and its rate (m,
+    /// m/s): a segment that starts inside the motion starts its body shifted so, after
+    /// [`Policy::warm_start`], where a simulation of the whole motion would be rather than at the
+    /// reference (the foot planter's root follow, [`FootPlanter::root_shift`]). Zero by default.
+    fn root_shift(&self) -> (Vec3, Vec3) {
+        (Vec3::ZERO, Vec3::ZERO)
+    }
     /// A fresh copy for another thread, if the policy can be copied: a projection in several
     /// segments ([`ProjectionConfig::segments`]) runs one copy per segment, and runs in one
     /// segment when this is `None`.
@@ -187,6 +194,12 @@ impl Policy for TrackingPolicy {
             }
         }
         self.cached = None;
+    }
+
+    fn root_shift(&self) -> (Vec3, Vec3) {
+        self.planter
+            .as_ref()
+            .map_or((Vec3::ZERO, Vec3::ZERO), FootPlanter::root_shift)
     }
 
     /// The planted pose's joints as PD targets and the reference's root, shifted with the

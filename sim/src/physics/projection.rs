@@ -707,11 +707,22 @@ fn simulate(
         .min(cfg.stance_horizontal_fraction)
         * mass
         * GRAVITY;
-    sim.set_state(&grounded(h, &frames[0]), &velocities[0])?;
     policy.reset();
     if !history.is_empty() {
         policy.warm_start(h, history, fps);
     }
+    // A segment inside the motion starts where the policy's targets are: shifted with the root's
+    // follow of the planted feet (the reference for the first segment, whose shift is 0).
+    // Started at the reference instead, a body 0.8 m behind it caught up during the blend and
+    // dragged its feet (a drifting walk: 125-140 mm per frame for 5 frames after the cut).
+    // Starting it in the planted pose as well was worse (the walk's skate 4.9 -> 5.8 mm a frame:
+    // the first segment's stance foot is not where the planter holds it).
+    let (shift, shift_rate) = policy.root_shift();
+    let mut start = grounded(h, &frames[0]);
+    start.root_pos += shift;
+    let mut start_velocity = velocities[0].clone();
+    start_velocity.root_linear += shift_rate;
+    sim.set_state(&start, &start_velocity)?;
     let mut out = Vec::with_capacity(n);
     let mut report = ProjectionReport {
         segments: 1,
