@@ -290,13 +290,16 @@ impl ProjectionSettings {
             } else {
                 PlantSettings::given()
             };
-            PlantSettings {
-                root_follow: if self.root_follow.follows(generated) {
-                    PlantSettings::following().root_follow
-                } else {
-                    base.root_follow
-                },
-                ..base
+            if self.root_follow.follows(generated) {
+                // A body lagging behind its reference lifts its swing feet higher (see
+                // `PlantSettings::clearance`).
+                PlantSettings {
+                    root_follow: PlantSettings::following().root_follow,
+                    clearance: PlantSettings::following().clearance,
+                    ..base
+                }
+            } else {
+                base
             }
         })
     }

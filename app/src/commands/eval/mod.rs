@@ -34,7 +34,9 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 ///    (2026-12-16).
 /// 9: the root follows the planted feet in generated motions, a fall is a head 0.5 m low, a reset
 ///    starts with half the reference's velocity (2026-12-16).
-const EVAL_VERSION: u32 = 9;
+/// 10: a segment starts where the shifted targets are, stance is decided on the foot as the
+///     shifted body carries it, a following body's swing feet clear 6.5 cm (2026-12-16).
+const EVAL_VERSION: u32 = 10;
 
 /// Most seeds per class (a full run of 8 takes about 10 minutes on 2 cores).
 const MAX_SEEDS: usize = 1000;
