@@ -153,6 +153,8 @@ pub enum RootFollow {
 }
 
 impl RootFollow {
+    /// Every value, in the order of [`RootFollow::NAMES`].
+    pub const ALL: [RootFollow; 3] = [RootFollow::Generated, RootFollow::Always, RootFollow::Never];
     /// The names the command line takes, in order.
     pub const NAMES: [&'static str; 3] = ["generated", "always", "never"];
 
@@ -197,15 +199,16 @@ impl std::str::FromStr for RootFollow {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "generated" => Ok(RootFollow::Generated),
-            "always" => Ok(RootFollow::Always),
-            "never" => Ok(RootFollow::Never),
-            _ => Err(format!(
-                "unknown root follow {s:?}; valid: {}",
-                Self::NAMES.join(", ")
-            )),
-        }
+        Self::NAMES
+            .iter()
+            .position(|name| *name == s)
+            .map(|i| Self::ALL[i])
+            .ok_or_else(|| {
+                format!(
+                    "unknown root follow {s:?}; valid: {}",
+                    Self::NAMES.join(", ")
+                )
+            })
     }
 }
 
@@ -291,13 +294,7 @@ impl ProjectionSettings {
                 PlantSettings::given()
             };
             if self.root_follow.follows(generated) {
-                // A body lagging behind its reference lifts its swing feet higher (see
-                // `PlantSettings::clearance`).
-                PlantSettings {
-                    root_follow: PlantSettings::following().root_follow,
-                    clearance: PlantSettings::following().clearance,
-                    ..base
-                }
+                base.followed()
             } else {
                 base
             }
@@ -533,11 +530,8 @@ mod tests {
         assert_eq!(given.root_follow, PlantSettings::following().root_follow);
         assert_eq!(given.max_correction, PlantSettings::given().max_correction);
         assert_ne!(s.generated_policy(), s.policy());
-        for (name, follow) in RootFollow::NAMES.iter().zip([
-            RootFollow::Generated,
-            RootFollow::Always,
-            RootFollow::Never,
-        ]) {
+        assert_eq!(given.clearance, PlantSettings::following().clearance);
+        for (name, follow) in RootFollow::NAMES.iter().zip(RootFollow::ALL) {
             assert_eq!(name.parse::<RootFollow>(), Ok(follow));
             assert_eq!(follow.to_string(), *name);
         }

@@ -216,11 +216,20 @@ pub struct PlantSettings {
 }
 
 impl PlantSettings {
-    /// The defaults with the root following the planted feet ([`PlantSettings::root_follow`] 1).
+    /// The defaults with the root following the planted feet ([`PlantSettings::followed`]).
     pub fn following() -> Self {
+        Self::default().followed()
+    }
+
+    /// These settings with the root following the planted feet ([`PlantSettings::root_follow`]
+    /// set to 1) and the swing feet lifted as high as a body lagging behind its reference needs:
+    /// the default [`PlantSettings::clearance`] of 6.5 cm, also where these had 5 (a given
+    /// motion).
+    pub fn followed(self) -> Self {
         Self {
             root_follow: 1.0,
-            ..Self::default()
+            clearance: Self::default().clearance,
+            ..self
         }
     }
 
