@@ -33,6 +33,8 @@ pub const MAX_RESIDUAL_BUDGET: f32 = 100.0;
 pub const MAX_SUBSTEPS: usize = sim::physics::MAX_SUBSTEPS;
 /// Most projection segments.
 pub const MAX_SEGMENTS: usize = 64;
+/// Largest `--balance-gain`.
+pub const MAX_BALANCE_GAIN: f32 = 5.0;
 
 /// Why a session could not be set up or run.
 #[derive(Debug, thiserror::Error)]
@@ -228,6 +230,9 @@ pub struct ProjectionSettings {
     pub foot_planting: bool,
     /// When the root follows the planted feet ([`RootFollow`]).
     pub root_follow: RootFollow,
+    /// Balance by stepping: the gain of the capture-point error on the swing feet's landing
+    /// place ([`PlantSettings::balance_gain`]; 0, the default: off).
+    pub balance_gain: f32,
 }
 
 impl Default for ProjectionSettings {
@@ -240,6 +245,7 @@ impl Default for ProjectionSettings {
             segments: config.segments,
             foot_planting: true,
             root_follow: RootFollow::Generated,
+            balance_gain: 0.0,
         }
     }
 }
@@ -266,6 +272,12 @@ impl ProjectionSettings {
                 self.segments
             )));
         }
+        if !(0.0..=MAX_BALANCE_GAIN).contains(&self.balance_gain) {
+            return Err(SessionError::Limit(format!(
+                "--balance-gain must be 0 to {MAX_BALANCE_GAIN}, got {}",
+                self.balance_gain
+            )));
+        }
         self.config().validate()?;
         Ok(())
     }
@@ -284,7 +296,8 @@ impl ProjectionSettings {
     }
 
     /// The foot planting of the tracking policy for a `generated` motion or a given one (`None`:
-    /// off), the root following the feet as [`RootFollow::follows`] says.
+    /// off), the root following the feet as [`RootFollow::follows`] says and the swing feet
+    /// stepping for balance with [`ProjectionSettings::balance_gain`].
     /// A given motion is planted with [`PlantSettings::given`]'s larger correction.
     pub fn planting(&self, generated: bool) -> Option<PlantSettings> {
         self.foot_planting.then(|| {
@@ -292,6 +305,10 @@ impl ProjectionSettings {
                 PlantSettings::default()
             } else {
                 PlantSettings::given()
+            };
+            let base = PlantSettings {
+                balance_gain: self.balance_gain,
+                ..base
             };
             if self.root_follow.follows(generated) {
                 base.followed()

@@ -62,6 +62,11 @@ pub struct ProjectionArgs {
           default_missing_value = "always", value_parser = parse_root_follow,
           conflicts_with = "no_foot_planting")]
     pub root_follow: RootFollow,
+    /// Balance by stepping: the swing feet land farther along the simulated body's capture-point
+    /// error, by this gain (0: off, the default: it measured no better; `sim::physics::planting`).
+    #[arg(long, default_value_t = ProjectionSettings::default().balance_gain,
+          conflicts_with = "no_foot_planting")]
+    pub balance_gain: f32,
 }
 
 impl ProjectionArgs {
@@ -73,6 +78,7 @@ impl ProjectionArgs {
             segments: self.segments,
             foot_planting: !self.no_foot_planting,
             root_follow: self.root_follow,
+            balance_gain: self.balance_gain,
         };
         s.validate()?;
         Ok(s)

@@ -39,6 +39,10 @@
 //!   shift coasts at its last rate, fading by [`PlantSettings::root_coast`] a frame (a gap
 //!   between two stances keeps the body's speed). The policy's root target moves with it.
 //!
+//! - **balance by stepping** (optional, [`PlantSettings::balance_gain`]; off by default, as it
+//!   measured no better): the swing feet land where the simulated body's capture point asks
+//!   rather than where the reference puts them ([`FootPlanter::plant_balanced`]).
+//!
 //! This is kinematic foot-skate clean-up (Kovar et al. 2002) used as the policy's target: the
 //! simulation still decides what happens, and the root residual still pulls the pelvis toward
 //! the (shifted) reference.
@@ -213,6 +217,28 @@ pub struct PlantSettings {
     /// The root follows the feet only while the pelvis is higher than this fraction of the leg's
     /// length above the lowest foot.
     pub follow_height: f32,
+    /// Balance by stepping: the gain `k` of the capture-point error `e` that moves the swing
+    /// feet's landing place by `k (e - clamp(e, deadband))` ([`FootPlanter::plant_balanced`]).
+    /// 0 (off, the feet land where the reference puts them) by measurement, 2026-12-16: it made
+    /// nothing better. `eval --seeds 8 --methods none,end4space1` (end4space1: phys-err 10.89
+    /// mm, 0.69 resets per sample, FID 2.17 without): gain 0.5 11.52 mm, 0.76 resets, FID 2.28;
+    /// gain 1 with a 10 cm deadband 11.68 mm, 0.78, FID 2.27; moving the feet on the ground too
+    /// (not only in the air) 11.55 mm, 0.76, FID 2.23. `project-clips`: the 20 clips 53.7 ->
+    /// 54.5 mm (gain 0.5) and 54.1 mm (gain 1, deadband 10 cm), 2 resets either way; at a
+    /// residual budget of 0.1 mg the walk family still falls (gain 0.5: 110-298 mm of tracking
+    /// error, 0-1 resets per clip, against 98-257 mm and 1 reset without; gain 1: 121-355 mm,
+    /// 0-2): what throws the tracker off there is not where the feet land.
+    pub balance_gain: f32,
+    /// The part of the capture-point error no step corrects (m).
+    pub balance_deadband: f32,
+    /// The largest balance offset of a foot (m).
+    pub max_balance_step: f32,
+    /// Weight of the past in a swing foot's balance offset per frame (the foot moves to its new
+    /// landing place over a few frames rather than jumping).
+    pub balance_smoothing: f32,
+    /// The swing feet step for balance only while the reference's pelvis is higher than this
+    /// fraction of the leg's length above its lowest foot (not in a crawl, a roll or a squat).
+    pub balance_height: f32,
 }
 
 impl PlantSettings {
@@ -268,6 +294,11 @@ impl Default for PlantSettings {
             root_return: 0.1,
             follow_height: 0.0,
             root_coast: 0.8,
+            balance_gain: 0.0,
+            balance_deadband: 0.0,
+            max_balance_step: 0.2,
+            balance_smoothing: 0.5,
+            balance_height: 0.6,
         }
     }
 }
@@ -282,6 +313,9 @@ struct LegState {
     stepping: bool,
     /// Horizontal correction added to the reference ankle (m).
     delta: Vec3,
+    /// Horizontal balance offset added to the ankle: set in swing from the capture-point error,
+    /// kept through the stance that follows (the foot stays where it caught the body) (m).
+    balance: Vec3,
     /// The reference foot's `world_from_foot` and lowest point in the previous frame.
     previous: Option<(Iso3, Vec3)>,
 }
@@ -337,8 +371,30 @@ impl FootPlanter {
     }
 
     /// The next reference pose with its stance feet kept where they landed: the root shifted
-    /// after the feet and the legs re-solved (see the module docs).
+    /// after the feet and the legs re-solved (see the module docs). The same as
+    /// [`FootPlanter::plant_balanced`] with no capture-point error.
     pub fn plant(&mut self, h: &Humanoid, reference: &Pose) -> Pose {
+        self.plant_balanced(h, reference, Vec3::ZERO)
+    }
+
+    /// [`FootPlanter::plant`], with the swing feet placed to catch the body (balance recovery by
+    /// stepping, as foot-placement controllers do: Raibert's hopper, SIMBICON's `d` and `v`
+    /// feedback, the capture point of Pratt et al. 2006).
+    ///
+    /// `capture_error` is the horizontal difference between the simulated body's capture point
+    /// and its target's as the swing foot sees it, `e = e_v / omega_0` with `e_v` the pelvis
+    /// velocity error and `omega_0 = sqrt(g / z)` the linear inverted pendulum's frequency at
+    /// the pelvis height `z` ([`capture_error`]). A body falling ahead of
+    /// its target (`e` forward) puts its swing foot that much farther forward, so that the
+    /// stance leg that follows pushes it back through the ground instead of the residual
+    /// holding it up: while the reference foot is in the air (above [`PlantSettings::
+    /// release_height`]; a foot near the ground would be dragged), each swing foot's offset `b`
+    /// moves towards `clamp(k (e - clamp(e, deadband)))` ([`PlantSettings::balance_gain`],
+    /// [`PlantSettings::balance_deadband`], [`PlantSettings::max_balance_step`]) by `1 - `
+    /// [`PlantSettings::balance_smoothing`] a frame: `b_t = s b_{t-1} + (1 - s) aim`; it is kept
+    /// while the foot stands, and moves towards the new aim (zero when the body is on target)
+    /// once the foot is in the air again. Off by default (see [`PlantSettings::balance_gain`]).
+    pub fn plant_balanced(&mut self, h: &Humanoid, reference: &Pose, capture_error: Vec3) -> Pose {
         let world_from_body = forward_kinematics(h, reference);
         let lows = body_lowest_points(h, &world_from_body);
         let mut out = reference.clone();
@@ -424,6 +480,19 @@ impl FootPlanter {
         } else {
             0.0
         };
+        // The swing feet's balance target (only for a body on its feet).
+        let balancing = self.settings.balance_gain > 0.0
+            && world_from_pelvis.translation.y - lowest_foot
+                > self.settings.balance_height * self.leg_length;
+        let balance_aim = if balancing {
+            let e = Vec3::new(capture_error.x, 0.0, capture_error.z);
+            let e = e - e.clamp_length_max(self.settings.balance_deadband);
+            let aim =
+                (e * self.settings.balance_gain).clamp_length_max(self.settings.max_balance_step);
+            if aim.is_finite() { aim } else { Vec3::ZERO }
+        } else {
+            Vec3::ZERO
+        };
         let before = self.shift;
         self.shift += returned;
         if !any_held {
@@ -471,7 +540,7 @@ impl FootPlanter {
                 // Out of the leg's reach: step, i.e. lift the foot and bring it back to the
                 // reference through the air.
                 let hip = world_from_pelvis.transform_point(h.joints()[leg.hip].offset);
-                if (foot.translation + state.delta - hip).length()
+                if (foot.translation + state.delta + state.balance - hip).length()
                     > leg.length(h) + self.settings.overreach
                 {
                     state.stance = false;
@@ -480,9 +549,18 @@ impl FootPlanter {
             }
             if !state.stance {
                 state.delta *= self.settings.release_decay;
+                // Only a foot in the air moves to its new landing place: one near the ground
+                // keeps its offset (moving it would drag it).
+                if low.y > self.settings.release_height {
+                    let keep = self.settings.balance_smoothing;
+                    state.balance = state.balance * keep + balance_aim * (1.0 - keep);
+                }
             }
             if state.delta.length_squared() < 1e-8 {
                 state.delta = Vec3::ZERO;
+            }
+            if state.balance.length_squared() < 1e-8 {
+                state.balance = Vec3::ZERO;
             }
             // A swing foot skimming the ground fast, or stepping, is lifted to the clearance
             // height.
@@ -492,7 +570,7 @@ impl FootPlanter {
             } else {
                 0.0
             };
-            let correction = state.delta + Vec3::Y * lift;
+            let correction = state.delta + state.balance + Vec3::Y * lift;
             if correction == Vec3::ZERO {
                 continue;
             }
@@ -519,6 +597,21 @@ impl FootPlanter {
         }
         out
     }
+}
+
+/// The horizontal capture-point error of a body against its target, as the swing foot sees it
+/// (the input of [`FootPlanter::plant_balanced`]): `e = (v - v*) / omega_0`, `omega_0 = sqrt(g /
+/// z)`, with `v` the body's pelvis velocity, `v*` its target's and `z` the pelvis height above
+/// the ground (`y = 0`; at least 0.1 m). The capture point of the linear inverted pendulum is `x +
+/// v / omega_0` (Pratt et al. 2006, "Capture point"); its position part `x - x*` is left out
+/// because the PD targets place the foot relative to the simulated pelvis already (a body 5 cm
+/// ahead of its target lands its foot 5 cm ahead), so that only the velocity's part moves the
+/// landing place. Not finite (a blown-up body): zero.
+pub fn capture_error(velocity: Vec3, target_velocity: Vec3, height: f32, gravity: f32) -> Vec3 {
+    let omega = (gravity / height.max(0.1)).sqrt();
+    let e = (velocity - target_velocity) / omega;
+    let e = Vec3::new(e.x, 0.0, e.z);
+    if e.is_finite() { e } else { Vec3::ZERO }
 }
 
 /// One foot of the reference in one frame, as [`FootPlanter::plant`]'s first pass saw it.
@@ -707,6 +800,67 @@ mod tests {
         );
         assert!(shift.x < -0.5, "the body lags behind: {shift}");
         assert!(physics_metrics(&h, &fixed).skate_mm > 2.0 * after);
+    }
+
+    /// Balance by stepping: with no gain the capture-point error changes nothing; with a gain
+    /// of 1 a body 10 cm "ahead" of its target (the error forward) lands its feet 10 cm farther
+    /// forward and keeps them there through the stance.
+    #[test]
+    fn swing_feet_land_along_the_capture_point_error() {
+        let h = humanoid();
+        let m = grounded(&h, &walk(&h));
+        let error = Vec3::new(0.1, 0.0, 0.0);
+        let mut plain = FootPlanter::new(&h, PlantSettings::default(), m.fps);
+        let mut off = FootPlanter::new(&h, PlantSettings::default(), m.fps);
+        let on_settings = PlantSettings {
+            balance_gain: 1.0,
+            ..PlantSettings::default()
+        };
+        let mut on = FootPlanter::new(&h, on_settings, m.fps);
+        let legs = legs(&h);
+        let (mut stance_offsets, mut n) = (Vec3::ZERO, 0);
+        for f in &m.frames {
+            let p = plain.plant(&h, f);
+            assert_eq!(
+                off.plant_balanced(&h, f, error),
+                p,
+                "gain 0 changes nothing"
+            );
+            let b = on.plant_balanced(&h, f, error);
+            let (wp, wb) = (forward_kinematics(&h, &p), forward_kinematics(&h, &b));
+            for (i, leg) in legs.iter().enumerate() {
+                // Both in stance and the offset settled (not the first stances, when the foot
+                // had not swung through the air yet).
+                if on.stance()[i] && plain.stance()[i] {
+                    let d = wb[leg.ankle].translation - wp[leg.ankle].translation;
+                    if d.x > 0.0 {
+                        stance_offsets += d;
+                        n += 1;
+                    }
+                }
+            }
+        }
+        assert!(n > 30, "stance frames with an offset: {n}");
+        let mean = stance_offsets / n as f32;
+        assert!(
+            (0.06..0.11).contains(&mean.x) && mean.z.abs() < 0.02 && mean.y.abs() < 0.02,
+            "mean stance-foot offset {mean}"
+        );
+    }
+
+    #[test]
+    fn capture_error_is_the_velocity_error_over_the_pendulum_frequency() {
+        let e = capture_error(
+            Vec3::new(1.5, 0.3, 0.0),
+            Vec3::new(1.0, 0.0, 0.2),
+            0.981,
+            9.81,
+        );
+        // omega_0 = sqrt(9.81 / 0.981) = sqrt(10); the vertical part is dropped.
+        let want = Vec3::new(0.5, 0.0, -0.2) / 10f32.sqrt();
+        assert!((e - want).length() < 1e-6, "{e} vs {want}");
+        let bad = capture_error(Vec3::NAN, Vec3::ZERO, 0.9, 9.81);
+        assert_eq!(bad, Vec3::ZERO);
     }
 
     #[test]

@@ -6,7 +6,8 @@
 use glam::Vec3;
 
 use super::character::{PoseVelocity, RootTarget};
-use super::planting::{FootPlanter, PlantSettings};
+use super::planting::{FootPlanter, PlantSettings, capture_error};
+use super::projection::GRAVITY;
 use crate::humanoid::Humanoid;
 use crate::motion::{JointValue, Pose};
 
@@ -160,7 +161,19 @@ impl TrackingPolicy {
         match &self.cached {
             Some((frame, planted)) if *frame == obs.frame => planted.clone(),
             _ => {
-                let joints = planter.plant(obs.humanoid, obs.reference).joints;
+                // The capture-point error against the target (the reference's pelvis velocity,
+                // with the root's follow).
+                let (_, shift_rate) = planter.root_shift();
+                let v = obs.reference_velocity;
+                let target_velocity = v.root_linear
+                    + v.root_angular
+                        .cross(obs.reference_com - obs.reference.root_pos)
+                    + shift_rate;
+                let error =
+                    capture_error(obs.root_linear, target_velocity, obs.root_com.y, GRAVITY);
+                let joints = planter
+                    .plant_balanced(obs.humanoid, obs.reference, error)
+                    .joints;
                 let (shift, shift_rate) = planter.root_shift();
                 let planted = Planted {
                     joints,
