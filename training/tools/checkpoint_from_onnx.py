@@ -48,7 +48,8 @@ def main():
     missing = [k for k in state if k not in named]
     anonymous = [(k, v) for k, v in inits.items() if k.startswith("val_") and v.ndim == 2]
     if len(missing) != len(anonymous):
-        sys.exit(f"checkpoint_from_onnx: {len(missing)} weights without a name but {len(anonymous)} anonymous matrices")
+        sys.exit(f"checkpoint_from_onnx: {len(missing)} weights without a name but {len(anonymous)} anonymous matrices "
+                 "(the exporter shares initializers of equal values, as in an untrained model: those cannot be told apart)")
     rebuilt = {}
     for key, (name, value) in zip(missing, anonymous):
         want = tuple(state[key].shape)
