@@ -69,7 +69,14 @@ pub struct SamplingSettings {
     pub steps: usize,
     /// Classifier-free guidance scale `w`: `x~ = x~_u + w (x~_c - x~_u)`.
     pub guidance: f32,
-    /// The paper's eta: 0 = DDPM-like, 1 = deterministic DDIM.
+    /// The paper's eta: 0 = DDPM-like, 1 = deterministic DDIM. 0.8 by default, by measurement
+    /// (2026-12-16, `physdiff eval --seeds 8 --methods none,end4space1 --eta E`, the 360-minute
+    /// model; none's content accuracy / style accuracy / FID, end4space1's phys-err / FID /
+    /// resets per sample): 0 (the paper's choice for its model): 76.4 % / 75.0 % / 1.96, 10.89
+    /// mm / 2.17 / 0.69; 0.5: 78.6 / 79.7 / 1.75, 11.84 / 2.02 / 0.88; **0.8: 81.8 / 80.7 / 1.64,
+    /// 12.21 / 1.94 / 0.89**; 1: 80.7 / 83.3 / 1.52, 12.83 / 1.89 / 1.00. This small model's
+    /// samples are truer to their content and style with less fresh noise (the paper found the
+    /// opposite for its model), while the projection's resets rise with eta.
     pub eta: f32,
 }
 
@@ -79,7 +86,7 @@ impl Default for SamplingSettings {
             frames: 120,
             steps: 50,
             guidance: 2.5,
-            eta: 0.0,
+            eta: 0.8,
         }
     }
 }
