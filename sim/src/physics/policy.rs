@@ -163,12 +163,7 @@ impl TrackingPolicy {
             _ => {
                 // The capture-point error against the target (the reference's pelvis velocity,
                 // with the root's follow).
-                let (_, shift_rate) = planter.root_shift();
-                let v = obs.reference_velocity;
-                let target_velocity = v.root_linear
-                    + v.root_angular
-                        .cross(obs.reference_com - obs.reference.root_pos)
-                    + shift_rate;
+                let target_velocity = target_com_velocity(obs, planter.root_shift().1);
                 let error =
                     capture_error(obs.root_linear, target_velocity, obs.root_com.y, GRAVITY);
                 let joints = planter
@@ -185,6 +180,17 @@ impl TrackingPolicy {
             }
         }
     }
+}
+
+/// The velocity of the root's target, the reference pelvis's centre of mass shifted with the
+/// planted feet: `v_ref + w_ref x (c_ref - p_ref) + dr/dt` (the root's linear and angular
+/// velocity carried to the centre of mass `c_ref`, plus the shift's rate `dr/dt`).
+fn target_com_velocity(obs: &Observation, shift_rate: Vec3) -> Vec3 {
+    let v = obs.reference_velocity;
+    v.root_linear
+        + v.root_angular
+            .cross(obs.reference_com - obs.reference.root_pos)
+        + shift_rate
 }
 
 impl Policy for TrackingPolicy {
@@ -220,10 +226,7 @@ impl Policy for TrackingPolicy {
     fn act(&mut self, obs: &Observation) -> Action {
         let v = obs.reference_velocity;
         let planted = self.targets(obs);
-        let lin_vel = v.root_linear
-            + v.root_angular
-                .cross(obs.reference_com - obs.reference.root_pos)
-            + planted.shift_rate;
+        let lin_vel = target_com_velocity(obs, planted.shift_rate);
         Action {
             targets: planted.joints,
             target_rates: v.joints.clone(),
