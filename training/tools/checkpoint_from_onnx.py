@@ -35,7 +35,7 @@ def main():
     ap.add_argument("--onnx", required=True)
     ap.add_argument("--meta", required=True)
     ap.add_argument("--out", required=True)
-    ap.add_argument("--lr", type=float, default=2e-4, help="the optimiser's learning rate (the run sets its own)")
+    ap.add_argument("--lr", type=float, default=2e-4, help="the optimiser's learning rate, which a resumed run keeps unless it sets --lr-final")
     args = ap.parse_args()
     meta = json.loads(pathlib.Path(args.meta).read_text())
     cfg = meta["model"]
