@@ -14,11 +14,12 @@ use physdiff::evaluation::{
     heldout_windows, method_rows, regions, row, run_eval, sample_metrics, window_sample,
 };
 use physdiff::model::{EvaluatorInfo, ModelInfo, library_dirs};
-use sampler::ProjectionSchedule;
+use physdiff::pipeline::SimProjection;
 use sampler::evaluator::{Judgement, OnnxEvaluator};
+use sampler::{Projection, ProjectionSchedule};
 use sha2::{Digest, Sha256};
 use sim::dataset::{Dataset, DatasetOptions, build_dataset};
-use sim::physics::PhysicsMetrics;
+use sim::physics::{PhysicsMetrics, ProjectionReport};
 
 use crate::args::{ProjectionArgs, SamplingArgs};
 
@@ -37,6 +38,9 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 /// 10: a segment starts where the shifted targets are, stance is decided on the foot as the
 ///     shifted body carries it, a following body's swing feet clear 6.5 cm (2026-12-16).
 const EVAL_VERSION: u32 = 10;
+
+/// The report's row of the held-out real windows after one projection each.
+const REAL_PROJECTED: &str = "real, projected";
 
 /// Most seeds per class (a full run of 8 takes about 10 minutes on 2 cores).
 const MAX_SEEDS: usize = 1000;
@@ -133,31 +137,33 @@ pub fn run(a: Args) -> Result<()> {
     )?;
     let (heldout_accuracy, held) = heldout_accuracy(&mut evaluator, &data, &ctx, &info)?;
     // FID's reference: windows of the training takes; the real row: windows of the held-out ones.
-    let judge = |ev: &mut OnnxEvaluator, heldout| {
+    let judge = |ev: &mut OnnxEvaluator, heldout, projection: Option<&mut SimProjection>| {
         let r = regions(&data, &info.split, heldout);
-        judge_windows(ev, &data, &r, &ctx, &settings)
+        judge_windows(ev, &data, &r, &ctx, &settings, projection)
     };
-    let reference: Vec<Vec<f32>> = judge(&mut evaluator, false)?
+    let reference: Vec<Vec<f32>> = judge(&mut evaluator, false, None)?
         .into_iter()
-        .map(|(_, _, j, _)| j.embed)
+        .map(|(_, _, j, _, _)| j.embed)
         .collect();
-    let real = judge(&mut evaluator, true)?;
-    let real_items: Vec<_> = real
-        .iter()
-        .map(|(c, style, j, m)| Item {
-            class: *c,
-            predicted: j.class(),
-            style: *style,
-            predicted_style: j.style(),
-            embed: &j.embed,
-            metrics: *m,
-            projections: 0,
-            resets: 0,
-            residual_mg: 0.0,
-            residual_share: 0.0,
-        })
-        .collect();
-    let real_row = row("real", &real_items, &reference);
+    let real = judge(&mut evaluator, true, None)?;
+    let real_row = row("real", &real_items(&real), &reference);
+    // What the projection alone costs FID and accuracy: the same held-out windows projected once
+    // (not cached, so left out of `--quick`).
+    let real_projected = if a.quick {
+        Vec::new()
+    } else {
+        let started = std::time::Instant::now();
+        let mut projection = settings.projection.projection(h, &ctx.space);
+        let windows = judge(&mut evaluator, true, Some(&mut projection))?;
+        eprintln!(
+            "eval: {} real windows projected in {:.0} s",
+            windows.len(),
+            started.elapsed().as_secs_f64()
+        );
+        windows
+    };
+    let real_projected_row = (!real_projected.is_empty())
+        .then(|| row(REAL_PROJECTED, &real_items(&real_projected), &reference));
 
     let jobs = plan.len() * settings.seeds;
     eprintln!(
@@ -205,9 +211,21 @@ pub fn run(a: Args) -> Result<()> {
         heldout_accuracy,
         held,
         &real_row,
+        real_projected_row.as_ref(),
         &rows,
         &outcomes,
-        &real.iter().map(|(c, _, _, m)| (*c, *m)).collect::<Vec<_>>(),
+        &real
+            .iter()
+            .enumerate()
+            .map(|(k, (c, _, j, m, _))| report::RealWindow {
+                class: *c,
+                metrics: *m,
+                recognised: j.class() == *c,
+                recognised_projected: real_projected
+                    .get(k)
+                    .map(|(_, _, jp, _, _)| jp.class() == *c),
+            })
+            .collect::<Vec<_>>(),
     )?;
     Ok(())
 }
@@ -318,17 +336,26 @@ fn heldout_accuracy(
     Ok((accuracy, held.len()))
 }
 
-/// A judged real window: content, style, the evaluator's judgement, physics metrics.
-type JudgedWindow = (usize, Option<usize>, Judgement, PhysicsMetrics);
+/// A judged real window: content, style, the evaluator's judgement, physics metrics, and the
+/// report of its projection (when it was projected).
+type JudgedWindow = (
+    usize,
+    Option<usize>,
+    Judgement,
+    PhysicsMetrics,
+    Option<ProjectionReport>,
+);
 
 /// Real windows of every class in `regions` (`reference_per_class` each, evenly spaced): class,
-/// style, judgement and physics metrics.
+/// style, judgement and physics metrics, of the window itself or, with `projection`, of what the
+/// simulated humanoid made of it (one projection, as `post1` is of a sample).
 fn judge_windows(
     evaluator: &mut OnnxEvaluator,
     data: &Dataset,
     regions: &[physdiff::evaluation::Region],
     ctx: &EvalContext,
     settings: &EvalSettings,
+    mut projection: Option<&mut SimProjection>,
 ) -> Result<Vec<JudgedWindow>> {
     let windows = class_windows(
         data,
@@ -338,14 +365,38 @@ fn judge_windows(
     );
     let mut out = Vec::new();
     for w in &windows {
-        let s = window_sample(data, &ctx.space, w);
+        let mut s = window_sample(data, &ctx.space, w);
+        let mut report = None;
+        if let Some(p) = projection.as_deref_mut() {
+            p.reports.clear();
+            s = p.project(&s)?;
+            report = p.reports.pop();
+        }
         let j = evaluator.judge(std::slice::from_ref(&s))?;
         let m = sample_metrics(ctx.humanoid, &ctx.space, &s)?;
         if let Some(j) = j.into_iter().next() {
             let seq = &data.sequences[w.sequence];
             let style = (seq.style_id < data.styles.len()).then_some(seq.style_id);
-            out.push((seq.class_id, style, j, m));
+            out.push((seq.class_id, style, j, m, report));
         }
     }
     Ok(out)
+}
+
+/// The report items of judged real windows.
+fn real_items(real: &[JudgedWindow]) -> Vec<Item<'_>> {
+    real.iter()
+        .map(|(c, style, j, m, report)| Item {
+            class: *c,
+            predicted: j.class(),
+            style: *style,
+            predicted_style: j.style(),
+            embed: &j.embed,
+            metrics: *m,
+            projections: usize::from(report.is_some()),
+            resets: report.as_ref().map_or(0, |r| r.resets),
+            residual_mg: report.as_ref().map_or(0.0, |r| r.residual_force_mean),
+            residual_share: report.as_ref().map_or(0.0, |r| r.residual_share),
+        })
+        .collect()
 }

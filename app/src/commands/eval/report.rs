@@ -35,6 +35,18 @@ fn table_row(r: &Row) -> String {
     )
 }
 
+/// One held-out real window as the per-content table sees it.
+pub(super) struct RealWindow {
+    /// Its content.
+    pub class: usize,
+    /// Its physics metrics.
+    pub metrics: sim::physics::PhysicsMetrics,
+    /// Whether the evaluator recognised its content.
+    pub recognised: bool,
+    /// Whether it recognised it after one projection (`None`: not projected, `--quick`).
+    pub recognised_projected: Option<bool>,
+}
+
 #[allow(clippy::too_many_arguments)]
 pub(super) fn write_report(
     out: &Path,
@@ -44,9 +56,10 @@ pub(super) fn write_report(
     heldout: f64,
     held_windows: usize,
     real: &Row,
+    real_projected: Option<&Row>,
     rows: &[Row],
     outcomes: &[Outcome],
-    real_by_class: &[(usize, sim::physics::PhysicsMetrics)],
+    real_by_class: &[RealWindow],
 ) -> Result<()> {
     let mut md = String::new();
     md.push_str("# physdiff eval\n\n");
@@ -79,6 +92,7 @@ pub(super) fn write_report(
     // schedules), the data of Figures 5 and 6; then every row.
     let names = |ms: Vec<Method>| -> Vec<String> { ms.into_iter().map(|m| m.name).collect() };
     let mut table2 = vec!["real".to_string()];
+    table2.extend(real_projected.map(|r| r.method.clone()));
     table2.extend(names(vec![end_method(0), end_method(4)]));
     let figure6: Vec<String> = FIGURE6_COUNTS
         .iter()
@@ -105,6 +119,8 @@ pub(super) fn write_report(
             .filter_map(|n| {
                 if *n == "real" {
                     Some(real)
+                } else if real_projected.is_some_and(|r| r.method == *n) {
+                    real_projected
                 } else {
                     find(rows, n)
                 }
@@ -121,9 +137,7 @@ pub(super) fn write_report(
         md.push('\n');
     }
     md.push_str(&format!("### Every method\n\n{header}"));
-    md.push_str(&table_row(real));
-    md.push('\n');
-    for r in rows {
+    for r in std::iter::once(real).chain(real_projected).chain(rows) {
         md.push_str(&table_row(r));
         md.push('\n');
     }
@@ -144,10 +158,11 @@ pub(super) fn write_report(
         "styles": styles,
         "heldout_accuracy": heldout,
         "real": real,
+        "real_projected": real_projected,
         "rows": rows,
         "outcomes": outcomes,
     });
-    md.push_str(&findings(rows));
+    md.push_str(&findings(rows, real, real_projected));
     md.push_str(&per_class(classes, outcomes, real_by_class));
     md.push_str(&per_style(styles, outcomes));
     let font = std::fs::read(physdiff::assets::assets_dir()?.join("fonts/DejaVuSans.ttf"))?;
@@ -251,8 +266,17 @@ fn figures(rows: &[Row]) -> Vec<(&'static str, Vec<crate::plot::Chart>)> {
 }
 
 /// The paper's claims, checked against this run's own numbers.
-fn findings(rows: &[Row]) -> String {
+fn findings(rows: &[Row], real: &Row, real_projected: Option<&Row>) -> String {
     let mut md = String::from("\n## What these numbers say\n\n");
+    if let Some(rp) = real_projected {
+        md.push_str(&format!(
+            "- The projection on real motion: the held-out takes projected once have FID {:.2} (unprojected {:.2}) and content accuracy {} % ({} %): what projection costs the generated motions below is what it corrects in them, not what the tracker loses of a motion that is already physical.\n",
+            rp.fid,
+            real.fid,
+            pct(rp.accuracy),
+            pct(real.accuracy)
+        ));
+    }
     let (Some(none), Some(pd)) = (find(rows, "none"), find(rows, "end4space1")) else {
         md.push_str("(needs the rows none and end4space1)\n");
         return md;
@@ -341,13 +365,10 @@ fn findings(rows: &[Row]) -> String {
     md
 }
 
-/// Per class: the real data's float (airborne frames count as float), and phys-err of `none` and
-/// `end4space1`; then the reduction over the classes whose real motion stays on the ground.
-fn per_class(
-    classes: &[String],
-    outcomes: &[Outcome],
-    real: &[(usize, sim::physics::PhysicsMetrics)],
-) -> String {
+/// Per class: the content accuracy of the real windows before and after one projection, of `none`
+/// and of `end4space1`, the real data's float (airborne frames count as float), and phys-err of
+/// `none` and `end4space1`; then the reduction over the classes whose real motion stays on the ground.
+fn per_class(classes: &[String], outcomes: &[Outcome], real: &[RealWindow]) -> String {
     use physdiff::evaluation::mean_metrics;
     let of = |method: &str, c: usize| {
         let v: Vec<_> = outcomes
@@ -379,7 +400,7 @@ fn per_class(
         v.iter().filter(|o| o.predicted == c).count() as f64 / v.len().max(1) as f64
     };
     let mut md = String::from(
-        "\n## Per content: none vs end4space1\n\n| content | accuracy % none / end4space1 | real float | none: penetrate / float / skate = phys-err | end4space1: penetrate / float / skate = phys-err | change | resets per sample | tracking error (mm) | residual mg / share % |\n|---|---|---|---|---|---|---|---|---|\n",
+        "\n## Per content: none vs end4space1\n\n| content | accuracy % real / real projected / none / end4space1 | real float | none: penetrate / float / skate = phys-err | end4space1: penetrate / float / skate = phys-err | change | resets per sample | tracking error (mm) | residual mg / share % |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     let (mut g_none, mut g_pd) = (Vec::new(), Vec::new());
     let mut ground = Vec::new();
@@ -389,11 +410,22 @@ fn per_class(
         if !ok_n || !ok_p {
             continue;
         }
-        let rf: Vec<_> = real.iter().filter(|r| r.0 == c).map(|r| r.1).collect();
+        let mine: Vec<_> = real.iter().filter(|r| r.class == c).collect();
+        let rf: Vec<_> = mine.iter().map(|r| r.metrics).collect();
         let real_float = mean_metrics(&rf).float_mm;
+        let n_real = mine.len().max(1) as f64;
+        let real_accuracy = mine.iter().filter(|r| r.recognised).count() as f64 / n_real;
+        let projected: Option<Vec<bool>> = mine.iter().map(|r| r.recognised_projected).collect();
+        let projected_accuracy = projected
+            .filter(|v| !v.is_empty())
+            .map_or("-".to_string(), |v| {
+                pct(v.iter().filter(|&&b| b).count() as f64 / n_real)
+            });
         let change = 100.0 * (p.phys_err_mm / n.phys_err_mm.max(1e-6) - 1.0);
         md.push_str(&format!(
-            "| {name} | {} / {} | {real_float:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {change:+.0} % | {resets:.1} | {tracking:.0} | {residual:.2} / {} |\n",
+            "| {name} | {} / {} / {} / {} | {real_float:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {change:+.0} % | {resets:.1} | {tracking:.0} | {residual:.2} / {} |\n",
+            pct(real_accuracy),
+            projected_accuracy,
             pct(accuracy("none", c)),
             pct(accuracy("end4space1", c)),
             n.penetrate_mm, n.float_mm, n.skate_mm, n.phys_err_mm,
