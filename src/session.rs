@@ -305,22 +305,20 @@ impl ProjectionSettings {
     /// The foot planting of the tracking policy for a `generated` motion or a given one (`None`:
     /// off), the root following the feet as [`RootFollow::follows`] says and the swing feet
     /// stepping for balance with [`ProjectionSettings::balance_gain`].
-    /// A given motion is planted with [`PlantSettings::given`]'s larger correction.
+    /// A given motion is planted with [`PlantSettings::given`]'s larger correction (8 cm), a
+    /// generated one with 5 cm, or 2 cm when its root follows the feet
+    /// ([`PlantSettings::following`]).
     pub fn planting(&self, generated: bool) -> Option<PlantSettings> {
         self.foot_planting.then(|| {
-            let base = if generated {
-                PlantSettings::default()
-            } else {
-                PlantSettings::given()
+            let base = match (generated, self.root_follow.follows(generated)) {
+                (true, true) => PlantSettings::following(),
+                (true, false) => PlantSettings::default(),
+                (false, true) => PlantSettings::given().followed(),
+                (false, false) => PlantSettings::given(),
             };
-            let base = PlantSettings {
+            PlantSettings {
                 balance_gain: self.balance_gain,
                 ..base
-            };
-            if self.root_follow.follows(generated) {
-                base.followed()
-            } else {
-                base
             }
         })
     }

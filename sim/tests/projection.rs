@@ -130,8 +130,8 @@ fn artifacts_are_removed_by_projection() {
 /// frame): planting the feet would need strides 0.4 m longer than the reference's, which a
 /// tracking controller does not invent, so without the root's follow the feet are dragged
 /// (lowered clips: skate 14.7 -> 17.8 mm per frame, 2026-12-15). With the root following the
-/// planted feet (`PlantSettings::following`) the body lags behind instead: 14.7 -> 2.6 mm (-82 %,
-/// 2026-12-16; -35 % before three changes: a segment inside the motion starts where the shifted
+/// planted feet (`PlantSettings::following`) the body lags behind instead: 14.7 -> 0.95 mm (-94 %,
+/// with the stance correction capped at 2 cm; 2.6 at 5 cm, 2026-12-16; -35 % before three changes: a segment inside the motion starts where the shifted
 /// targets are, not at the reference; stance is decided on the foot as the shifted body carries
 /// it; the swing foot's clearance 5 -> 6.5 cm, since the lagging body's swing feet brushed the
 /// ground at 3-4 m/s).

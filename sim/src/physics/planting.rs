@@ -13,7 +13,8 @@
 //!   horizontal displacement of the reference foot's lowest point carried as a material point of
 //!   the foot from `t-1` to `t` (the same displacement as the skate metric,
 //!   [`crate::physics::metrics`]), so the planted foot `T(delta_t) * world_from_foot_ref` does not slide;
-//!   `|delta_t|` is capped at [`PlantSettings::max_correction`] (5 cm), beyond which the foot
+//!   `|delta_t|` is capped at [`PlantSettings::max_correction`] (5 cm; 8 cm for a given motion,
+//!   2 cm for a generated one whose root follows its feet, [`FOLLOWED_CORRECTION`]), beyond which the foot
 //!   slides with the reference: an uncapped correction also planted the feet of generated motions
 //!   that slide a lot, and moved their legs so far from the data that the FID of `physdiff eval`
 //!   rose from 1.80 to 2.53 (capped: 1.75, phys-err 21.2 instead of 19.5 mm; `--methods
@@ -177,6 +178,17 @@ pub(crate) fn solve_leg(
     ok.then_some((new_hip, new_knee, new_ankle))
 }
 
+/// The largest stance correction of a generated motion whose root follows its planted feet
+/// ([`PlantSettings::following`]; m). 2 cm by measurement (`physdiff eval --bandai-namco DATA
+/// --seeds 8 --methods none,end4space1`, 280 samples, the 360-minute model, eta 0.8, 2026-12-16;
+/// `end4space1`'s FID / content accuracy / phys-err / resets per sample; `none`: FID 1.64, 81.8
+/// %): 5 cm (before) 1.94 / 74.6 % / 12.21 mm / 0.89; 3 cm 1.88 / 76.1 / 12.00 / 0.81; **2 cm
+/// 1.88 / 75.7 / 11.95 / 0.79**; 1.5 cm 1.86 / 76.8 / 12.00 / 0.85; 0 cm 1.86 / 76.4 / 12.14 /
+/// 0.83; 8 cm 2.07 / 75.4 / 12.40 / 0.82. Legs moved farther from the generated ones cost more
+/// recognisability than a body that lags; a faster return of the body (`root_return` 0.25
+/// instead of 0.1) changed nothing (1.93 / 73.9 / 12.47 / 0.86).
+pub const FOLLOWED_CORRECTION: f32 = 0.02;
+
 /// Thresholds of foot planting (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlantSettings {
@@ -242,9 +254,14 @@ pub struct PlantSettings {
 }
 
 impl PlantSettings {
-    /// The defaults with the root following the planted feet ([`PlantSettings::followed`]).
+    /// The planting of a generated motion: the defaults with the root following the planted feet
+    /// ([`PlantSettings::followed`]) and a stance correction of at most [`FOLLOWED_CORRECTION`]
+    /// (2 cm), so that the legs stay near the generated ones and the body takes the rest.
     pub fn following() -> Self {
-        Self::default().followed()
+        Self {
+            max_correction: FOLLOWED_CORRECTION,
+            ..Self::default().followed()
+        }
     }
 
     /// These settings with the root following the planted feet ([`PlantSettings::root_follow`]

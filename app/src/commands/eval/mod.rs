@@ -37,7 +37,9 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 ///    starts with half the reference's velocity (2026-12-16).
 /// 10: a segment starts where the shifted targets are, stance is decided on the foot as the
 ///     shifted body carries it, a following body's swing feet clear 6.5 cm (2026-12-16).
-const EVAL_VERSION: u32 = 10;
+/// 11: a generated motion's stance correction is capped at 2 cm when its root follows the feet
+///     (`sim::physics::planting::FOLLOWED_CORRECTION`; 2026-12-16).
+const EVAL_VERSION: u32 = 11;
 
 /// The report's row of the held-out real windows after one projection each.
 const REAL_PROJECTED: &str = "real, projected";
