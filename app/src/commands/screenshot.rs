@@ -69,13 +69,14 @@ pub fn parse_size(s: &str) -> Result<(u32, u32)> {
     }
 }
 
-/// The camera that frames a motion's root at `frame` from the viewer's default angle.
-fn camera_for(m: &Motion, frame: usize) -> Camera {
-    let p = &m.frames[frame.min(m.frames.len() - 1)];
-    Camera {
-        target: glam::Vec3::new(p.root_pos.x, 0.8, p.root_pos.z),
-        ..Default::default()
-    }
+/// The camera that frames the roots of `motions` at `frame` from the viewer's default angle
+/// ([`Camera::framing`]): the views share it, so a body that lags behind the other stays in sight.
+fn camera_for(motions: &[&Motion], frame: usize) -> Camera {
+    Camera::framing(
+        motions
+            .iter()
+            .filter_map(|m| m.frames.get(frame.min(m.frames.len().saturating_sub(1)))),
+    )
 }
 
 /// The sampling session of `src` with `schedule`, ready to run.
@@ -190,11 +191,12 @@ pub fn run(a: Args) -> Result<()> {
     let (device, queue) = headless_device()?;
     let meshes = Meshes::of(hu);
     let frame = a.frame.min(left.frames.len() - 1);
+    let camera = camera_for(&[&left, &right], frame);
     let views: Vec<ShotView> = [(&left, false), (&right, true)]
         .iter()
         .zip(&labels)
         .map(|((m, contacts), l)| ShotView {
-            camera: camera_for(&left, frame),
+            camera,
             list: scene(
                 hu,
                 meshes,

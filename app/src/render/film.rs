@@ -40,7 +40,8 @@ pub struct Segment {
     pub seconds: f32,
     /// The caption at the bottom (the frame counter is added).
     pub caption: String,
-    /// The view whose root the camera follows (and whose frames are counted).
+    /// The first view whose root the camera frames: it frames this one and those after it
+    /// ([`Camera::framing`]; the noisy `x_t` before them is left out, its decoded root wanders).
     pub follow: usize,
 }
 
@@ -162,21 +163,22 @@ pub fn write_video(
         let count = ((seg.seconds * fps as f32).round() as usize).max(1);
         for i in 0..count {
             let t = seg.start + i as f32 / fps as f32;
-            // The camera follows the first motion's root (unsmoothed: a film's motions loop and
-            // change from step to step, and a lagging camera would lose them).
+            // Frames are counted on the first framed view's motion.
             let lead = seg
                 .views
                 .get(seg.follow)
                 .and_then(|v| v.motion.as_ref())
                 .or_else(|| seg.views.iter().find_map(|v| v.motion.as_ref()));
+            // The camera frames the roots of the views' motions (unsmoothed: a film's motions
+            // loop and change from step to step, and a lagging camera would lose them).
             let index = |m: &Motion| ((t * 30.0) as usize) % m.frames.len().max(1);
-            let cam = lead
-                .and_then(|m| m.frames.get(index(m)))
-                .map(|p| Camera {
-                    target: glam::Vec3::new(p.root_pos.x, 0.8, p.root_pos.z),
-                    ..Default::default()
-                })
-                .unwrap_or_default();
+            let cam = Camera::framing(
+                seg.views
+                    .iter()
+                    .skip(seg.follow)
+                    .filter_map(|v| v.motion.as_ref())
+                    .filter_map(|m| m.frames.get(index(m))),
+            );
             let views: Vec<ShotView> = seg
                 .views
                 .iter()

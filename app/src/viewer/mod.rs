@@ -27,7 +27,7 @@ use std::path::PathBuf;
 use anyhow::{Result, anyhow};
 use eframe::egui;
 
-use crate::render::{Meshes, Renderer};
+use crate::render::{Camera, Meshes, Renderer};
 use bench::Bench;
 use panels::view3d::View;
 use playback::Playback;
@@ -159,11 +159,18 @@ impl ViewerApp {
                 self.run.toggle_step(&mut self.settings.session, k);
             }
         }
+        // The views share the camera: it follows the middle of their bodies (a projection whose
+        // root follows its planted feet lags behind the generated motion).
+        let frame = self.playback.index();
+        let views = &self.run.views;
         if self.settings.follow
-            && let Some(m) = &self.run.views.kinematic
-            && let Some(p) = m.frames.get(self.playback.index())
+            && let Some(t) = Camera::framing_target(
+                [&views.kinematic, &views.physics]
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|m| m.frames.get(frame)),
+            )
         {
-            let t = glam::Vec3::new(p.root_pos.x, 0.8, p.root_pos.z);
             self.settings.camera.target = self.settings.camera.target.lerp(t, 0.2);
         }
         let working =
