@@ -77,6 +77,11 @@ impl Camera {
     /// feet walks up to 1.3 m behind the generated motion in 4 s). `None` without poses.
     pub fn framing_target<'a>(poses: impl IntoIterator<Item = &'a Pose>) -> Option<Vec3> {
         let roots: Vec<Vec3> = poses.into_iter().map(|p| p.root_pos).collect();
+        Self::target_of(&roots)
+    }
+
+    /// [`Camera::framing_target`] of these roots.
+    fn target_of(roots: &[Vec3]) -> Option<Vec3> {
         if roots.is_empty() {
             return None;
         }
@@ -87,14 +92,15 @@ impl Camera {
     /// The default camera aimed at [`Camera::framing_target`] and drawn back by the roots'
     /// horizontal spread: `distance = 3.6 + 2 max_i |(x_i, z_i) - mean|` (m), for pictures that
     /// nobody can zoom (screenshots, videos).
-    pub fn framing<'a>(poses: impl IntoIterator<Item = &'a Pose> + Clone) -> Self {
+    pub fn framing<'a>(poses: impl IntoIterator<Item = &'a Pose>) -> Self {
         let base = Self::default();
-        let Some(target) = Self::framing_target(poses.clone()) else {
+        let roots: Vec<Vec3> = poses.into_iter().map(|p| p.root_pos).collect();
+        let Some(target) = Self::target_of(&roots) else {
             return base;
         };
-        let spread = poses
-            .into_iter()
-            .map(|p| Vec3::new(p.root_pos.x - target.x, 0.0, p.root_pos.z - target.z).length())
+        let spread = roots
+            .iter()
+            .map(|r| Vec3::new(r.x - target.x, 0.0, r.z - target.z).length())
             .fold(0.0, f32::max);
         Self {
             target,

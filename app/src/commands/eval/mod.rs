@@ -16,7 +16,7 @@ use physdiff::evaluation::{
 use physdiff::model::{EvaluatorInfo, ModelInfo, library_dirs};
 use physdiff::pipeline::SimProjection;
 use sampler::evaluator::{Judgement, OnnxEvaluator};
-use sampler::{Projection, ProjectionSchedule};
+use sampler::{Projection, ProjectionSchedule, Sample};
 use sha2::{Digest, Sha256};
 use sim::dataset::{Dataset, DatasetOptions, build_dataset};
 use sim::physics::{PhysicsMetrics, ProjectionReport};
@@ -145,27 +145,25 @@ pub fn run(a: Args) -> Result<()> {
     };
     let reference: Vec<Vec<f32>> = judge(&mut evaluator, false, None)?
         .into_iter()
-        .map(|(_, _, j, _, _)| j.embed)
+        .map(|w| w.judged.0.embed)
         .collect();
-    let real = judge(&mut evaluator, true, None)?;
-    let real_row = row("real", &real_items(&real), &reference);
-    // What the projection alone costs FID and accuracy: the same held-out windows projected once
-    // (not cached, so left out of `--quick`).
-    let real_projected = if a.quick {
-        Vec::new()
-    } else {
-        let started = std::time::Instant::now();
-        let mut projection = settings.projection.projection(h, &ctx.space);
-        let windows = judge(&mut evaluator, true, Some(&mut projection))?;
+    // The held-out windows, and (not cached, so left out of `--quick`) what the projection alone
+    // does to them: each also projected once.
+    let started = std::time::Instant::now();
+    let mut projection = (!a.quick).then(|| settings.projection.projection(h, &ctx.space));
+    let real = judge(&mut evaluator, true, projection.as_mut())?;
+    if !a.quick {
         eprintln!(
-            "eval: {} real windows projected in {:.0} s",
-            windows.len(),
+            "eval: {} real windows judged and projected in {:.0} s",
+            real.len(),
             started.elapsed().as_secs_f64()
         );
-        windows
-    };
-    let real_projected_row = (!real_projected.is_empty())
-        .then(|| row(REAL_PROJECTED, &real_items(&real_projected), &reference));
+    }
+    let real_row = row("real", &real_items(&real, false), &reference);
+    let real_projected_row = real
+        .iter()
+        .any(|w| w.projected.is_some())
+        .then(|| row(REAL_PROJECTED, &real_items(&real, true), &reference));
 
     let jobs = plan.len() * settings.seeds;
     eprintln!(
@@ -218,14 +216,11 @@ pub fn run(a: Args) -> Result<()> {
         &outcomes,
         &real
             .iter()
-            .enumerate()
-            .map(|(k, (c, _, j, m, _))| report::RealWindow {
-                class: *c,
-                metrics: *m,
-                recognised: j.class() == *c,
-                recognised_projected: real_projected
-                    .get(k)
-                    .map(|(_, _, jp, _, _)| jp.class() == *c),
+            .map(|w| report::RealWindow {
+                class: w.class,
+                metrics: w.judged.1,
+                recognised: w.judged.0.class() == w.class,
+                recognised_projected: w.projected.as_ref().map(|p| p.0.class() == w.class),
             })
             .collect::<Vec<_>>(),
     )?;
@@ -338,18 +333,17 @@ fn heldout_accuracy(
     Ok((accuracy, held.len()))
 }
 
-/// A judged real window: content, style, the evaluator's judgement, physics metrics, and the
-/// report of its projection (when it was projected).
-type JudgedWindow = (
-    usize,
-    Option<usize>,
-    Judgement,
-    PhysicsMetrics,
-    Option<ProjectionReport>,
-);
+/// A judged real window: content, style, the evaluator's judgement and physics metrics of the
+/// window, and of its projection when it was projected (with the projection's report).
+struct JudgedWindow {
+    class: usize,
+    style: Option<usize>,
+    judged: (Judgement, PhysicsMetrics),
+    projected: Option<(Judgement, PhysicsMetrics, ProjectionReport)>,
+}
 
 /// Real windows of every class in `regions` (`reference_per_class` each, evenly spaced): class,
-/// style, judgement and physics metrics, of the window itself or, with `projection`, of what the
+/// style, judgement and physics metrics of the window and, with `projection`, of what the
 /// simulated humanoid made of it (one projection, as `post1` is of a sample).
 fn judge_windows(
     evaluator: &mut OnnxEvaluator,
@@ -365,40 +359,59 @@ fn judge_windows(
         settings.sampling.frames,
         settings.reference_per_class,
     );
+    let mut judge = |s: &Sample| -> Result<Option<(Judgement, PhysicsMetrics)>> {
+        let j = evaluator.judge(std::slice::from_ref(s))?;
+        let m = sample_metrics(ctx.humanoid, &ctx.space, s)?;
+        Ok(j.into_iter().next().map(|j| (j, m)))
+    };
     let mut out = Vec::new();
     for w in &windows {
-        let mut s = window_sample(data, &ctx.space, w);
-        let mut report = None;
+        let s = window_sample(data, &ctx.space, w);
+        let Some(judged) = judge(&s)? else {
+            continue;
+        };
+        let mut projected = None;
         if let Some(p) = projection.as_deref_mut() {
             p.reports.clear();
-            s = p.project(&s)?;
-            report = p.reports.pop();
+            let ps = p.project(&s)?;
+            let report = p.reports.pop().unwrap_or_default();
+            projected = judge(&ps)?.map(|(j, m)| (j, m, report));
         }
-        let j = evaluator.judge(std::slice::from_ref(&s))?;
-        let m = sample_metrics(ctx.humanoid, &ctx.space, &s)?;
-        if let Some(j) = j.into_iter().next() {
-            let seq = &data.sequences[w.sequence];
-            let style = (seq.style_id < data.styles.len()).then_some(seq.style_id);
-            out.push((seq.class_id, style, j, m, report));
-        }
+        let seq = &data.sequences[w.sequence];
+        let style = (seq.style_id < data.styles.len()).then_some(seq.style_id);
+        out.push(JudgedWindow {
+            class: seq.class_id,
+            style,
+            judged,
+            projected,
+        });
     }
     Ok(out)
 }
 
-/// The report items of judged real windows.
-fn real_items(real: &[JudgedWindow]) -> Vec<Item<'_>> {
+/// The report items of judged real windows: as they are, or (`projected`) the projections of
+/// those that were projected.
+fn real_items(real: &[JudgedWindow], projected: bool) -> Vec<Item<'_>> {
     real.iter()
-        .map(|(c, style, j, m, report)| Item {
-            class: *c,
-            predicted: j.class(),
-            style: *style,
-            predicted_style: j.style(),
-            embed: &j.embed,
-            metrics: *m,
-            projections: usize::from(report.is_some()),
-            resets: report.as_ref().map_or(0, |r| r.resets),
-            residual_mg: report.as_ref().map_or(0.0, |r| r.residual_force_mean),
-            residual_share: report.as_ref().map_or(0.0, |r| r.residual_share),
+        .filter_map(|w| {
+            let (j, m, report) = if projected {
+                let (j, m, r) = w.projected.as_ref()?;
+                (j, m, Some(r))
+            } else {
+                (&w.judged.0, &w.judged.1, None)
+            };
+            Some(Item {
+                class: w.class,
+                predicted: j.class(),
+                style: w.style,
+                predicted_style: j.style(),
+                embed: &j.embed,
+                metrics: *m,
+                projections: usize::from(report.is_some()),
+                resets: report.map_or(0, |r| r.resets),
+                residual_mg: report.map_or(0.0, |r| r.residual_force_mean),
+                residual_share: report.map_or(0.0, |r| r.residual_share),
+            })
         })
         .collect()
 }
