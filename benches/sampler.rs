@@ -1,7 +1,8 @@
 //! The sampler's cost (issue 3's speed figures): 120 frames, 50 steps, classifier-free guidance
 //! (the conditional and unconditional passes in one batch), ONNX Runtime on 2 threads; with no
 //! projection (the MDM baseline) and with the paper's `end4space1` physics projection, simulated
-//! in two segments (the default) and in one. Every run is a `physdiff::session::Session` of the
+//! in two segments (the default) and in one, and with its three guiding projections simulated as
+//! finely as the last (`ProjectionSettings::guide_substeps`). Every run is a `physdiff::session::Session` of the
 //! default settings (a walk, seed 0) with only the schedule and the segments changed.
 
 use std::hint::black_box;
@@ -26,20 +27,31 @@ fn bench(c: &mut Criterion) {
     };
     let mut group = c.benchmark_group("sample_120_frames_50_steps");
     group.sample_size(10);
-    // The projection in two segments (the default) and in one (the paper's single simulation).
-    for (name, schedule, segments) in [
-        ("none", ProjectionSchedule::None, 2),
-        ("end4space1", ProjectionSchedule::paper_default(), 2),
+    // The projection in two segments (the default) and in one (the paper's single simulation);
+    // the three guiding projections at their default substeps and at the result's.
+    let guide = ProjectionSettings::default().guide_substeps;
+    let full = ProjectionSettings::default().substeps;
+    for (name, schedule, segments, guide_substeps) in [
+        ("none", ProjectionSchedule::None, 2, guide),
+        ("end4space1", ProjectionSchedule::paper_default(), 2, guide),
         (
             "end4space1_one_segment",
             ProjectionSchedule::paper_default(),
             1,
+            guide,
+        ),
+        (
+            "end4space1_guides_in_full",
+            ProjectionSchedule::paper_default(),
+            2,
+            full,
         ),
     ] {
         let settings = SessionSettings {
             schedule,
             projection: ProjectionSettings {
                 segments,
+                guide_substeps,
                 ..Default::default()
             },
             ..Default::default()

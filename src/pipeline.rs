@@ -72,6 +72,9 @@ pub struct SimProjection {
     /// How the tracking policy plants the reference's stance feet (`sim::physics::planting`; on by
     /// default, `None`: off, see [`SimProjection::with_planting`]).
     pub planting: Option<PlantSettings>,
+    /// Physics steps per frame of the projections that only guide the later denoising steps
+    /// ([`Projection::project_guide`]); `config.sim.substeps` for the result's.
+    pub guide_substeps: usize,
 }
 
 impl SimProjection {
@@ -79,6 +82,7 @@ impl SimProjection {
     pub fn new(humanoid: Humanoid, space: FeatureSpace, config: ProjectionConfig) -> Self {
         Self {
             humanoid,
+            guide_substeps: config.sim.substeps,
             config,
             space,
             reports: Vec::new(),
@@ -98,10 +102,20 @@ impl SimProjection {
         self.planting = planting;
         self
     }
-}
 
-impl Projection for SimProjection {
-    fn project(&mut self, x: &Sample) -> Result<Sample, SampleError> {
+    /// The same projection with `substeps` physics steps per frame in the guiding projections
+    /// ([`Projection::project_guide`]).
+    pub fn with_guide_substeps(mut self, substeps: usize) -> Self {
+        self.guide_substeps = substeps;
+        self
+    }
+
+    /// Decodes `x`, projects it with `config`, keeps the report and encodes the result.
+    fn project_with(
+        &mut self,
+        x: &Sample,
+        config: &ProjectionConfig,
+    ) -> Result<Sample, SampleError> {
         let motion = self
             .space
             .motion(&self.humanoid, x)
@@ -110,12 +124,25 @@ impl Projection for SimProjection {
             &self.humanoid,
             &motion,
             &mut TrackingPolicy::with_planting(self.planting),
-            &self.config,
+            config,
         )
         .map_err(|e| SampleError::Projection(e.to_string()))?;
         self.reports.push(report);
         let (features, _) = encode(&self.humanoid, &projected)
             .map_err(|e| SampleError::Projection(e.to_string()))?;
         Ok(self.space.sample(&features))
+    }
+}
+
+impl Projection for SimProjection {
+    fn project(&mut self, x: &Sample) -> Result<Sample, SampleError> {
+        let config = self.config.clone();
+        self.project_with(x, &config)
+    }
+
+    fn project_guide(&mut self, x: &Sample) -> Result<Sample, SampleError> {
+        let mut config = self.config.clone();
+        config.sim.substeps = self.guide_substeps;
+        self.project_with(x, &config)
     }
 }

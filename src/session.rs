@@ -31,6 +31,16 @@ pub const MAX_GUIDANCE: f32 = 100.0;
 pub const MAX_RESIDUAL_BUDGET: f32 = 100.0;
 /// Most physics substeps per frame.
 pub const MAX_SUBSTEPS: usize = sim::physics::MAX_SUBSTEPS;
+
+/// Physics steps per frame of the sampler's guiding projections (every projected sampling step
+/// but the last; [`ProjectionSettings::guide_substeps`]). 3 by measurement (`physdiff eval
+/// --bandai-namco DATA --seeds 8 --methods none,end4space1 --guide-substeps G`, 280 samples,
+/// 2026-12-16; end4space1's FID / content accuracy / phys-err / resets per sample, none 1.64 /
+/// 81.8 %): G = 6 (the result's) 1.87 / 76.4 % / 11.92 mm / 0.83; 4: 1.88 / 75.0 / 12.43 / 0.93;
+/// **3: 1.89 / 75.7 / 11.90 / 0.93**; 2: 1.90 / 75.7 / 11.48 / 1.04. The 20 clips at 3 substeps
+/// track 57.9 mm (52.7 at 6, 66.2 at 2), with the same 2 resets. Three guiding projections at 3
+/// instead of 6 halve their cost.
+pub const DEFAULT_GUIDE_SUBSTEPS: usize = 3;
 /// Most projection segments.
 pub const MAX_SEGMENTS: usize = 64;
 /// Largest `--balance-gain`.
@@ -229,8 +239,12 @@ pub struct ProjectionSettings {
     /// Residual force budget on the root, as a fraction of the body weight
     /// ([`ProjectionConfig::residual_budget`]).
     pub residual_budget: f32,
-    /// Physics steps per frame ([`SimSettings::substeps`]).
+    /// Physics steps per frame ([`SimSettings::substeps`]) of a projection whose result is the
+    /// sample (the last sampling step's, a post-processing one) or that imitates a given motion.
     pub substeps: usize,
+    /// Physics steps per frame of the sampler's projections before its last step, whose results
+    /// only guide the later denoising steps ([`sampler::Projection::project_guide`]).
+    pub guide_substeps: usize,
     /// Segments simulated in parallel ([`ProjectionConfig::segments`]).
     pub segments: usize,
     /// Whether the tracking policy plants the reference's stance feet (`sim::physics::planting`).
@@ -249,6 +263,7 @@ impl Default for ProjectionSettings {
         Self {
             residual_budget: config.residual_budget,
             substeps: config.sim.substeps,
+            guide_substeps: DEFAULT_GUIDE_SUBSTEPS,
             segments: config.segments,
             foot_planting: true,
             root_follow: RootFollow::Generated,
@@ -271,6 +286,12 @@ impl ProjectionSettings {
             return Err(SessionError::Limit(format!(
                 "--substeps must be 1 to {MAX_SUBSTEPS}, got {}",
                 self.substeps
+            )));
+        }
+        if !(1..=MAX_SUBSTEPS).contains(&self.guide_substeps) {
+            return Err(SessionError::Limit(format!(
+                "--guide-substeps must be 1 to {MAX_SUBSTEPS}, got {}",
+                self.guide_substeps
             )));
         }
         if !(1..=MAX_SEGMENTS).contains(&self.segments) {
@@ -339,6 +360,7 @@ impl ProjectionSettings {
     pub fn projection(&self, humanoid: &Humanoid, space: &FeatureSpace) -> SimProjection {
         SimProjection::new(humanoid.clone(), space.clone(), self.config())
             .with_planting(self.planting(true))
+            .with_guide_substeps(self.guide_substeps)
     }
 }
 

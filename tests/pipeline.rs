@@ -79,3 +79,37 @@ fn foot_planting_can_be_switched_off() {
     assert_eq!(raw.data, space.sample(&expected).data);
     assert_ne!(raw.data, planted.data, "planting changes the result");
 }
+
+#[test]
+fn a_guiding_projection_is_the_projection_at_the_guide_substeps() {
+    let h = common::humanoid();
+    let m = common::clip("walker_0walk_forward");
+    let (features, _) = encode(&h, &m).unwrap();
+    let dim = features.dim;
+    let space = FeatureSpace {
+        mean: vec![0.0; dim],
+        std: vec![1.0; dim],
+        fps: 30.0,
+    };
+    let x = space.sample(&features);
+    let base = SimProjection::new(h.clone(), space.clone(), Default::default());
+    // By default the guide is the full projection.
+    let full = base.clone().project(&x).unwrap();
+    assert_eq!(base.clone().project_guide(&x).unwrap().data, full.data);
+    // With 3 substeps: exactly the projection simulated at 3.
+    let guide = base
+        .clone()
+        .with_guide_substeps(3)
+        .project_guide(&x)
+        .unwrap();
+    let mut coarse = base.config.clone();
+    coarse.sim.substeps = 3;
+    let expected = SimProjection::new(h.clone(), space.clone(), coarse)
+        .project(&x)
+        .unwrap();
+    assert_eq!(guide.data, expected.data);
+    assert_ne!(guide.data, full.data, "the substeps change the simulation");
+    // The result's projection keeps its own substeps.
+    let result = base.with_guide_substeps(3).project(&x).unwrap();
+    assert_eq!(result.data, full.data);
+}

@@ -47,6 +47,11 @@ pub struct ProjectionArgs {
     /// Physics steps per frame.
     #[arg(long, default_value_t = ProjectionSettings::default().substeps)]
     pub substeps: usize,
+    /// Physics steps per frame of the sampler's projections before its last step (they only
+    /// guide the later denoising steps; the last step's projection, the result, takes
+    /// `--substeps`).
+    #[arg(long, default_value_t = ProjectionSettings::default().guide_substeps)]
+    pub guide_substeps: usize,
     /// Segments the projection simulates in parallel, one thread each (1: one simulation of the
     /// whole motion; see `sim::physics::project`).
     #[arg(long, default_value_t = ProjectionSettings::default().segments)]
@@ -75,6 +80,7 @@ impl ProjectionArgs {
         let s = ProjectionSettings {
             residual_budget: self.residual_budget,
             substeps: self.substeps,
+            guide_substeps: self.guide_substeps,
             segments: self.segments,
             foot_planting: !self.no_foot_planting,
             root_follow: self.root_follow,

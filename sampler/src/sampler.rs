@@ -118,8 +118,16 @@ pub trait Denoiser {
 
 /// The physics projection `P` on normalised features (the wiring decodes, simulates, encodes).
 pub trait Projection {
-    /// `x^ = P(x~)`.
+    /// `x^ = P(x~)` where `x^` is the result: the last sampling step's projection (its
+    /// `sigma_next = 0`, so `x_0 = x^`) or a post-processing one.
     fn project(&mut self, x: &Sample) -> Result<Sample, SampleError>;
+
+    /// `x^ = P(x~)` at a sampling step before the last, whose `x^` only guides the later
+    /// denoising steps (Algorithm 2's `x_s` is drawn around it): it may be simulated more coarsely
+    /// than the result. By default the same as [`Projection::project`].
+    fn project_guide(&mut self, x: &Sample) -> Result<Sample, SampleError> {
+        self.project(x)
+    }
 }
 
 /// One sampling step as it happened.
@@ -307,7 +315,12 @@ impl Sampler {
             check_shape(&denoised, frames, dim, "the denoiser")?;
             finite(&denoised, step, "the denoised motion")?;
             let projected = if mask[step] {
-                let p = projection.project(&denoised)?;
+                // Only the last step's x^ is the result; the earlier ones guide.
+                let p = if step + 1 < n {
+                    projection.project_guide(&denoised)?
+                } else {
+                    projection.project(&denoised)?
+                };
                 check_shape(&p, frames, dim, "the projection")?;
                 finite(&p, step, "the projected motion")?;
                 Some(p)
@@ -537,6 +550,54 @@ pub(crate) mod tests {
         assert_eq!(p.0, 2);
         assert!(post.steps.iter().all(|st| st.projected.is_none()));
         assert_ne!(post.kinematic_result, post.result);
+    }
+
+    /// A projection that records, per call, whether it was asked for a guide.
+    #[derive(Default)]
+    struct Calls(Vec<bool>);
+    impl Projection for Calls {
+        fn project(&mut self, x: &Sample) -> Result<Sample, SampleError> {
+            self.0.push(false);
+            Ok(x.clone())
+        }
+        fn project_guide(&mut self, x: &Sample) -> Result<Sample, SampleError> {
+            self.0.push(true);
+            Ok(x.clone())
+        }
+    }
+
+    #[test]
+    fn only_the_projection_that_is_the_result_runs_in_full() {
+        let s = sampler(0.0, 5);
+        let calls = |schedule: ProjectionSchedule| {
+            let mut p = Calls::default();
+            s.run(
+                &mut GaussDenoiser,
+                &mut p,
+                Condition::NONE,
+                6,
+                4,
+                &schedule,
+                &mut |_| go(),
+            )
+            .expect("runs");
+            p.0
+        };
+        // end4space1: three guides, then the last step's projection, the result.
+        assert_eq!(
+            calls(ProjectionSchedule::paper_default()),
+            [true, true, true, false]
+        );
+        // Uniform spacing includes the last step too.
+        assert_eq!(
+            calls(ProjectionSchedule::Uniform(4)),
+            [true, true, true, false]
+        );
+        // Steps 10 and 5 from the end: denoising steps follow both, so both guide.
+        let steps = ProjectionSchedule::Steps([5, 10].into_iter().collect());
+        assert_eq!(calls(steps), [true, true]);
+        // Post-processing projections are results.
+        assert_eq!(calls(ProjectionSchedule::Post(2)), [false, false]);
     }
 
     #[test]

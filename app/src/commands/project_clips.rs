@@ -42,6 +42,10 @@ pub struct Args {
     /// (`sim::physics::stance`).
     #[arg(long)]
     no_stance_legs: bool,
+    /// Solve with rapier's semi-implicit gyroscopic and Coriolis terms and its energy guard (the
+    /// default before 2026-12-16's last session: the plain mass matrix).
+    #[arg(long)]
+    implicit_coriolis: bool,
     /// Only clips whose name contains this.
     #[arg(long)]
     only: Option<String>,
@@ -62,6 +66,7 @@ pub fn run(a: Args) -> Result<()> {
     cfg.sim.solver_iterations = a.solver_iterations;
     cfg.sim.gain_scale = a.gain_scale;
     cfg.sim.friction = a.friction;
+    cfg.sim.implicit_coriolis = a.implicit_coriolis;
     cfg.stance.enabled = !a.no_stance_legs;
     cfg.residual_floor = a.residual_floor;
     cfg.validate()?;

@@ -481,14 +481,19 @@ impl RunState {
     /// again off the UI thread: the run's own projection applied `times` times to `x` (the
     /// step's x~, or the kinematic result before post-processing), the last report kept. The
     /// simulation is deterministic, so this is the projection the run fed back.
-    fn report_in_background(&mut self, step: usize, x: Sample, times: usize) {
+    fn report_in_background(&mut self, step: usize, x: Sample, times: usize, guide: bool) {
         let Some(mut projection) = self.run_projection.clone() else {
             return;
         };
         let task = Task::spawn(move || {
             let mut x = x;
             for _ in 0..times {
-                x = projection.project(&x).map_err(|e| e.to_string())?;
+                x = if guide {
+                    projection.project_guide(&x)
+                } else {
+                    projection.project(&x)
+                }
+                .map_err(|e| e.to_string())?;
             }
             projection
                 .reports
@@ -511,9 +516,10 @@ impl RunState {
         let mut noisy = None;
         let mut step = None;
         // What the shown x^ was projected from, and how many times (post-processing).
-        let mut fed_back: Option<(Sample, usize)> = None;
+        // And whether it guided the later steps ([`sampler::Projection::project_guide`]).
+        let mut fed_back: Option<(Sample, usize, bool)> = None;
         let (kin, phys, title) = if k >= n && h.schedule.post() > 0 {
-            fed_back = Some((h.kinematic_result.clone(), h.schedule.post()));
+            fed_back = Some((h.kinematic_result.clone(), h.schedule.post(), false));
             let title = format!(
                 "final motion: {} post-processing projections",
                 h.schedule.post()
@@ -540,7 +546,7 @@ impl RunState {
             };
             let phys = st.projected.as_ref().and_then(|p| self.decode(p));
             if st.projected.is_some() {
-                fed_back = Some((st.denoised.clone(), 1));
+                fed_back = Some((st.denoised.clone(), 1, k + 1 < n));
             }
             if k < n {
                 // The denoiser's own input scale (sampler::onnx): x_vp = x_t / sqrt(1 + sigma^2).
@@ -583,8 +589,8 @@ impl RunState {
             && let Some(km) = self.views.kinematic.clone()
         {
             self.project_in_background(Some(k), km, projection);
-        } else if let (Some((x, times)), true) = (fed_back, self.views.physics.is_some()) {
-            self.report_in_background(k, x, times);
+        } else if let (Some((x, times, guide)), true) = (fed_back, self.views.physics.is_some()) {
+            self.report_in_background(k, x, times, guide);
         }
     }
 

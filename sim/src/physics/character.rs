@@ -40,6 +40,14 @@ pub struct SimSettings {
     pub friction: f32,
     /// Scale applied to every joint's PD gains.
     pub gain_scale: f32,
+    /// Solve each step's free accelerations with rapier's semi-implicit gyroscopic and Coriolis
+    /// terms in the mass matrix (`true`) or with the plain augmented mass matrix
+    /// `J^T M J + dt D + dt^2 K` and those forces explicit (`false`, the default; vendored
+    /// rapier's `Multibody::set_implicit_coriolis`). rapier's energy guard threw the semi-implicit solve
+    /// away and re-solved with the plain matrix in about 552 of the 714 steps of a 4 s walk, so
+    /// its second matrix and factorization were mostly wasted: `false` measured -24.5 % of a
+    /// projection's instructions (see the README's sampler section).
+    pub implicit_coriolis: bool,
 }
 
 /// The most physics substeps per frame, and the most solver iterations per substep.
@@ -79,6 +87,7 @@ impl Default for SimSettings {
             solver_iterations: 1,
             friction: 0.9,
             gain_scale: 1.0,
+            implicit_coriolis: false,
         }
     }
 }
@@ -511,10 +520,12 @@ impl SimCharacter {
             collider_joint,
         };
         // No damping on the free root (rapier adds 0.1 on every angular DOF by default).
+        let implicit_coriolis = sim.settings.implicit_coriolis;
         if let Some(mb) = sim.multibody_mut() {
             for d in 0..6 {
                 mb.damping_mut()[d] = 0.0;
             }
+            mb.set_implicit_coriolis(implicit_coriolis);
         }
         Ok(sim)
     }
@@ -808,19 +819,15 @@ impl SimCharacter {
         let Some(mb) = self.multibody() else {
             return finite(explicit());
         };
+        // The root's block of `M^{-1}` (its first 6 coordinates): all the tracker needs, and
+        // along the kinematic tree only the leading block of the factors is read.
         let n = mb.ndofs();
-        let mut cols = na::DMatrix::<f32>::zeros(n, 6);
-        for i in 0..6.min(n) {
-            cols[(i, i)] = 1.0;
-        }
-        if n < 6
-            || mb.inv_augmented_mass().dim() != n
-            || !mb.inv_augmented_mass().solve_mut(&mut cols)
-            || !cols.iter().all(|x| x.is_finite())
-        {
+        let block = (n >= 6 && mb.inv_augmented_mass().dim() == n)
+            .then(|| mb.inv_augmented_mass().leading_inverse_block(6))
+            .flatten();
+        let Some(a) = block.filter(|a| a.iter().all(|x| x.is_finite())) else {
             return finite(explicit());
-        }
-        let a = cols.rows(0, 6).into_owned();
+        };
         let mut lhs = na::DMatrix::<f32>::identity(6, 6);
         for r in 0..6 {
             let g = dt * (dt * kp[r] + kd[r]);

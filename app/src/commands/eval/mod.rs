@@ -39,7 +39,9 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 ///     shifted body carries it, a following body's swing feet clear 6.5 cm (2026-12-16).
 /// 11: a generated motion's stance correction is capped at 2 cm when its root follows the feet
 ///     (`sim::physics::planting::FOLLOWED_CORRECTION`; 2026-12-16).
-const EVAL_VERSION: u32 = 11;
+/// 12: the physics solves with the plain mass matrix (`SimSettings::implicit_coriolis` off;
+///     2026-12-16).
+const EVAL_VERSION: u32 = 12;
 
 /// The report's row of the held-out real windows after one projection each.
 const REAL_PROJECTED: &str = "real, projected";

@@ -89,6 +89,17 @@ pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
              stiff joints) and cost proportionally more time",
             egui::Slider::new(&mut r.substeps, 1..=physdiff::session::MAX_SUBSTEPS.min(32)),
         );
+        rerun |= slider_row_ui(
+            ui,
+            "guide substeps",
+            "simulation steps per frame of the projections before the last sampling step: \
+             their motion only guides the later denoising steps, so they may be coarser and \
+             cheaper than the last step's, which is the result",
+            egui::Slider::new(
+                &mut r.guide_substeps,
+                1..=physdiff::session::MAX_SUBSTEPS.min(32),
+            ),
+        );
         ui.label("foot planting").on_hover_text(
             "when on, the tracker pins a foot that the motion puts on the ground (the stance \
              foot) so that it does not slide; off, the feet only follow the joint targets and \
