@@ -47,8 +47,8 @@ fn projecting_features_removes_what_physics_forbids() {
     );
 }
 
-#[test]
-fn foot_planting_can_be_switched_off() {
+/// The humanoid, an identity feature space and a DeepMimic walk in it.
+fn walk_in_unit_features() -> (sim::Humanoid, FeatureSpace, sampler::Sample) {
     let h = common::humanoid();
     let m = common::clip("walker_0walk_forward");
     let (features, _) = encode(&h, &m).unwrap();
@@ -59,6 +59,12 @@ fn foot_planting_can_be_switched_off() {
         fps: 30.0,
     };
     let x = space.sample(&features);
+    (h, space, x)
+}
+
+#[test]
+fn foot_planting_can_be_switched_off() {
+    let (h, space, x) = walk_in_unit_features();
     let planted = SimProjection::new(h.clone(), space.clone(), Default::default())
         .project(&x)
         .unwrap();
@@ -82,16 +88,7 @@ fn foot_planting_can_be_switched_off() {
 
 #[test]
 fn a_guiding_projection_is_the_projection_at_the_guide_substeps() {
-    let h = common::humanoid();
-    let m = common::clip("walker_0walk_forward");
-    let (features, _) = encode(&h, &m).unwrap();
-    let dim = features.dim;
-    let space = FeatureSpace {
-        mean: vec![0.0; dim],
-        std: vec![1.0; dim],
-        fps: 30.0,
-    };
-    let x = space.sample(&features);
+    let (h, space, x) = walk_in_unit_features();
     let base = SimProjection::new(h.clone(), space.clone(), Default::default());
     // By default the guide is the full projection.
     let full = base.clone().project(&x).unwrap();
