@@ -42,8 +42,9 @@ pub struct Args {
     /// (`sim::physics::stance`).
     #[arg(long)]
     no_stance_legs: bool,
-    /// Solve with rapier's semi-implicit gyroscopic and Coriolis terms and its energy guard (the
-    /// default before 2026-12-16's last session: the plain mass matrix).
+    /// Solve with rapier's semi-implicit gyroscopic and Coriolis terms and its energy guard, as
+    /// before the night of 2026-12-16 (by default the plain mass matrix:
+    /// `SimSettings::implicit_coriolis`).
     #[arg(long)]
     implicit_coriolis: bool,
     /// Only clips whose name contains this.

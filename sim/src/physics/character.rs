@@ -43,10 +43,10 @@ pub struct SimSettings {
     /// Solve each step's free accelerations with rapier's semi-implicit gyroscopic and Coriolis
     /// terms in the mass matrix (`true`) or with the plain augmented mass matrix
     /// `J^T M J + dt D + dt^2 K` and those forces explicit (`false`, the default; vendored
-    /// rapier's `Multibody::set_implicit_coriolis`). rapier's energy guard threw the semi-implicit solve
-    /// away and re-solved with the plain matrix in about 552 of the 714 steps of a 4 s walk, so
-    /// its second matrix and factorization were mostly wasted: `false` measured -24.5 % of a
-    /// projection's instructions (see the README's sampler section).
+    /// rapier's `Multibody::set_implicit_coriolis`). rapier's energy guard threw the
+    /// semi-implicit solve away and re-solved with the plain matrix in about 552 of the 714
+    /// steps of a 4 s walk, so its second matrix and factorization were mostly wasted: `false`
+    /// measured -24.5 % of a projection's instructions (see the README's sampler section).
     pub implicit_coriolis: bool,
 }
 

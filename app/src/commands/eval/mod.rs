@@ -40,7 +40,7 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 /// 11: a generated motion's stance correction is capped at 2 cm when its root follows the feet
 ///     (`sim::physics::planting::FOLLOWED_CORRECTION`; 2026-12-16).
 /// 12: the physics solves with the plain mass matrix (`SimSettings::implicit_coriolis` off;
-///     2026-12-16).
+///     2026-12-16). The guiding projections' substeps are a setting, so in the key already.
 const EVAL_VERSION: u32 = 12;
 
 /// The report's row of the held-out real windows after one projection each.

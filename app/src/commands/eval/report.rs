@@ -64,7 +64,7 @@ pub(super) fn write_report(
     let mut md = String::new();
     md.push_str("# physdiff eval\n\n");
     md.push_str(&format!(
-        "{} seeds per content x {} contents (each seed asks for the next of the content's styles, each content starting where the one before left off), {} frames, {} steps, guidance {}, eta {}, residual budget {}{}.\n",
+        "{} seeds per content x {} contents (each seed asks for the next of the content's styles, each content starting where the one before left off), {} frames, {} steps, guidance {}, eta {}, residual budget {}, {} physics steps per frame ({} in the projections before the last sampling step, which only guide){}.\n",
         s.seeds,
         outcomes
             .iter()
@@ -76,6 +76,8 @@ pub(super) fn write_report(
         s.sampling.guidance,
         s.sampling.eta,
         s.projection.residual_budget,
+        s.projection.substeps,
+        s.projection.guide_substeps,
         match (s.projection.foot_planting, s.projection.root_follow.follows(true)) {
             (false, _) => ", no foot planting",
             (true, true) => ", the root following the planted feet",
