@@ -406,6 +406,8 @@ fn per_class(classes: &[String], outcomes: &[Outcome], real: &[RealWindow]) -> S
     );
     let (mut g_none, mut g_pd) = (Vec::new(), Vec::new());
     let mut ground = Vec::new();
+    // Contents evaluated without a held-out real window (their held-out takes are not in the data).
+    let mut unseen = Vec::new();
     for (c, name) in classes.iter().enumerate() {
         let (n, _, ok_n) = of("none", c);
         let (p, (resets, tracking, residual, share), ok_p) = of("end4space1", c);
@@ -414,9 +416,16 @@ fn per_class(classes: &[String], outcomes: &[Outcome], real: &[RealWindow]) -> S
         }
         let mine: Vec<_> = real.iter().filter(|r| r.class == c).collect();
         let rf: Vec<_> = mine.iter().map(|r| r.metrics).collect();
-        let real_float = mean_metrics(&rf).float_mm;
+        let real_float = (!mine.is_empty()).then(|| mean_metrics(&rf).float_mm);
         let n_real = mine.len().max(1) as f64;
-        let real_accuracy = mine.iter().filter(|r| r.recognised).count() as f64 / n_real;
+        let real_accuracy = if mine.is_empty() {
+            "-".to_string()
+        } else {
+            pct(mine.iter().filter(|r| r.recognised).count() as f64 / n_real)
+        };
+        if mine.is_empty() {
+            unseen.push(name.as_str());
+        }
         let projected: Option<Vec<bool>> = mine.iter().map(|r| r.recognised_projected).collect();
         let projected_accuracy = projected
             .filter(|v| !v.is_empty())
@@ -425,20 +434,27 @@ fn per_class(classes: &[String], outcomes: &[Outcome], real: &[RealWindow]) -> S
             });
         let change = 100.0 * (p.phys_err_mm / n.phys_err_mm.max(1e-6) - 1.0);
         md.push_str(&format!(
-            "| {name} | {} / {} / {} / {} | {real_float:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {change:+.0} % | {resets:.1} | {tracking:.0} | {residual:.2} / {} |\n",
-            pct(real_accuracy),
+            "| {name} | {} / {} / {} / {} | {} | {:.1} / {:.1} / {:.1} = {:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {change:+.0} % | {resets:.1} | {tracking:.0} | {residual:.2} / {} |\n",
+            real_accuracy,
             projected_accuracy,
             pct(accuracy("none", c)),
             pct(accuracy("end4space1", c)),
+            real_float.map_or("-".to_string(), |f| format!("{f:.1}")),
             n.penetrate_mm, n.float_mm, n.skate_mm, n.phys_err_mm,
             p.penetrate_mm, p.float_mm, p.skate_mm, p.phys_err_mm,
             pct(share)
         ));
-        if real_float < 15.0 {
+        if real_float.is_some_and(|f| f < 15.0) {
             g_none.push(n);
             g_pd.push(p);
             ground.push(name.as_str());
         }
+    }
+    if !unseen.is_empty() {
+        md.push_str(&format!(
+            "\nNo held-out real window of {} (`-`): their held-out takes are not in this data (the Bandai-Namco ones: `--bandai-namco`), so they have no real row and are left out of the ground classes below.\n",
+            unseen.join(", ")
+        ));
     }
     if !ground.is_empty() {
         let (n, p) = (mean_metrics(&g_none), mean_metrics(&g_pd));
@@ -457,7 +473,8 @@ fn per_class(classes: &[String], outcomes: &[Outcome], real: &[RealWindow]) -> S
 /// of `none` and `end4space1`.
 fn per_style(styles: &[String], outcomes: &[Outcome]) -> String {
     use physdiff::evaluation::mean_metrics;
-    if styles.is_empty() {
+    // No table without a sample that asked for a style (the DeepMimic contents have none).
+    if styles.is_empty() || outcomes.iter().all(|o| o.style.is_none()) {
         return String::new();
     }
     let mut md = String::from(
@@ -499,4 +516,57 @@ fn per_style(styles: &[String], outcomes: &[Outcome]) -> String {
         ));
     }
     md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sim::physics::PhysicsMetrics;
+
+    fn outcome(method: &str, class: usize, phys_err_mm: f32) -> Outcome {
+        Outcome {
+            method: method.into(),
+            class,
+            style: None,
+            seed: 0,
+            predicted: class,
+            predicted_style: None,
+            embed: Vec::new(),
+            metrics: PhysicsMetrics {
+                phys_err_mm,
+                skate_mm: phys_err_mm,
+                ..Default::default()
+            },
+            projections: 0,
+            resets: 0,
+            tracking_mm: 0.0,
+            residual_mg: 0.0,
+            residual_share: 0.0,
+        }
+    }
+
+    /// A content without a held-out real window reads `-` in the real columns and is left out of
+    /// the ground classes, rather than reading 0 % recognised and 0 mm of float.
+    #[test]
+    fn a_content_without_real_windows_has_no_real_figures() {
+        let classes = ["walk".to_string(), "kick".to_string()];
+        let outcomes: Vec<Outcome> = (0..2)
+            .flat_map(|c| [outcome("none", c, 40.0), outcome("end4space1", c, 10.0)])
+            .collect();
+        let real = [RealWindow {
+            class: 1,
+            metrics: PhysicsMetrics::default(),
+            recognised: true,
+            recognised_projected: None,
+        }];
+        let md = per_class(&classes, &outcomes, &real);
+        assert!(md.contains("| walk | - / - / 100.0 / 100.0 | - |"), "{md}");
+        assert!(
+            md.contains("| kick | 100.0 / - / 100.0 / 100.0 | 0.0 |"),
+            "{md}"
+        );
+        assert!(md.contains("No held-out real window of walk (`-`)"), "{md}");
+        assert!(md.contains("real float under 15 mm: kick)"), "{md}");
+        assert!(per_style(&["tired".to_string()], &outcomes).is_empty());
+    }
 }
