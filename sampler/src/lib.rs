@@ -23,5 +23,6 @@ pub mod worker;
 pub use projection_schedule::ProjectionSchedule;
 pub use sampler::{
     Condition, Denoiser, History, Progress, Projection, Sample, SampleError, Sampler, StepRecord,
+    guides,
 };
 pub use schedule::{NoiseSchedule, ScheduleError};

@@ -130,6 +130,13 @@ pub trait Projection {
     }
 }
 
+/// Whether sampling step `step` (sampling order) of `steps` only guides the later denoising steps
+/// when it projects ([`Projection::project_guide`]): every step but the last, whose
+/// `sigma_next = 0` makes its `x^` the result.
+pub fn guides(step: usize, steps: usize) -> bool {
+    step + 1 < steps
+}
+
 /// One sampling step as it happened.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepRecord {
@@ -315,8 +322,7 @@ impl Sampler {
             check_shape(&denoised, frames, dim, "the denoiser")?;
             finite(&denoised, step, "the denoised motion")?;
             let projected = if mask[step] {
-                // Only the last step's x^ is the result; the earlier ones guide.
-                let p = if step + 1 < n {
+                let p = if guides(step, n) {
                     projection.project_guide(&denoised)?
                 } else {
                     projection.project(&denoised)?

@@ -546,7 +546,7 @@ impl RunState {
             };
             let phys = st.projected.as_ref().and_then(|p| self.decode(p));
             if st.projected.is_some() {
-                fed_back = Some((st.denoised.clone(), 1, k + 1 < n));
+                fed_back = Some((st.denoised.clone(), 1, sampler::guides(k, n)));
             }
             if k < n {
                 // The denoiser's own input scale (sampler::onnx): x_vp = x_t / sqrt(1 + sigma^2).
