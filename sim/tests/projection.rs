@@ -170,6 +170,39 @@ fn a_following_root_lets_a_drifting_body_slide_less() {
     assert_eq!(clean_report.resets, 0);
 }
 
+/// Targets that move within a frame ([`ProjectionConfig::target_lead`] 1/3) slide the stance feet
+/// of the walk family less than targets that jump to the next frame's every 1/30 s (lead 1): over
+/// the six clips 0.73 -> 0.51 mm per frame (`physdiff project-clips --only walk [--target-lead
+/// 1]`, late 2026-12-16). Here three of them, looped to 4 s and planted as `project-clips` does
+/// ([`PlantSettings::given`]): at most 0.85 times the skate, and no reset.
+#[test]
+fn targets_moving_within_a_frame_slide_the_feet_less() {
+    let h = common::humanoid();
+    let clips = ["walk", "walker_turn_left0", "walker_turn_right0"].map(|c| looped(c, 4.0));
+    let skate = |lead: f32| {
+        let cfg = ProjectionConfig {
+            target_lead: lead,
+            ..Default::default()
+        };
+        clips
+            .iter()
+            .map(|m| {
+                let mut policy = TrackingPolicy::with_planting(Some(PlantSettings::given()));
+                let (p, r) = project(&h, m, &mut policy, &cfg).unwrap();
+                assert_eq!(r.resets, 0, "lead {lead}: {r:?}");
+                physics_metrics(&h, &p).skate_mm
+            })
+            .sum::<f32>()
+            / clips.len() as f32
+    };
+    let (moving, jumping) = (skate(ProjectionConfig::default().target_lead), skate(1.0));
+    println!("walk family skate: {moving} mm per frame moving, {jumping} jumping");
+    assert!(
+        moving < 0.85 * jumping,
+        "skate {moving} (moving targets) vs {jumping} (jumping)"
+    );
+}
+
 /// The clip moved vertically so that its median lowest point is on the ground.
 fn grounded_clip(h: &sim::Humanoid, m: &Motion) -> Motion {
     let mut low = sim::physics::metrics::lowest_heights(h, m);
@@ -408,6 +441,14 @@ fn garbage_in_gives_an_error_or_a_sane_result() {
         ..Default::default()
     };
     assert!(project(&h, &walk, &mut TrackingPolicy::new(), &bad_budget).is_err());
+    for lead in [-0.1, 1.5, f32::NAN] {
+        let bad_lead = ProjectionConfig {
+            target_lead: lead,
+            ..Default::default()
+        };
+        let e = project(&h, &walk, &mut TrackingPolicy::new(), &bad_lead).unwrap_err();
+        assert!(e.to_string().contains("target lead"), "{e}");
+    }
 }
 
 #[test]

@@ -38,6 +38,11 @@ pub struct Args {
     /// to the whole budget as the root strays; 1: the whole budget always).
     #[arg(long, default_value_t = ProjectionConfig::default().residual_floor)]
     residual_floor: f32,
+    /// How far ahead of each physics step's time the PD and root targets are, as a fraction of
+    /// a frame (1: the next frame's targets for every step of the frame;
+    /// `sim::physics::ProjectionConfig::target_lead`).
+    #[arg(long, default_value_t = ProjectionConfig::default().target_lead)]
+    target_lead: f32,
     /// The stance legs carry none of the root tracker's wrench: the residual carries all of it
     /// (`sim::physics::stance`).
     #[arg(long)]
@@ -70,6 +75,7 @@ pub fn run(a: Args) -> Result<()> {
     cfg.sim.implicit_coriolis = a.implicit_coriolis;
     cfg.stance.enabled = !a.no_stance_legs;
     cfg.residual_floor = a.residual_floor;
+    cfg.target_lead = a.target_lead;
     cfg.validate()?;
     let most = sim::formats::deepmimic::MAX_DURATION_S;
     if !(0.0..=most).contains(&f64::from(a.loop_seconds)) {

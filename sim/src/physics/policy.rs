@@ -52,6 +52,37 @@ pub struct Action {
     pub root: RootTarget,
 }
 
+impl Action {
+    /// This action (the targets of frame `t`) seen from `alpha` of the way from `previous` (frame
+    /// `t - 1`'s): each spherical joint's target `slerp(q_{t-1}, q_t, alpha)`, each revolute one
+    /// `theta_{t-1} + alpha (theta_t - theta_{t-1})`, the root's centre of mass `c_{t-1} + alpha
+    /// (c_t - c_{t-1})` and its rotation `slerp(R_{t-1}, R_t, alpha)`. The feed-forward rates and
+    /// the root's velocities stay this action's (the reference's velocity at `t`). `alpha` is
+    /// clamped to `[0, 1]`; a joint whose kind differs between the two keeps this action's target.
+    /// See [`super::ProjectionConfig::target_lead`].
+    pub fn blended_from(mut self, previous: &Action, alpha: f32) -> Action {
+        let alpha = if alpha.is_finite() {
+            alpha.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        for (now, before) in self.targets.iter_mut().zip(&previous.targets) {
+            *now = match (*before, *now) {
+                (JointValue::Rot(a), JointValue::Rot(b)) => {
+                    JointValue::Rot(a.slerp(b, alpha).normalize())
+                }
+                (JointValue::Angle(a), JointValue::Angle(b)) => {
+                    JointValue::Angle(a + (b - a) * alpha)
+                }
+                (_, b) => b,
+            };
+        }
+        self.root.com = previous.root.com.lerp(self.root.com, alpha);
+        self.root.rot = previous.root.rot.slerp(self.root.rot, alpha).normalize();
+        self
+    }
+}
+
 /// An imitation policy: a tracking controller now, a learned MLP later.
 pub trait Policy {
     /// The action for this physics step.
@@ -243,6 +274,50 @@ impl Policy for TrackingPolicy {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn action(angle: f32, yaw: f32, x: f32) -> Action {
+        let rot = glam::Quat::from_rotation_y(yaw);
+        Action {
+            targets: vec![JointValue::Angle(angle), JointValue::Rot(rot)],
+            target_rates: vec![Vec3::splat(angle); 2],
+            root: RootTarget {
+                com: Vec3::new(x, 1.0, 0.0),
+                rot,
+                lin_vel: Vec3::splat(x),
+                ang_vel: Vec3::splat(yaw),
+            },
+        }
+    }
+
+    #[test]
+    fn a_blended_action_lies_between_the_frames_targets() {
+        let (before, now) = (action(0.2, 0.4, 1.0), action(0.6, 1.2, 2.0));
+        // alpha 1 is the frame's own action, bit for bit; alpha 0 the previous frame's targets.
+        assert_eq!(now.clone().blended_from(&before, 1.0), now);
+        let start = now.clone().blended_from(&before, 0.0);
+        assert_eq!(start.targets[0], JointValue::Angle(0.2));
+        assert!((start.root.com - before.root.com).length() < 1e-6);
+        // A quarter of the way: angles, rotations and the root move a quarter, rates stay.
+        let q = now.clone().blended_from(&before, 0.25);
+        let JointValue::Angle(a) = q.targets[0] else {
+            panic!("revolute target")
+        };
+        assert!((a - 0.3).abs() < 1e-6, "{a}");
+        let JointValue::Rot(r) = q.targets[1] else {
+            panic!("spherical target")
+        };
+        assert!(r.angle_between(glam::Quat::from_rotation_y(0.6)) < 1e-5);
+        assert!((q.root.com.x - 1.25).abs() < 1e-6);
+        assert!(q.root.rot.angle_between(glam::Quat::from_rotation_y(0.6)) < 1e-5);
+        assert_eq!(q.target_rates, now.target_rates);
+        assert_eq!(
+            (q.root.lin_vel, q.root.ang_vel),
+            (now.root.lin_vel, now.root.ang_vel)
+        );
+        // Out of range or NaN: clamped, the frame's own action for NaN.
+        assert_eq!(now.clone().blended_from(&before, 7.0), now);
+        assert_eq!(now.clone().blended_from(&before, f32::NAN), now);
+    }
 
     #[test]
     fn default_plants_feet() {

@@ -42,7 +42,7 @@ use super::character::{
     rotation_error,
 };
 use super::planting;
-use super::policy::{Observation, Policy};
+use super::policy::{Action, Observation, Policy};
 use super::stance::{self, StanceSettings};
 use crate::error::{Result, SimError};
 use crate::fk::{forward_kinematics, lowest_point_of_pose};
@@ -77,6 +77,9 @@ pub(crate) fn root_gains(mass: f32) -> RootGains {
 }
 
 /// Settings of a projection.
+/// The default of [`ProjectionConfig::target_lead`]: a third of a frame.
+pub const DEFAULT_TARGET_LEAD: f32 = 1.0 / 3.0;
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProjectionConfig {
     /// The residual budget as a fraction of the body's weight `m g` (see the module docs).
@@ -117,6 +120,23 @@ pub struct ProjectionConfig {
     /// How much of the root tracker's wrench the stance legs carry through the ground
     /// ([`stance`]); the residual takes the rest, within the budget.
     pub stance: StanceSettings,
+    /// How far ahead (a fraction of a frame) of the physics step's own time the PD and root
+    /// targets are: in physics step `s` of `S` between frames `t - 1` and `t`, the policy's action
+    /// for frame `t` blended from frame `t - 1`'s by `alpha = min(1, (s + 1) / S + lead)`
+    /// ([`Action::blended_from`]; the first frame after a start or a reset takes frame `t`'s
+    /// as it is). 1: frame `t`'s targets for every step of the frame, until late on 2026-12-16, when
+    /// the targets jumped every 1/30 s: at each jump the stance foot was unloaded for one step,
+    /// its friction saturated and it slid (walker_turn_left0: 2-3 mm per frame before the other
+    /// foot landed and after a landing). 1/3 by measurement (late 2026-12-16; walk family's skate
+    /// after projection, `physdiff project-clips --only walk`; the 20 clips' mean tracking error
+    /// and phys-err; `eval --bandai-namco DATA --seeds 8 --methods none,end4space1`'s FID /
+    /// phys-err / resets per sample of end4space1): 1: 0.50-0.88 mm, 52.7 mm, 17.5 mm, 1.89 /
+    /// 11.90 / 0.93; 2/3: 0.44-0.81, 53.2, 17.5, 1.90 / 11.72 / 0.93; **1/3: 0.30-0.75, 53.5,
+    /// 18.1, 1.88 / 11.52 / 0.94**; 1/6: 0.32-0.79, 53.4, 17.8, 1.90 / 11.00 / 0.88; 0: 0.41-0.85,
+    /// 53.9, 16.9, 1.91 / 10.71 / 0.88. The joints alone (the root's target at frame `t`): 1/3
+    /// 0.41-0.84 mm, 54.4 mm. Against: the run, whose legs launch it higher (float), 44.9 ->
+    /// 69.3 mm of phys-err at 1/3, and the backflip's tracking 85 -> 97 mm.
+    pub target_lead: f32,
     /// The simulated character.
     pub sim: SimSettings,
     /// Reset when the root is this far from the policy's root target horizontally (m).
@@ -239,6 +259,12 @@ impl ProjectionConfig {
                 self.residual_floor, self.residual_ramp_distance, self.residual_ramp_angle
             )));
         }
+        if !(0.0..=1.0).contains(&self.target_lead) {
+            return Err(SimError::Invalid(format!(
+                "the target lead must be 0 to 1 frame, got {}",
+                self.target_lead
+            )));
+        }
         if self.segments == 0 {
             return Err(SimError::Invalid(
                 "segments must be at least 1 (1: one simulation of the whole motion)".into(),
@@ -260,6 +286,7 @@ impl Default for ProjectionConfig {
             residual_ramp_distance: 0.25,
             residual_ramp_angle: 0.6,
             stance: StanceSettings::default(),
+            target_lead: DEFAULT_TARGET_LEAD,
             sim: SimSettings::default(),
             reset_distance: 0.5,
             upright_reset_distance: 2.0,
@@ -745,7 +772,10 @@ fn simulate(
     let legs = planting::legs(h);
     let standing = standing_head_height(h);
     let mut ground: Vec<GroundForce> = Vec::new();
+    // The policy's action for the frame before (unblended): the targets blend from it.
+    let mut previous_action: Option<Action> = None;
     for t in 1..n {
+        let mut frame_action: Option<Action> = None;
         let mut frame_residual = 0.0f32;
         let mut frame_forces = FrameForceSum::default();
         let target = &frames[t];
@@ -768,13 +798,22 @@ fn simulate(
                 mass,
                 fps,
             };
-            let action = policy.act(&obs);
+            let mut action = policy.act(&obs);
             if action.targets.len() != pose.joints.len()
                 || action.target_rates.len() != pose.joints.len()
             {
                 return Err(SimError::Invalid(
                     "policy returned the wrong number of joint targets".into(),
                 ));
+            }
+            if s + 1 == cfg.sim.substeps {
+                frame_action = Some(action.clone());
+            }
+            if let Some(before) = &previous_action {
+                let alpha = (s + 1) as f32 / cfg.sim.substeps as f32 + cfg.target_lead;
+                if alpha < 1.0 {
+                    action = action.blended_from(before, alpha);
+                }
             }
             sim.clear_forces();
             sim.drive_joints(&action.targets, &action.target_rates);
@@ -848,10 +887,12 @@ fn simulate(
                 &velocities[t].scaled(cfg.reset_velocity_scale),
             )?;
             policy.reset();
+            frame_action = None;
             pose = sim.pose();
             report.reset_frames.push(offset + t);
             ground.clear();
         }
+        previous_action = frame_action;
         report
             .residual_mg
             .push(frame_residual / cfg.sim.substeps as f32);

@@ -41,7 +41,9 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 ///     (`sim::physics::planting::FOLLOWED_CORRECTION`; 2026-12-16).
 /// 12: the physics solves with the plain mass matrix (`SimSettings::implicit_coriolis` off;
 ///     2026-12-16). The guiding projections' substeps are a setting, so in the key already.
-const EVAL_VERSION: u32 = 12;
+/// 13: the PD and root targets move within a frame, a third of a frame ahead
+///     (`sim::physics::ProjectionConfig::target_lead`; late 2026-12-16).
+const EVAL_VERSION: u32 = 13;
 
 /// The report's row of the held-out real windows after one projection each.
 const REAL_PROJECTED: &str = "real, projected";
