@@ -146,8 +146,8 @@ fn following() -> TrackingPolicy {
 }
 
 /// The root following the planted feet: a drifting body slides at most 3/4 as much as without
-/// (the walk: 2.8 against 12.8 mm per frame, 2026-12-16), and a clean walk still tracks without
-/// resets.
+/// (the walk: 2.8 against 12.8 mm per frame, 2026-12-16; 0.86 against 17.6 on 2026-12-17, with the
+/// targets moving within a frame), and a clean walk still tracks without resets.
 #[test]
 fn a_following_root_lets_a_drifting_body_slide_less() {
     let h = common::humanoid();
