@@ -949,11 +949,13 @@ fn screenshot_draws_the_forces_when_asked() {
         let r = physdiff(&args);
         (out, r)
     };
-    let (with, r) = shot("with.png", &walk, "20", true);
+    // Frame 22: the first heel strike, 1.2 body weights on the ground (frame 20 before the
+    // projection's targets moved within a frame; now the body is between its steps there, 0.2).
+    let (with, r) = shot("with.png", &walk, "22", true);
     if no_graphics_adapter(&r) {
         return;
     }
-    let (without, _) = shot("without.png", &walk, "20", false);
+    let (without, _) = shot("without.png", &walk, "22", false);
     // In the backflip's flight (frame 25) the residual is the only force, and large.
     let (flight, _) = shot("flight.png", &backflip, "25", true);
     let count = |path: &str, x0: u32, x1: u32, pred: &dyn Fn(u8, u8, u8) -> bool| {

@@ -19,7 +19,9 @@
 //!
 //! The projection starts from the reference's first frame, lowered or lifted so that its lowest
 //! point touches the ground, with finite-difference velocities; it steps the simulation
-//! `substeps` times per frame and records the simulated pose every frame, read back from rapier.
+//! `substeps` times per frame, the targets moving from the frame before's to the frame's within
+//! it ([`ProjectionConfig::target_lead`]), and records the simulated pose every frame, read back
+//! from rapier.
 //! When the character falls or is lost, it is reset to the reference pose of that frame (lifted out
 //! of the ground, in the air if the reference flies) with half the reference's velocity, and the
 //! reset is counted: its root more than
@@ -76,10 +78,10 @@ pub(crate) fn root_gains(mass: f32) -> RootGains {
     }
 }
 
-/// Settings of a projection.
 /// The default of [`ProjectionConfig::target_lead`]: a third of a frame.
 pub const DEFAULT_TARGET_LEAD: f32 = 1.0 / 3.0;
 
+/// Settings of a projection.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProjectionConfig {
     /// The residual budget as a fraction of the body's weight `m g` (see the module docs).
@@ -131,11 +133,13 @@ pub struct ProjectionConfig {
     /// after projection, `physdiff project-clips --only walk`; the 20 clips' mean tracking error
     /// and phys-err; `eval --bandai-namco DATA --seeds 8 --methods none,end4space1`'s FID /
     /// phys-err / resets per sample of end4space1): 1: 0.50-0.88 mm, 52.7 mm, 17.5 mm, 1.89 /
-    /// 11.90 / 0.93; 2/3: 0.44-0.81, 53.2, 17.5, 1.90 / 11.72 / 0.93; **1/3: 0.30-0.75, 53.5,
-    /// 18.1, 1.88 / 11.52 / 0.94**; 1/6: 0.32-0.79, 53.4, 17.8, 1.90 / 11.00 / 0.88; 0: 0.41-0.85,
-    /// 53.9, 16.9, 1.91 / 10.71 / 0.88. The joints alone (the root's target at frame `t`): 1/3
-    /// 0.41-0.84 mm, 54.4 mm. Against: the run, whose legs launch it higher (float), 44.9 ->
-    /// 69.3 mm of phys-err at 1/3, and the backflip's tracking 85 -> 97 mm.
+    /// 11.90 / 0.93; 2/3: 0.44-0.81, 53.2, 17.5, 1.90 / 11.72 / 0.93; **1/3: 0.30-0.75, 53.4,
+    /// 17.9, 1.88 / 11.53 / 0.94**; 1/6: 0.32-0.79, 53.4, 17.8, 1.90 / 11.00 / 0.88; 0: 0.41-0.85,
+    /// 53.9, 16.9, 1.91 / 10.71 / 0.88 (the rows but 1 and 1/3 measured with the experiment's
+    /// code, a lead of 0.34 for 1/3 that blended at alpha 1 too: within 0.02 mm and 0.2 mm). The
+    /// joints alone (the root's target at frame `t`): 1/3 0.41-0.84 mm, 54.4 mm. Against: the
+    /// run, whose legs launch it higher (float), 44.9 -> 67.3 mm of phys-err at 1/3, and the
+    /// backflip's tracking 85 -> 97 mm.
     pub target_lead: f32,
     /// The simulated character.
     pub sim: SimSettings,
