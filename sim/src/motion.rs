@@ -83,6 +83,21 @@ pub(crate) fn continuous(q: Quat, prev: Quat) -> Quat {
 }
 
 impl JointValue {
+    /// The interpolation of two values of one joint, `t` in `[0, 1]`: an angle linearly, `a + (b -
+    /// a) t`, a rotation by shortest-path slerp, `slerp(a, b, t)` normalised; `None` when the two
+    /// are of different kinds.
+    pub fn lerp(&self, other: &JointValue, t: f32) -> Option<JointValue> {
+        match (self, other) {
+            (JointValue::Rot(a), JointValue::Rot(b)) => {
+                Some(JointValue::Rot(a.slerp(*b, t).normalize()))
+            }
+            (JointValue::Angle(a), JointValue::Angle(b)) => {
+                Some(JointValue::Angle(a + (b - a) * t))
+            }
+            _ => None,
+        }
+    }
+
     fn is_finite(&self) -> bool {
         match self {
             JointValue::Rot(q) => q.is_finite(),
@@ -102,15 +117,7 @@ impl Pose {
                 .joints
                 .iter()
                 .zip(&other.joints)
-                .map(|(a, b)| match (a, b) {
-                    (JointValue::Rot(a), JointValue::Rot(b)) => {
-                        JointValue::Rot(a.slerp(*b, t).normalize())
-                    }
-                    (JointValue::Angle(a), JointValue::Angle(b)) => {
-                        JointValue::Angle(a + (b - a) * t)
-                    }
-                    (a, _) => *a,
-                })
+                .map(|(a, b)| a.lerp(b, t).unwrap_or(*a))
                 .collect(),
         }
     }

@@ -58,7 +58,8 @@ impl Action {
     /// `theta_{t-1} + alpha (theta_t - theta_{t-1})`, the root's centre of mass `c_{t-1} + alpha
     /// (c_t - c_{t-1})` and its rotation `slerp(R_{t-1}, R_t, alpha)`. The feed-forward rates and
     /// the root's velocities stay this action's (the reference's velocity at `t`). `alpha` is
-    /// clamped to `[0, 1]`; a joint whose kind differs between the two keeps this action's target.
+    /// clamped to `[0, 1]`; a joint whose kind differs between the two keeps this action's target
+    /// ([`JointValue::lerp`]).
     /// See [`super::ProjectionConfig::target_lead`].
     pub fn blended_from(mut self, previous: &Action, alpha: f32) -> Action {
         let alpha = if alpha.is_finite() {
@@ -67,15 +68,7 @@ impl Action {
             1.0
         };
         for (now, before) in self.targets.iter_mut().zip(&previous.targets) {
-            *now = match (*before, *now) {
-                (JointValue::Rot(a), JointValue::Rot(b)) => {
-                    JointValue::Rot(a.slerp(b, alpha).normalize())
-                }
-                (JointValue::Angle(a), JointValue::Angle(b)) => {
-                    JointValue::Angle(a + (b - a) * alpha)
-                }
-                (_, b) => b,
-            };
+            *now = before.lerp(now, alpha).unwrap_or(*now);
         }
         self.root.com = previous.root.com.lerp(self.root.com, alpha);
         self.root.rot = previous.root.rot.slerp(self.root.rot, alpha).normalize();
