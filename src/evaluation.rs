@@ -344,6 +344,9 @@ pub struct EvalContext<'a> {
     pub space: FeatureSpace,
     /// Feature count.
     pub dim: usize,
+    /// The evaluator's feature count: `dim`, or the prefix of the features that an evaluator of
+    /// an earlier codec reads ([`sim::codec::feature_dim_v1`]).
+    pub evaluator_dim: usize,
 }
 
 /// Physics metrics of a normalised sample decoded from the origin.
@@ -663,7 +666,8 @@ pub fn run_eval(
                 .and_then(|d| {
                     // The model's class count is its null class id (ModelInfo::load).
                     let n = ctx.null_class;
-                    OnnxEvaluator::load(&ctx.library, &ctx.evaluator, ctx.dim, n, 1).map(|e| (d, e))
+                    OnnxEvaluator::load(&ctx.library, &ctx.evaluator, ctx.evaluator_dim, n, 1)
+                        .map(|e| (d, e))
                 });
                 let mut sessions = match loaded {
                     Ok((denoiser, evaluator)) => Sessions {

@@ -44,7 +44,7 @@ pub enum ModelError {
     Format(PathBuf, String),
     /// Trained for another feature codec than this build's.
     #[error(
-        "the denoiser was trained for codec {0} with {1} features; this build has codec {2} with {3}"
+        "the denoiser was trained for codec {0} with {1} features; this build has codec {2} with {3} (codec 2 added the foot contact labels: train a model for it, training/README.md)"
     )]
     Codec(u32, usize, u32, usize),
     /// ONNX Runtime or the model file failed.

@@ -108,3 +108,24 @@ fn a_broken_model_is_a_clear_error() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_model_of_the_first_codec_is_refused_with_one_line() {
+    // The metadata of the last codec-1 model (62 features, no contact labels).
+    let dir = common::temp_dir("denoiser-codec1");
+    std::fs::create_dir_all(dir.join("models")).unwrap();
+    std::fs::copy(
+        common::repo().join("tests/fixtures/denoiser-codec1.json"),
+        dir.join("models/denoiser.json"),
+    )
+    .unwrap();
+    let err = physdiff::model::load_denoiser(&dir, &common::humanoid(), 1)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("codec 1 with 62 features") && err.contains("codec 2 with 66"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

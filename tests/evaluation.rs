@@ -26,6 +26,9 @@ fn outcomes_do_not_depend_on_workers_or_the_cache() {
         evaluator: models.join("evaluator.onnx"),
         space: info.feature_space(),
         dim: info.feature_dim,
+        evaluator_dim: physdiff::model::EvaluatorInfo::load(&models.join("evaluator.json"))
+            .unwrap()
+            .feature_dim,
     };
     let settings = EvalSettings {
         sampling: SamplingSettings {

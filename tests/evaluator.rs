@@ -91,6 +91,21 @@ fn onnx_matches_pytorch_on_the_shared_test_vector() {
     }
     println!("evaluator, ONNX Runtime (Rust) vs PyTorch: worst difference {worst:e}");
     assert!(worst < 1e-4, "{worst}");
+    // The same windows with four more numbers a frame (codec 2's contact labels after codec 1's
+    // features): the evaluator reads the first 62 and judges them alike, bit for bit.
+    let wider: Vec<Sample> = windows
+        .iter()
+        .map(|w| Sample {
+            frames: w.frames,
+            dim: f + 4,
+            data: w
+                .data
+                .chunks(f)
+                .flat_map(|row| row.iter().copied().chain([1.0, -3.0, 7.0, 0.5]))
+                .collect(),
+        })
+        .collect();
+    assert_eq!(evaluator().judge(&wider).unwrap(), judged);
 }
 
 /// The held-out windows of the DeepMimic clips (the data CI has; the Bandai-Namco takes need the
@@ -101,9 +116,11 @@ fn heldout_windows_are_classified_at_90_percent() {
     let h = common::humanoid();
     let data = sim::dataset::build_dataset(&common::catalogue(), &h, &Default::default()).unwrap();
     // The evaluator's own normalisation (the denoiser's too), not the DeepMimic-only data set's.
+    // Codec 2's contact labels come after the evaluator's features (which it does not read).
+    let extra = data.dim - info.feature_dim;
     let space = FeatureSpace {
-        mean: info.feature_mean.clone(),
-        std: info.feature_std.clone(),
+        mean: [info.feature_mean.clone(), vec![0.0; extra]].concat(),
+        std: [info.feature_std.clone(), vec![1.0; extra]].concat(),
         fps: data.fps,
     };
     assert!(

@@ -60,13 +60,15 @@ fn denoisers_of_another_interface_are_refused_at_load() {
         physdiff::model::ModelInfo::load(&common::repo().join("assets/models/denoiser.json"))
             .unwrap();
     let null_style = meta.null_style_id;
-    let e = one_line(OnnxDenoiser::load(&lib, &real, 63, 15, null_style, 1).unwrap_err());
-    assert!(e.contains("is 62, the metadata says 63"), "{e}");
+    let dim = meta.feature_dim;
+    let e = one_line(OnnxDenoiser::load(&lib, &real, dim + 1, 15, null_style, 1).unwrap_err());
+    let want = format!("is {dim}, the metadata says {}", dim + 1);
+    assert!(e.contains(&want), "{e}");
     // Metadata and model disagreeing on styles: a model with a style input told it has none,
     // and one without told it has.
     let e = match null_style {
-        Some(_) => one_line(OnnxDenoiser::load(&lib, &real, 62, 15, None, 1).unwrap_err()),
-        None => one_line(OnnxDenoiser::load(&lib, &real, 62, 15, Some(19), 1).unwrap_err()),
+        Some(_) => one_line(OnnxDenoiser::load(&lib, &real, dim, 15, None, 1).unwrap_err()),
+        None => one_line(OnnxDenoiser::load(&lib, &real, dim, 15, Some(19), 1).unwrap_err()),
     };
     let needle = match null_style {
         Some(_) => "it takes an input \"s\" that physdiff does not give",

@@ -22,7 +22,7 @@ ARRAYS = ["features.npy", "lengths.npy", "offsets.npy", "class_ids.npy", "mean.n
           "style_ids.npy", "held_out.npy"]
 # Data sets written before styles and the split (no "styles" in meta.json).
 ARRAYS_V1 = ARRAYS[:6]
-CODEC_VERSION = 1
+CODEC_VERSION = 2
 
 
 def content_hash(directory, classes, codec_version, styles=None):

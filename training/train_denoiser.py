@@ -33,6 +33,8 @@ import numpy as np
 import torch
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from kinematics import Skeleton  # noqa: E402
+from losses import geometric_losses  # noqa: E402
 from model import Denoiser, cosine_alpha_bar  # noqa: E402
 from physdiff_data import balanced_weights, load, model_stats, regions  # noqa: E402
 
@@ -96,6 +98,15 @@ def main():
     ap.add_argument("--ema", type=float, default=0.0,
                     help="keep an exponential moving average of the weights with this decay (e.g. 0.999); "
                          "the export, the snapshots and the test vector use it")
+    ap.add_argument("--lambda-pos", type=float, default=1.0,
+                    help="weight of the joint-position loss (m^2; losses.py), 0: off")
+    ap.add_argument("--lambda-vel", type=float, default=0.1,
+                    help="weight of the joint-velocity loss ((m/s)^2), 0: off")
+    ap.add_argument("--lambda-fc", type=float, default=1.0,
+                    help="weight of the foot-contact loss ((m/s)^2 of the target's standing sole points), 0: off")
+    ap.add_argument("--init-from",
+                    help="a checkpoint to start from when --checkpoints has none (a model of fewer features, "
+                         "such as codec 1's, is widened: the new input columns and output rows start at 0)")
     ap.add_argument("--drop-both", type=float, default=0.1)
     ap.add_argument("--drop-style", type=float, default=0.1)
     ap.add_argument("--drop-content", type=float, default=0.05)
@@ -143,8 +154,22 @@ def main():
         out.mkdir(parents=True, exist_ok=True)
     log = open(out / "denoiser-train.log", "a") if lead else open(os.devnull, "w")
     step, losses, elapsed, snapshots = 0, [], 0.0, 0
+    components = []
     ema_state = None
     ck = ckdir / f"denoiser-{args.size}.pt"
+    has_skeleton = (pathlib.Path(args.data) / "skeleton.json").exists()
+    skeleton = Skeleton.load(args.data) if has_skeleton else None
+    mean_t = torch.from_numpy(data["mean"]).float().to(device)
+    std_t = torch.from_numpy(data["std"]).float().to(device)
+    geometric = args.lambda_pos > 0 or args.lambda_vel > 0 or args.lambda_fc > 0
+    if geometric and skeleton is None:
+        sys.exit(f"{args.data} has no skeleton.json (written by `physdiff dataset` since codec 2): "
+                 "the geometric losses need it (or set --lambda-pos/--lambda-vel/--lambda-fc to 0)")
+    if not ck.exists() and args.init_from:
+        init = torch.load(args.init_from, weights_only=False, map_location=device)
+        model.load_state_dict(widened(init.get("ema") or init["model"], model.state_dict()))
+        print(f"started from {args.init_from} (step {init.get('step')}, widened to {feats} features)",
+              file=log, flush=True)
     if ck.exists():
         state = torch.load(ck, weights_only=False, map_location=device)
         model.load_state_dict(state["model"])
@@ -201,6 +226,13 @@ def main():
         pred = net(xt, t, cls, sty, mask)
         err = ((pred - x0) ** 2).mean(-1)
         loss = (err * mask).sum() / mask.sum()
+        parts = [float(loss.detach())]
+        if geometric:
+            l_pos, l_vel, l_fc = geometric_losses(skeleton, pred, x0, mask, mean_t, std_t, float(data["fps"]),
+                                                  weight=abar[t])
+            loss = loss + args.lambda_pos * l_pos + args.lambda_vel * l_vel + args.lambda_fc * l_fc
+            parts += [float(l_pos.detach()), float(l_vel.detach()), float(l_fc.detach())]
+        components.append(parts)
         if args.lr_final is not None:
             # lr(f) = lr_final + (lr - lr_final) (1 + cos(pi f)) / 2, f the fraction of this run's time
             f = min(1.0, (time.time() - run_start) / max(1.0, args.minutes * 60 - (run_start - start)))
@@ -220,7 +252,10 @@ def main():
         step += 1
         losses.append(float(loss.detach()))
         if step % 50 == 0:
-            print(f"step {step} loss {np.mean(losses[-50:]):.4f} elapsed {time.time() - start:.0f}s", file=log, flush=True)
+            c = np.mean(components[-50:], axis=0)
+            named = " ".join(f"{k} {v:.4f}" for k, v in zip(["mse", "pos", "vel", "fc"], c))
+            print(f"step {step} loss {np.mean(losses[-50:]):.4f} ({named}) elapsed {time.time() - start:.0f}s",
+                  file=log, flush=True)
         if lead and time.time() - last_ck > args.checkpoint_minutes * 60:
             save()
             last_ck = time.time()
@@ -264,6 +299,9 @@ def main():
                    "c": "int64 (B,) content", "s": "int64 (B,) style", "mask": "float32 (B, L), 1 = frame"},
         "size": args.size,
         "model": cfg,
+        "contacts": None if skeleton is None else {
+            "first": skeleton.first_contact, "count": skeleton.contacts,
+            "names": [f"{skeleton.joints[p['joint']]['name']}.{p['part']}" for p in skeleton.soles]},
         "parameters": params,
         "training": {**vars(args), "steps": step, "processes": world, "device": str(device),
                      "minutes_trained": round((time.time() - start) / 60, 1),
@@ -271,6 +309,24 @@ def main():
     }
     (out / "denoiser.json").write_text(json.dumps(meta, indent=1))
     print(f"done: {step} steps, loss {meta['training']['final_loss']:.4f}", file=log, flush=True)
+
+
+def widened(source, target):
+    """`source`'s weights in `target`'s shapes: where the feature count grew (the input layer's
+    columns, the output layer's rows and bias), the old numbers first and zeros after, so that the
+    widened model gives the old model's output on the old features."""
+    out = {}
+    for k, want in target.items():
+        have = source[k]
+        if have.shape == want.shape:
+            out[k] = have.clone()
+            continue
+        if have.dim() != want.dim() or any(h > w for h, w in zip(have.shape, want.shape)):
+            raise SystemExit(f"--init-from: {k} has shape {tuple(have.shape)}, the model {tuple(want.shape)}")
+        grown = torch.zeros_like(want)
+        grown[tuple(slice(0, n) for n in have.shape)] = have
+        out[k] = grown
+    return out
 
 
 def export(model, feats, classes, styles, path):

@@ -657,10 +657,11 @@ fn a_model_of_another_shape_is_refused_in_one_line() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
-    assert!(
-        stderr.contains("axis 2 (features) of input \"x\" is 61, the metadata says 62"),
-        "{stderr}"
-    );
+    let dim = physdiff::model::ModelInfo::load(&assets.join("models/denoiser.json"))
+        .unwrap()
+        .feature_dim;
+    let want = format!("axis 2 (features) of input \"x\" is 61, the metadata says {dim}");
+    assert!(stderr.contains(&want), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -57,6 +57,7 @@ impl Judgement {
 pub struct OnnxEvaluator {
     session: Session,
     styles: bool,
+    features: usize,
 }
 
 impl std::fmt::Debug for OnnxEvaluator {
@@ -113,10 +114,15 @@ impl OnnxEvaluator {
             &outputs,
         )
         .map_err(SampleError::Evaluator)?;
-        Ok(Self { session, styles })
+        Ok(Self {
+            session,
+            styles,
+            features,
+        })
     }
 
     /// Judges every window (normalised features); windows are padded to the longest and masked.
+    /// Windows with more features a frame than the evaluator reads give it their first ones.
     pub fn judge(&mut self, windows: &[Sample]) -> Result<Vec<Judgement>, SampleError> {
         let Some(first) = windows.first() else {
             return Ok(Vec::new());
@@ -129,16 +135,28 @@ impl OnnxEvaluator {
                     .into(),
             ));
         }
+        if dim < self.features {
+            return Err(SampleError::Settings(format!(
+                "evaluator windows have {dim} features, the evaluator reads {}",
+                self.features
+            )));
+        }
+        // A window of a later codec whose features extend the evaluator's (codec 2's contact
+        // labels after codec 1's numbers) is read by its first `features` numbers a frame.
+        let f = self.features;
         let b = windows.len();
-        let mut x = vec![0.0f32; b * len * dim];
+        let mut x = vec![0.0f32; b * len * f];
         let mut mask = vec![0.0f32; b * len];
         for (i, w) in windows.iter().enumerate() {
-            x[i * len * dim..i * len * dim + w.data.len()].copy_from_slice(&w.data);
+            for (t, row) in w.data.chunks(dim).enumerate() {
+                let at = (i * len + t) * f;
+                x[at..at + f].copy_from_slice(&row[..f]);
+            }
             mask[i * len..i * len + w.frames].fill(1.0);
         }
         let shape = |dims: &[usize]| dims.iter().map(|&d| d as i64).collect::<Vec<i64>>();
         let inputs = ort::inputs![
-            "x" => Tensor::from_array((shape(&[b, len, dim]), x)).map_err(|e| eval_err("input", e))?,
+            "x" => Tensor::from_array((shape(&[b, len, f]), x)).map_err(|e| eval_err("input", e))?,
             "mask" => Tensor::from_array((shape(&[b, len]), mask)).map_err(|e| eval_err("input", e))?,
         ];
         let outputs = self.session.run(inputs).map_err(|e| eval_err("run", e))?;

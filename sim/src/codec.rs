@@ -1,7 +1,7 @@
 //! The feature codec: motion <-> per-frame feature vectors, the space the denoiser learns in.
 //!
 //! Heading-invariant, in the spirit of MDM's HumanML3D vectors. Layout version
-//! [`CODEC_VERSION`] = 1, per frame `t` (for the DeepMimic humanoid: 62 numbers):
+//! [`CODEC_VERSION`] = 2, per frame `t` (for the DeepMimic humanoid: 66 numbers):
 //!
 //! | index | feature | unit |
 //! |---|---|---|
@@ -10,6 +10,12 @@
 //! | 3 | heading angular velocity `wrap(h_{t+1} - h_t) fps` | rad/s |
 //! | 4..10 | root tilt `R_y(-h_t) q_t` in the continuous 6D form | - |
 //! | then, per animated joint in order | spherical: its local rotation in 6D (6 numbers); revolute: its angle (1) | -, rad |
+//! | then, per leg, heel and toe | foot contact: 1 standing, 0 not ([`crate::contact`]) | - |
+//!
+//! Version 1 is the same layout without the contact labels (62 numbers): its features are the
+//! first [`feature_dim_v1`] of version 2's, so an evaluator trained on version 1 reads version
+//! 2's prefix. Decoding reads a contact as standing above 0.5 and keeps the labels in
+//! [`MotionMeta::contacts`].
 //!
 //! `h_t` is the root's heading (the twist about +Y, [`crate::motion::heading_of`]). The 6D form
 //! of a rotation matrix `R` (Zhou et al., CVPR 2019) is its first two columns,
@@ -21,6 +27,7 @@
 
 use glam::{Mat3, Quat, Vec2, Vec3};
 
+use crate::contact::{FootContacts, contact_labels};
 use crate::error::{Result, SimError};
 use crate::humanoid::{Humanoid, JointKind};
 use crate::motion::{
@@ -28,7 +35,7 @@ use crate::motion::{
 };
 
 /// Version of the feature layout; bump it whenever the layout changes.
-pub const CODEC_VERSION: u32 = 1;
+pub const CODEC_VERSION: u32 = 2;
 
 /// Where a decoded motion starts on the ground: the root's (x, z) and heading.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -72,8 +79,19 @@ impl Features {
     }
 }
 
-/// Numbers per frame for humanoid `h`: `10 + 6 * spherical + revolute`.
+/// Numbers per frame for humanoid `h`: `10 + 6 * spherical + revolute + 2 * legs`.
 pub fn feature_dim(h: &Humanoid) -> usize {
+    feature_dim_v1(h) + contact_count(h)
+}
+
+/// The contact labels per frame: [`crate::contact::POINTS_PER_FOOT`] per leg.
+pub fn contact_count(h: &Humanoid) -> usize {
+    crate::contact::sole_points(h).len()
+}
+
+/// Numbers per frame of codec version 1 (no contact labels): `10 + 6 * spherical + revolute`,
+/// the prefix of version 2's.
+pub fn feature_dim_v1(h: &Humanoid) -> usize {
     10 + h
         .motion_joints()
         .iter()
@@ -100,6 +118,9 @@ pub(crate) fn feature_names(h: &Humanoid) -> Vec<String> {
             JointKind::Spherical => names.extend((0..6).map(|k| format!("{}.6d{k}", j.name))),
             _ => names.push(format!("{}.angle", j.name)),
         }
+    }
+    for p in crate::contact::sole_points(h) {
+        names.push(format!("{}.{}_contact", h.joints()[p.joint].name, p.part));
     }
     names
 }
@@ -131,6 +152,8 @@ pub fn encode(h: &Humanoid, m: &Motion) -> Result<(Features, Placement)> {
     let dim = feature_dim(h);
     let n = m.frames.len();
     let headings: Vec<f32> = m.frames.iter().map(|f| heading_of(f.root_rot)).collect();
+    let contacts = contact_labels(h, m);
+    let points = contact_count(h);
     let mut data = Vec::with_capacity(n * dim);
     for t in 0..n {
         let f = &m.frames[t];
@@ -152,6 +175,7 @@ pub fn encode(h: &Humanoid, m: &Motion) -> Result<(Features, Placement)> {
                 JointValue::Angle(x) => data.push(*x),
             }
         }
+        data.extend_from_slice(&contacts[t * points..(t + 1) * points]);
     }
     Ok((
         Features {
@@ -178,6 +202,12 @@ pub fn decode(h: &Humanoid, f: &Features, start: Placement) -> Result<Motion> {
     }
     let bad = |t: usize, what: &str| SimError::Invalid(format!("features: frame {t}: {what}"));
     let mut frames = Vec::with_capacity(f.frames());
+    let points = contact_count(h);
+    let first_contact = f.dim - points;
+    let mut contacts = FootContacts {
+        points,
+        flags: Vec::with_capacity(f.frames() * points),
+    };
     let mut xz = start.xz;
     let mut heading = start.heading;
     for t in 0..f.frames() {
@@ -204,6 +234,9 @@ pub fn decode(h: &Humanoid, f: &Features, start: Placement) -> Result<Motion> {
                 c += 1;
             }
         }
+        contacts
+            .flags
+            .extend(r[first_contact..].iter().map(|&c| c > 0.5));
         frames.push(Pose {
             root_pos: Vec3::new(xz.x, r[0], xz.y),
             root_rot: (turn * tilt).normalize(),
@@ -218,6 +251,9 @@ pub fn decode(h: &Humanoid, f: &Features, start: Placement) -> Result<Motion> {
         fps: f.fps,
         looping: false,
         frames,
-        meta: MotionMeta::default(),
+        meta: MotionMeta {
+            contacts: (points > 0).then_some(contacts),
+            ..MotionMeta::default()
+        },
     })
 }

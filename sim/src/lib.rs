@@ -3,7 +3,8 @@
 //! Where things live:
 //! - the character and its motions as data: [`humanoid`] (skeleton, shapes, masses), [`fk`]
 //!   (forward kinematics, lowest points), [`mesh`] (triangle meshes of the shapes), [`motion`]
-//!   (poses and motions), [`codec`] (motion <-> the denoiser's feature vectors);
+//!   (poses and motions), [`codec`] (motion <-> the denoiser's feature vectors), [`contact`] (which
+//!   foot stands, per frame);
 //! - [`formats`]: every file format (the JSON motion file, DeepMimic `.txt`, BVH, glTF export, the
 //!   humanoid asset, URDF) and [`formats::read_motion`] / [`formats::write_motion`] by extension;
 //! - [`physics`]: the projection `P_pi` (the rapier character, the imitation policy, foot
@@ -12,11 +13,13 @@
 //! - [`dataset`]: the bundled clip catalogue and the training data set that `training/` reads.
 
 pub mod codec;
+pub mod contact;
 pub mod dataset;
 pub mod error;
 pub mod fk;
 pub mod formats;
 pub mod humanoid;
+pub(crate) mod legs;
 pub mod mesh;
 pub mod motion;
 pub mod physics;

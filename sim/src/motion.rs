@@ -48,6 +48,11 @@ pub struct MotionMeta {
     /// Provenance: the file or the program that made it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub source: Option<String>,
+    /// Which feet stand in each frame, where a model said so (a motion decoded from its
+    /// features); `None` for captured motions and files, whose contacts foot planting reads off
+    /// their kinematics. Not written to files.
+    #[serde(skip)]
+    pub contacts: Option<crate::contact::FootContacts>,
 }
 
 /// A motion of the humanoid: frames sampled uniformly at `fps`.
@@ -245,6 +250,7 @@ impl Motion {
             name: self.meta.name.as_ref().map(|n| format!("{n}_mirrored")),
             class: self.meta.class.as_deref().map(mirror_class),
             source: self.meta.source.clone(),
+            contacts: None,
         };
         Ok(Motion {
             fps: self.fps,
@@ -255,7 +261,7 @@ impl Motion {
     }
 
     /// The motion resampled at `fps` by interpolating between frames ([`Pose::lerp`]), from time 0
-    /// to the last frame's time.
+    /// to the last frame's time. Contact labels are kept only at the same frame rate.
     pub fn resampled(&self, fps: f32) -> Motion {
         let n = (self.duration() * fps + 0.05).floor() as usize + 1;
         let frames = (0..n)
@@ -266,11 +272,15 @@ impl Motion {
                 self.frames[i].lerp(&self.frames[j], x - i as f32)
             })
             .collect();
+        let same_rate = fps == self.fps && n == self.frames.len();
         Motion {
             fps,
             looping: self.looping,
             frames,
-            meta: self.meta.clone(),
+            meta: MotionMeta {
+                contacts: self.meta.contacts.clone().filter(|_| same_rate),
+                ..self.meta.clone()
+            },
         }
     }
 }

@@ -57,7 +57,7 @@ def test_two_gloo_processes_end_with_identical_weights(tmp_path):
            "--master_port", str(free_port()), str(HERE / "train_denoiser.py"), "--data", str(data),
            "--out", str(tmp_path / "out"), "--checkpoints", str(tmp_path / "ck"), "--size", "small",
            "--max-steps", "4", "--batch", "4", "--min-len", "10", "--max-len", "20", "--threads", "1",
-           "--device", "cpu", "--no-export", "--dump-weights", str(weights)]
+           "--device", "cpu", "--no-export", "--lambda-pos", "0", "--lambda-vel", "0", "--lambda-fc", "0", "--dump-weights", str(weights)]
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
     assert done.returncode == 0, done.stderr[-4000:]

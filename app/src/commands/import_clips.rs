@@ -13,6 +13,7 @@ pub fn run() -> Result<()> {
             name: Some(c.name.clone()),
             class: Some(c.class.clone()),
             source: Some(format!("DeepMimic {}", c.source)),
+            contacts: None,
         };
         let m = src.to_motion(cat.fps, meta);
         let out = cat.motion_path(c);

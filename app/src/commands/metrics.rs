@@ -12,7 +12,7 @@ pub struct Args {
     /// The motion (.json, .bvh of any skeleton, or DeepMimic .txt).
     #[arg(long = "in")]
     input: PathBuf,
-    /// Print JSON (keys penetrate_mm, float_mm, skate_mm, phys_err_mm).
+    /// Print JSON (keys penetrate_mm, float_mm, skate_mm, phys_err_mm, glide_mm, moving_pairs).
     #[arg(long)]
     json: bool,
     #[command(flatten)]
@@ -23,10 +23,24 @@ pub fn run(a: Args) -> Result<()> {
     let assets = Assets::load()?;
     let m = a.motion_input.read(&a.input, &assets.humanoid)?.motion;
     let metrics = sim::physics::physics_metrics(&assets.humanoid, &m);
+    let glide = sim::physics::glide(&assets.humanoid, &m);
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&metrics)?);
+        let mut v = serde_json::to_value(metrics)?;
+        if let (Some(o), serde_json::Value::Object(g)) =
+            (v.as_object_mut(), serde_json::to_value(glide)?)
+        {
+            o.extend(g);
+        }
+        println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        println!("{}", metrics_line(&metrics));
+        let g = match glide.glide_mm {
+            Some(mm) => format!(
+                "glide {mm:.1} mm/frame over {} moving frame pairs",
+                glide.moving_pairs
+            ),
+            None => "glide - (the root never moves faster than 0.3 m/s)".to_string(),
+        };
+        println!("{}; {g}", metrics_line(&metrics));
     }
     Ok(())
 }

@@ -103,6 +103,7 @@ pub fn run(a: Args) -> Result<()> {
             name: Some(c.name.clone()),
             class: Some(c.class.clone()),
             source: None,
+            contacts: None,
         };
         let m = if src.looping && a.loop_seconds > 0.0 {
             src.looped(cat.fps, a.loop_seconds, c.carry_yaw, 0.3, meta)

@@ -75,6 +75,7 @@ pub fn run(a: Args) -> Result<()> {
             "physdiff sample, schedule {schedule}, {} steps, guidance {}, eta {}",
             s.steps, s.guidance, s.eta
         )),
+        contacts: motion.meta.contacts.take(),
     };
     // A .glb also shows the kinematic model's motion (the same seed without projection) beside it.
     let kinematic = if format == OutputFormat::Glb && schedule != ProjectionSchedule::None {

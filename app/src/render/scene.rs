@@ -1,7 +1,8 @@
 //! What a view shows of a motion at one frame: the character (over the renderer's sky and
 //! ground), and its artifacts made
 //! visible (parts below the ground are tinted red by the shader; the gap under a floating body is a
-//! blue bar; feet in contact get a green mark, feet sliding while in contact an orange one), and,
+//! blue bar; feet in contact get a green mark, feet sliding while in contact an orange one; the
+//! heels and toes that a generated motion's contact labels say stand get a cyan mark), and,
 //! for a projection, the forces that carried the body as arrows ([`ForceArrows`]): the residual
 //! force on the pelvis in magenta, the ground's force on each body from its centre of pressure in
 //! yellow, both at [`ARROW_M_PER_MG`].
@@ -22,6 +23,8 @@ pub const ARROW_M_PER_MG: f32 = 0.8;
 pub const RESIDUAL_RGB: [f32; 3] = [0.85, 0.1, 0.75];
 /// The ground forces' colour (yellow).
 pub const GROUND_RGB: [f32; 3] = [0.95, 0.75, 0.05];
+/// The colour of a sole point that the motion's contact labels say stands (cyan).
+pub const LABEL_RGB: [f32; 3] = [0.0, 0.8, 0.9];
 
 /// The forces of one frame of a projection to draw, and the body weight `m g` (N) that scales
 /// them.
@@ -132,8 +135,33 @@ pub fn scene(
             list.marker(meshes.unit_box, p, if slid { 0.07 } else { 0.05 }, rgb);
         }
     }
+    if show_contacts {
+        labelled_contacts(h, meshes, motion, frame, pose, &mut list);
+    }
     if let Some(f) = forces {
         f.draw(&mut list, meshes.unit_box);
     }
     list
+}
+
+/// A cyan mark on every heel and toe that the motion's contact labels say stands at `frame`
+/// (a generated motion's, [`sim::contact::FootContacts`]; nothing for a motion without).
+fn labelled_contacts(
+    h: &Humanoid,
+    meshes: Meshes,
+    motion: &Motion,
+    frame: usize,
+    pose: &sim::Pose,
+    list: &mut DrawList,
+) {
+    let Some(labels) = &motion.meta.contacts else {
+        return;
+    };
+    let points = sim::contact::sole_points(h);
+    let at = sim::contact::sole_positions(h, &points, pose);
+    for (p, &stands) in at.iter().zip(labels.frame(frame)) {
+        if stands {
+            list.marker(meshes.unit_box, *p, 0.035, LABEL_RGB);
+        }
+    }
 }

@@ -4,6 +4,7 @@
 //! into training and held-out takes.
 
 pub mod bandai_namco;
+mod skeleton;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -266,6 +267,8 @@ fn retarget_takes(takes: &[Take], h: &Humanoid) -> Result<Vec<Motion>> {
             name: Some(t.name.clone()),
             class: Some(t.content.clone()),
             source: Some(t.path.display().to_string()),
+
+            contacts: None,
         };
         Ok(m)
     };
@@ -321,6 +324,8 @@ pub(crate) fn dataset_motions(
             name: Some(clip.name.clone()),
             class: Some(clip.class.clone()),
             source: Some(clip.source.clone()),
+
+            contacts: None,
         };
         let base = if src.looping {
             src.looped(
@@ -510,7 +515,8 @@ impl Dataset {
     /// (int64, one per sequence), `mean.npy`, `std.npy` (float32, dim), `style_ids.npy`,
     /// `held_out.npy` (int64, one per sequence, 1 = held out) and `meta.json` (fps, codec
     /// version, feature names, classes (contents) and styles with their null ids, sequences, a
-    /// summary, the content hash) into `dir`, each file atomically. Returns the content hash:
+    /// summary, the content hash) into `dir`, each file atomically, and the skeleton tables with
+    /// their FK check ([`skeleton`]). Returns the content hash:
     /// SHA-256 of the codec version, each array's name and bytes, the class names and then the
     /// style names (each followed by a NUL byte, the styles after the bytes `styles\0`).
     pub fn write(&self, dir: &Path, h: &Humanoid, options: &DatasetOptions) -> Result<String> {
@@ -619,6 +625,7 @@ impl Dataset {
         let text = serde_json::to_string_pretty(&meta)
             .map_err(|e| SimError::Invalid(format!("JSON: {e}")))?;
         write_atomic(&dir.join("meta.json"), text.as_bytes())?;
+        skeleton::write_skeleton(dir, h, self)?;
         Ok(hash)
     }
 }

@@ -127,6 +127,7 @@ pub fn read_motion(path: &Path, h: &Humanoid) -> Result<LoadedMotion> {
                 name,
                 class: None,
                 source: Some(path.display().to_string()),
+                contacts: None,
             };
             let motion = clip.to_motion(PROJECT_FPS, meta);
             motion

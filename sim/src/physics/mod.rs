@@ -8,9 +8,11 @@
 //! - [`planting`]: the tracking controller's foot planting (two-bone leg IK on stance feet);
 //! - [`projection`]: [`project`], the policy driving the character to imitate a motion, with its
 //!   residual budget, resets and parallel segments, and what it did ([`ProjectionReport`]);
-//! - [`metrics`]: penetrate, float, skate and phys-err ([`physics_metrics`]), from kinematics alone.
+//! - [`metrics`]: penetrate, float, skate and phys-err ([`physics_metrics`]), from kinematics alone;
+//! - [`glide`]: how far the standing foot slides while the body walks ([`glide()`]).
 
 pub mod character;
+pub mod glide;
 pub mod metrics;
 pub mod planting;
 pub mod policy;
@@ -20,6 +22,7 @@ pub mod stance;
 mod test_support;
 
 pub use character::{GroundForce, MAX_SUBSTEPS, SimCharacter, SimSettings};
+pub use glide::{Glide, glide};
 pub use metrics::{PhysicsMetrics, physics_metrics};
 pub use policy::{Action, Observation, Policy, TrackingPolicy};
 pub use projection::{FrameForces, ProjectionConfig, ProjectionReport, project};

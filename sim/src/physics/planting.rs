@@ -50,59 +50,11 @@
 
 use glam::{Quat, Vec3};
 
+use crate::contact::CONTACT_HEIGHT;
 use crate::fk::{body_lowest_points, forward_kinematics};
 use crate::humanoid::{Humanoid, Iso3, JointKind};
+use crate::legs::{Leg, legs};
 use crate::motion::{JointValue, Pose};
-
-/// A leg: joint indices and their slots in [`Pose::joints`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Leg {
-    /// Hip (spherical) joint index.
-    pub hip: usize,
-    /// Knee (revolute) joint index.
-    pub knee: usize,
-    /// Ankle (spherical) joint index.
-    pub ankle: usize,
-    /// Slots of hip, knee and ankle in [`Pose::joints`].
-    pub slots: [usize; 3],
-}
-
-impl Leg {
-    /// The stretched leg, hip to ankle: `|knee offset| + |ankle offset|` (m).
-    pub fn length(&self, h: &Humanoid) -> f32 {
-        h.joints()[self.knee].offset.length() + h.joints()[self.ankle].offset.length()
-    }
-}
-
-/// The legs of a humanoid: every `X_hip` / `X_knee` / `X_ankle` chain (`X` any prefix) with a
-/// spherical hip, a revolute knee and a spherical ankle, each the parent of the next.
-pub(crate) fn legs(h: &Humanoid) -> Vec<Leg> {
-    let joints = h.joints();
-    let slot = |j: usize| h.motion_joints().iter().position(|&m| m == j);
-    joints
-        .iter()
-        .enumerate()
-        .filter_map(|(ankle, a)| {
-            let prefix = a.name.strip_suffix("ankle")?;
-            let knee = a.parent?;
-            let hip = joints[knee].parent?;
-            let names_match = joints[knee].name == format!("{prefix}knee")
-                && joints[hip].name == format!("{prefix}hip");
-            let kinds_match = matches!(joints[hip].kind, JointKind::Spherical)
-                && matches!(joints[knee].kind, JointKind::Revolute { .. })
-                && matches!(a.kind, JointKind::Spherical);
-            if !(names_match && kinds_match) {
-                return None;
-            }
-            Some(Leg {
-                hip,
-                knee,
-                ankle,
-                slots: [slot(hip)?, slot(knee)?, slot(ankle)?],
-            })
-        })
-        .collect()
-}
 
 /// Two-bone inverse kinematics of one leg.
 ///
@@ -391,7 +343,15 @@ impl FootPlanter {
     /// after the feet and the legs re-solved (see the module docs). The same as
     /// [`FootPlanter::plant_balanced`] with no capture-point error.
     pub fn plant(&mut self, h: &Humanoid, reference: &Pose) -> Pose {
-        self.plant_balanced(h, reference, Vec3::ZERO)
+        self.plant_balanced(h, reference, Vec3::ZERO, None)
+    }
+
+    /// [`FootPlanter::plant`] with the stance of each leg told (in [`crate::legs`] order) rather
+    /// than read off the reference's heights and speeds: a leg the motion says stands is in stance
+    /// while its lowest point is below [`crate::contact::CONTACT_HEIGHT`] (the labels' own
+    /// threshold; a foot the model lifts is not held); one it says swings is not.
+    pub fn plant_told(&mut self, h: &Humanoid, reference: &Pose, told: &[bool]) -> Pose {
+        self.plant_balanced(h, reference, Vec3::ZERO, Some(told))
     }
 
     /// [`FootPlanter::plant`], with the swing feet placed to catch the body (balance recovery by
@@ -411,14 +371,23 @@ impl FootPlanter {
     /// [`PlantSettings::balance_smoothing`] a frame: `b_t = s b_{t-1} + (1 - s) aim`; it is kept
     /// while the foot stands, and moves towards the new aim (zero when the body is on target)
     /// once the foot is in the air again. Off by default (see [`PlantSettings::balance_gain`]).
-    pub fn plant_balanced(&mut self, h: &Humanoid, reference: &Pose, capture_error: Vec3) -> Pose {
+    ///
+    /// `told`: each leg's stance as the motion says it ([`FootPlanter::plant_told`]); `None`
+    /// reads it off the reference.
+    pub fn plant_balanced(
+        &mut self,
+        h: &Humanoid,
+        reference: &Pose,
+        capture_error: Vec3,
+        told: Option<&[bool]>,
+    ) -> Pose {
         let world_from_body = forward_kinematics(h, reference);
         let lows = body_lowest_points(h, &world_from_body);
         let mut out = reference.clone();
         let world_from_pelvis = world_from_body[0];
         // Pass 1, from the reference alone: each foot's slip and whether it is in stance.
         let mut feet: Vec<Option<Foot>> = Vec::with_capacity(self.legs.len());
-        for (leg, state) in self.legs.iter().zip(self.state.iter_mut()) {
+        for (i, (leg, state)) in self.legs.iter().zip(self.state.iter_mut()).enumerate() {
             let foot = world_from_body[leg.ankle];
             let Some(low) = lows[leg.ankle] else {
                 feet.push(None);
@@ -441,8 +410,11 @@ impl FootPlanter {
             let speed = state.smoothed.length() * self.fps;
             let stepping = state.stepping && state.delta.length() > self.settings.step_done;
             state.stepping = stepping;
+            let stands = told.and_then(|t| t.get(i).copied());
             state.stance = !stepping
-                && if was {
+                && if let Some(stands) = stands {
+                    stands && low.y < CONTACT_HEIGHT
+                } else if was {
                     low.y < self.settings.release_height && speed < self.settings.release_speed
                 } else {
                     low.y < self.settings.contact_height && speed < self.settings.contact_speed
@@ -839,11 +811,11 @@ mod tests {
         for f in &m.frames {
             let p = plain.plant(&h, f);
             assert_eq!(
-                off.plant_balanced(&h, f, error),
+                off.plant_balanced(&h, f, error, None),
                 p,
                 "gain 0 changes nothing"
             );
-            let b = on.plant_balanced(&h, f, error);
+            let b = on.plant_balanced(&h, f, error, None);
             let (wp, wb) = (forward_kinematics(&h, &p), forward_kinematics(&h, &b));
             for (i, leg) in legs.iter().enumerate() {
                 // Both in stance and the offset settled (not the first stances, when the foot

@@ -34,6 +34,10 @@ pub struct Observation<'a> {
     pub reference_velocity: &'a PoseVelocity,
     /// The reference pelvis centre of mass (world).
     pub reference_com: Vec3,
+    /// Which of the reference's sole points stand in this frame, where the motion says so (a
+    /// generated motion's contact labels, [`crate::contact::FootContacts::frame`]; `None`: read
+    /// them off its kinematics).
+    pub contacts: Option<&'a [bool]>,
 
     /// Total mass (kg).
     pub mass: f32,
@@ -88,7 +92,16 @@ pub trait Policy {
     /// it starts the segment in the state it would have had tracking the whole motion.
     ///
     /// [`ProjectionConfig::segments`]: super::ProjectionConfig::segments
-    fn warm_start(&mut self, _h: &Humanoid, _frames: &[Pose], _fps: f32) {}
+    /// `contacts` holds each frame's contact flags where the motion has them (as
+    /// [`Observation::contacts`]).
+    fn warm_start(
+        &mut self,
+        _h: &Humanoid,
+        _frames: &[Pose],
+        _contacts: &[Option<&[bool]>],
+        _fps: f32,
+    ) {
+    }
     /// The horizontal shift of the root that the policy's targets carry now, and its rate (m,
     /// m/s): a segment that starts inside the motion starts its body shifted so, after
     /// [`Policy::warm_start`], where a simulation of the whole motion would be rather than at the
@@ -190,8 +203,9 @@ impl TrackingPolicy {
                 let target_velocity = target_com_velocity(obs, planter.root_shift().1);
                 let error =
                     capture_error(obs.root_linear, target_velocity, obs.root_com.y, GRAVITY);
+                let told = obs.contacts.map(leg_stance);
                 let joints = planter
-                    .plant_balanced(obs.humanoid, obs.reference, error)
+                    .plant_balanced(obs.humanoid, obs.reference, error, told.as_deref())
                     .joints;
                 let (shift, shift_rate) = planter.root_shift();
                 let planted = Planted {
@@ -204,6 +218,14 @@ impl TrackingPolicy {
             }
         }
     }
+}
+
+/// Each leg's stance from its sole points' contact flags (heel, toe): standing on either.
+fn leg_stance(flags: &[bool]) -> Vec<bool> {
+    flags
+        .chunks(crate::contact::POINTS_PER_FOOT)
+        .map(|foot| foot.iter().any(|&c| c))
+        .collect()
 }
 
 /// The velocity of the root's target, the reference pelvis's centre of mass shifted with the
@@ -229,11 +251,18 @@ impl Policy for TrackingPolicy {
         self.cached = None;
     }
 
-    fn warm_start(&mut self, h: &Humanoid, frames: &[Pose], fps: f32) {
+    fn warm_start(
+        &mut self,
+        h: &Humanoid,
+        frames: &[Pose],
+        contacts: &[Option<&[bool]>],
+        fps: f32,
+    ) {
         if let Some(settings) = self.plant {
             let planter = Self::planter(&mut self.planter, settings, h, fps);
-            for f in frames {
-                planter.plant(h, f);
+            for (i, f) in frames.iter().enumerate() {
+                let told = contacts.get(i).copied().flatten().map(leg_stance);
+                planter.plant_balanced(h, f, Vec3::ZERO, told.as_deref());
             }
         }
         self.cached = None;

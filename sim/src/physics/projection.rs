@@ -43,9 +43,9 @@ use super::character::{
     PoseVelocity, RootGains, RootLimits, SimCharacter, SimSettings, finite_difference_velocity,
     rotation_error,
 };
-use super::planting;
 use super::policy::{Action, Observation, Policy};
 use super::stance::{self, StanceSettings};
+use crate::contact::FootContacts;
 use crate::error::{Result, SimError};
 use crate::fk::{forward_kinematics, lowest_point_of_pose};
 use crate::humanoid::Humanoid;
@@ -544,6 +544,12 @@ pub fn project(
     let velocities: Vec<PoseVelocity> = (0..n)
         .map(|t| finite_difference_velocity(frames, t, fps))
         .collect();
+    // A generated motion's contact labels, where they cover every frame.
+    let contacts = reference
+        .meta
+        .contacts
+        .as_ref()
+        .filter(|c| c.points > 0 && c.flags.len() == n * c.points);
     let k = cfg.segments;
     let (warmup, blend) = (cfg.segment_warmup, cfg.segment_blend);
     let forks: Option<Vec<Box<dyn Policy + Send>>> = if k > 1 && n >= k * (warmup + blend + 30) {
@@ -552,7 +558,7 @@ pub fn project(
         None
     };
     let (out, report) = match forks {
-        None => simulate(h, frames, &velocities, 0, &[], fps, policy, cfg)?,
+        None => simulate(h, frames, &velocities, 0, &[], contacts, fps, policy, cfg)?,
         Some(mut forks) => {
             // Cuts that give every segment the same number of frames `(n + (k - 1)(W + B)) / k`:
             // `c_j = W + j (n - W - B) / k`.
@@ -583,6 +589,7 @@ pub fn project(
                                 &velocities[a..b],
                                 a,
                                 frames.get(1..=a).unwrap_or(&[]),
+                                contacts,
                                 fps,
                                 fork.as_mut(),
                                 cfg,
@@ -597,6 +604,7 @@ pub fn project(
                     &velocities[a..b],
                     a,
                     &[],
+                    contacts,
                     fps,
                     policy,
                     cfg,
@@ -629,6 +637,7 @@ pub fn project(
                 "physdiff projection (budget {} mg)",
                 cfg.residual_budget
             )),
+            contacts: None,
         },
     };
     motion.make_sign_continuous();
@@ -708,7 +717,8 @@ fn stitch(
 /// One simulation tracking `frames` (with their `velocities`) from the grounded first frame;
 /// `offset` is the index of `frames[0]` in the whole motion (for the reset frames reported),
 /// `history` the frames a simulation of the whole motion would have tracked before it
-/// (`Policy::warm_start`).
+/// (`Policy::warm_start`; frames `1..=offset` of the whole motion), `contacts` the whole motion's
+/// contact labels where it has them.
 #[allow(clippy::too_many_arguments)]
 fn simulate(
     h: &Humanoid,
@@ -716,6 +726,7 @@ fn simulate(
     velocities: &[PoseVelocity],
     offset: usize,
     history: &[Pose],
+    contacts: Option<&FootContacts>,
     fps: f32,
     policy: &mut dyn Policy,
     cfg: &ProjectionConfig,
@@ -740,7 +751,10 @@ fn simulate(
         * GRAVITY;
     policy.reset();
     if !history.is_empty() {
-        policy.warm_start(h, history, fps);
+        let told: Vec<Option<&[bool]>> = (1..=history.len())
+            .map(|i| contacts.map(|c| c.frame(i)))
+            .collect();
+        policy.warm_start(h, history, &told, fps);
     }
     // A segment inside the motion starts where the policy's targets are: shifted with the root's
     // follow of the planted feet (the reference for the first segment, whose shift is 0).
@@ -773,7 +787,7 @@ fn simulate(
     let dt = 1.0 / (fps * cfg.sim.substeps as f32);
     let (mut force_sum, mut torque_sum, mut wrench_count) = (0.0f64, 0.0f64, 0usize);
     let (mut ground_impulse, mut residual_impulse) = (0.0f64, 0.0f64);
-    let legs = planting::legs(h);
+    let legs = crate::legs::legs(h);
     let standing = standing_head_height(h);
     let mut ground: Vec<GroundForce> = Vec::new();
     // The policy's action for the frame before (unblended): the targets blend from it.
@@ -799,6 +813,7 @@ fn simulate(
                 reference: target,
                 reference_velocity: &velocities[t],
                 reference_com,
+                contacts: contacts.map(|c| c.frame(offset + t)),
                 mass,
                 fps,
             };

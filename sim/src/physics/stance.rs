@@ -18,7 +18,7 @@
 use glam::Vec3;
 
 use super::character::{GroundForce, SimCharacter, clip_norm};
-use super::planting::Leg;
+use crate::legs::Leg;
 
 /// How much of the wanted wrench the stance legs may carry.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -147,8 +147,8 @@ pub(crate) fn carry(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::legs::legs;
     use crate::physics::character::{PoseVelocity, SimSettings, finite_difference_velocity};
-    use crate::physics::planting::legs;
 
     fn standing() -> (SimCharacter, Vec<Leg>) {
         let h = crate::physics::test_support::humanoid();

@@ -56,7 +56,7 @@ pub fn bandai_take(name: &str) -> PathBuf {
 }
 
 /// A copy of the assets at `dir/assets` whose denoiser is replaced by an ONNX of another shape
-/// (`tests/fixtures/onnx/denoiser-61-features.onnx`: 61 features for the metadata's 62).
+/// (`tests/fixtures/onnx/denoiser-61-features.onnx`: 61 features, fewer than the metadata's).
 pub fn assets_with_a_61_feature_denoiser(dir: &Path) -> PathBuf {
     let assets = dir.join("assets");
     copy_tree(&repo().join("assets"), &assets);

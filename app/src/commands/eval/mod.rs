@@ -83,6 +83,17 @@ pub struct Args {
     bandai_namco: Vec<PathBuf>,
 }
 
+/// Whether the evaluator's normalisation is the denoiser's, or the prefix of it that an evaluator
+/// of an earlier codec reads (codec 1's 62 numbers before codec 2's contact labels), to a
+/// relative 1e-5 (the two were computed over arrays of different widths).
+fn same_normalisation(evaluator: &[f32], denoiser: &[f32]) -> bool {
+    evaluator.len() <= denoiser.len()
+        && evaluator
+            .iter()
+            .zip(denoiser)
+            .all(|(a, b)| (a - b).abs() <= 1e-5 * a.abs().max(b.abs()).max(1e-3))
+}
+
 fn file_hash(h: &mut Sha256, path: &std::path::Path) -> Result<()> {
     let bytes = std::fs::read(path).with_context(|| format!("{}", path.display()))?;
     h.update(&bytes);
@@ -97,7 +108,8 @@ pub fn run(a: Args) -> Result<()> {
     let models = assets.dir.join("models");
     let model = ModelInfo::load(&models.join("denoiser.json"))?;
     let info = EvaluatorInfo::load(&models.join("evaluator.json"))?;
-    if info.feature_mean != model.feature_mean || info.classes != model.classes {
+    if !same_normalisation(&info.feature_mean, &model.feature_mean) || info.classes != model.classes
+    {
         bail!("the evaluator and the denoiser were trained on different data sets");
     }
     let methods = methods(&a)?;
@@ -125,6 +137,7 @@ pub fn run(a: Args) -> Result<()> {
         evaluator: models.join("evaluator.onnx"),
         space: model.feature_space(),
         dim: model.feature_dim,
+        evaluator_dim: info.feature_dim,
     };
     let cache = a.cache.join(cache_key(&ctx, &settings)?);
 
@@ -137,7 +150,7 @@ pub fn run(a: Args) -> Result<()> {
     let mut evaluator = OnnxEvaluator::load(
         &library,
         &ctx.evaluator,
-        ctx.dim,
+        ctx.evaluator_dim,
         info.classes.len(),
         a.workers.max(1),
     )?;

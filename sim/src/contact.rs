@@ -1,0 +1,165 @@
+//! Foot contact labels: which part of which foot stands on the ground in each frame of a motion.
+//!
+//! Every leg ([`crate::legs`]) has two sole points, fixed in its foot's body: the **heel** and the
+//! **toe**, the bottom corners of the foot's box at its two ends along its length (for a foot
+//! without a box, both are the foot's lowest point at rest). A point is in contact in frame `t`
+//! when it is low and slow, as HumanML3D's four contact bits are:
+//!
+//! `c_t = [y_t < CONTACT_HEIGHT] and [|(p_{t+1} - p_t)_xz| fps < CONTACT_SPEED]`,
+//!
+//! `p_t` the point's world position, the last frame taking the velocity of the one before. The
+//! thresholds were chosen on the data set's own kinematics (`docs/decisions.md`): real stance
+//! feet sit within 2 cm of the ground and slide 2-4 mm a frame, swing feet rise and move at 1-4
+//! m/s. The codec ([`crate::codec`]) carries the labels as features, so that the denoiser predicts
+//! them, and foot planting plants where they say a foot stands.
+
+use glam::Vec3;
+
+use crate::fk::{forward_kinematics, lowest_point};
+use crate::humanoid::{Geometry, Humanoid, Iso3};
+use crate::legs::legs;
+use crate::motion::{Motion, Pose};
+
+/// A sole point in contact is lower than this above the ground (m).
+pub const CONTACT_HEIGHT: f32 = 0.05;
+/// ... and slides slower than this horizontally (m/s).
+pub const CONTACT_SPEED: f32 = 0.5;
+/// Contact points per leg: heel, toe.
+pub const POINTS_PER_FOOT: usize = 2;
+
+/// A sole point of a foot: the ankle joint whose body carries it and where it is in that body.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolePoint {
+    /// The ankle joint (its body is the foot).
+    pub joint: usize,
+    /// The point in the foot's body frame (m).
+    pub body_point: Vec3,
+    /// `heel` or `toe`.
+    pub part: &'static str,
+}
+
+/// The sole points of every leg, in leg order (the legs in joint order), heel then toe.
+pub fn sole_points(h: &Humanoid) -> Vec<SolePoint> {
+    legs(h)
+        .iter()
+        .flat_map(|leg| {
+            let [heel, toe] = heel_and_toe(h, leg.ankle);
+            [
+                SolePoint {
+                    joint: leg.ankle,
+                    body_point: heel,
+                    part: "heel",
+                },
+                SolePoint {
+                    joint: leg.ankle,
+                    body_point: toe,
+                    part: "toe",
+                },
+            ]
+        })
+        .collect()
+}
+
+/// The heel and toe of the foot body of joint `ankle`: of its first box, the bottom face's
+/// centres at both ends of its longest horizontal axis (the body frame is the world's at rest, so
+/// "bottom" is body -Y). Without a box, both are the body's lowest point at rest.
+fn heel_and_toe(h: &Humanoid, ankle: usize) -> [Vec3; 2] {
+    let body = &h.joints()[ankle].body;
+    let boxed = body.shapes.iter().find_map(|s| match s.geometry {
+        Geometry::Cuboid { half_extents } => Some((s.body_from_shape, half_extents)),
+        _ => None,
+    });
+    if let Some((body_from_shape, e)) = boxed {
+        let r = body_from_shape.rotation;
+        let axes = [(r * Vec3::X, e.x), (r * Vec3::Y, e.y), (r * Vec3::Z, e.z)];
+        // The axis nearest vertical is the sole's normal; the longer of the other two its length.
+        let up = (0..3)
+            .max_by(|&a, &b| axes[a].0.y.abs().total_cmp(&axes[b].0.y.abs()))
+            .unwrap_or(1);
+        let others = match up {
+            0 => [1, 2],
+            1 => [0, 2],
+            _ => [0, 1],
+        };
+        let along = if axes[others[0]].1 >= axes[others[1]].1 {
+            others[0]
+        } else {
+            others[1]
+        };
+        let (u, eu) = axes[up];
+        let (a, ea) = axes[along];
+        let bottom = body_from_shape.translation - u * eu * u.y.signum();
+        // The toe is the end toward body +X (the humanoid's feet face +X at rest).
+        let forward = if a.x >= 0.0 { a } else { -a };
+        return [bottom - forward * ea, bottom + forward * ea];
+    }
+    let lowest = body
+        .shapes
+        .iter()
+        .map(|s| lowest_point(&s.geometry, &s.body_from_shape))
+        .min_by(|a, b| a.y.total_cmp(&b.y))
+        .unwrap_or(Vec3::ZERO);
+    [lowest, lowest]
+}
+
+/// World positions of the sole points in a pose.
+pub fn sole_positions(h: &Humanoid, points: &[SolePoint], pose: &Pose) -> Vec<Vec3> {
+    let world_from_body: Vec<Iso3> = forward_kinematics(h, pose);
+    points
+        .iter()
+        .map(|p| world_from_body[p.joint].transform_point(p.body_point))
+        .collect()
+}
+
+/// The contact labels of a motion: `frames x points` (see the module docs), 1 for contact, 0
+/// for none, row-major.
+pub fn contact_labels(h: &Humanoid, m: &Motion) -> Vec<f32> {
+    let points = sole_points(h);
+    let positions: Vec<Vec<Vec3>> = m
+        .frames
+        .iter()
+        .map(|f| sole_positions(h, &points, f))
+        .collect();
+    let n = positions.len();
+    let mut out = Vec::with_capacity(n * points.len());
+    for t in 0..n {
+        let (a, b) = match (t + 1 < n, t > 0) {
+            (true, _) => (t, t + 1),
+            (false, true) => (t - 1, t),
+            (false, false) => (t, t),
+        };
+        for k in 0..points.len() {
+            let d = positions[b][k] - positions[a][k];
+            let speed = (d.x * d.x + d.z * d.z).sqrt() * m.fps;
+            let low = positions[t][k].y < CONTACT_HEIGHT;
+            out.push(f32::from(u8::from(low && speed < CONTACT_SPEED)));
+        }
+    }
+    out
+}
+
+/// Which sole points stand, per frame, as a motion carries them (decoded from a model's
+/// features, [`crate::codec::decode`]): `frames x points`, leg order, heel then toe.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FootContacts {
+    /// Sole points per frame ([`sole_points`]).
+    pub points: usize,
+    /// `frames * points` flags.
+    pub flags: Vec<bool>,
+}
+
+impl FootContacts {
+    /// Frame `t`'s flags (empty past the end).
+    pub fn frame(&self, t: usize) -> &[bool] {
+        self.flags
+            .get(t * self.points..(t + 1) * self.points)
+            .unwrap_or(&[])
+    }
+
+    /// Whether leg `leg` (in [`crate::legs`] order) stands in frame `t`: its heel or its toe.
+    pub fn foot_stands(&self, t: usize, leg: usize) -> Option<bool> {
+        let f = self.frame(t);
+        let parts = f.get(leg * POINTS_PER_FOOT..(leg + 1) * POINTS_PER_FOOT)?;
+        Some(parts.iter().any(|&c| c))
+    }
+}
