@@ -44,7 +44,7 @@ pub enum ModelError {
     Format(PathBuf, String),
     /// Trained for another feature codec than this build's.
     #[error(
-        "the denoiser was trained for codec {0} with {1} features; this build has codec {2} with {3} (codec 2 added the foot contact labels: train a model for it, training/README.md)"
+        "the denoiser was trained for codec {0} with {1} features; this build reads codec {2} with {3} and codec 1 with its first ones"
     )]
     Codec(u32, usize, u32, usize),
     /// ONNX Runtime or the model file failed.
@@ -179,20 +179,23 @@ impl ModelInfo {
 }
 
 /// The trained denoiser of the assets directory `assets`: its metadata (checked against this
-/// build's feature codec for `h`) and its ONNX session on `threads` threads.
+/// build's feature codecs for `h`: 2, or 1 without the contact labels) and its ONNX session on
+/// `threads` threads.
 pub fn load_denoiser(
     assets: &Path,
     h: &sim::Humanoid,
     threads: usize,
 ) -> Result<(ModelInfo, sampler::onnx::OnnxDenoiser), ModelError> {
     let model = ModelInfo::load(&assets.join("models/denoiser.json"))?;
-    let (codec, dim) = (sim::codec::CODEC_VERSION, sim::codec::feature_dim(h));
-    if model.codec_version != codec || model.feature_dim != dim {
+    // Codec 2, or codec 1 (the same numbers without the contact labels: it samples, and its
+    // motions are planted by the feet's heights and speeds).
+    let dim = sim::codec::feature_dim_of(h, model.codec_version);
+    if dim != Some(model.feature_dim) {
         return Err(ModelError::Codec(
             model.codec_version,
             model.feature_dim,
-            codec,
-            dim,
+            sim::codec::CODEC_VERSION,
+            sim::codec::feature_dim(h),
         ));
     }
     let library = sampler::onnx::find_onnxruntime(&library_dirs(assets))?;

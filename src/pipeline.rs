@@ -48,11 +48,14 @@ impl FeatureSpace {
         decode(h, &self.features(s), Placement::default())
     }
 
-    /// Features -> normalised sample: `x_n = (x - mean) / std`.
+    /// Features -> normalised sample: `x_n = (x - mean) / std`, of the first `mean.len()` numbers
+    /// of each frame (a codec-1 model's space reads codec 2's features without their contact
+    /// labels).
     pub fn sample(&self, f: &Features) -> Sample {
+        let dim = self.mean.len().min(f.dim);
         Sample {
             frames: f.frames(),
-            dim: f.dim,
+            dim,
             data: self.per_feature(&f.data, f.dim, |x, m, d| (x - m) / d),
         }
     }

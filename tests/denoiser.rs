@@ -110,22 +110,38 @@ fn a_broken_model_is_a_clear_error() {
 }
 
 #[test]
-fn a_model_of_the_first_codec_is_refused_with_one_line() {
-    // The metadata of the last codec-1 model (62 features, no contact labels).
-    let dir = common::temp_dir("denoiser-codec1");
-    std::fs::create_dir_all(dir.join("models")).unwrap();
-    std::fs::copy(
-        common::repo().join("tests/fixtures/denoiser-codec1.json"),
-        dir.join("models/denoiser.json"),
+fn models_of_both_codecs_load_and_others_are_refused_with_one_line() {
+    let h = common::humanoid();
+    // The shipped model loads, whichever of the two codecs it was trained for.
+    let (shipped, _) = physdiff::model::load_denoiser(&common::repo().join("assets"), &h, 1)
+        .expect("the shipped model loads");
+    assert!([1, 2].contains(&shipped.codec_version));
+    // The last codec-1 model's metadata (62 features, no contact labels), told another codec or
+    // feature count: refused before anything is loaded, in one line.
+    let v1: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(common::repo().join("tests/fixtures/denoiser-codec1.json"))
+            .unwrap(),
     )
     .unwrap();
-    let err = physdiff::model::load_denoiser(&dir, &common::humanoid(), 1)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        err.contains("codec 1 with 62 features") && err.contains("codec 2 with 66"),
-        "{err}"
-    );
-    assert_eq!(err.lines().count(), 1, "{err}");
+    let dir = common::temp_dir("denoiser-codecs");
+    std::fs::create_dir_all(dir.join("models")).unwrap();
+    for (codec, dim) in [(3, 66), (1, 66), (2, 62)] {
+        let mut m = v1.clone();
+        m["codec_version"] = codec.into();
+        m["feature_dim"] = dim.into();
+        for k in ["feature_mean", "feature_std"] {
+            let mut v: Vec<f32> = serde_json::from_value(v1[k].clone()).unwrap();
+            v.resize(dim, 1.0);
+            m[k] = serde_json::to_value(v).unwrap();
+        }
+        std::fs::write(dir.join("models/denoiser.json"), m.to_string()).unwrap();
+        let err = physdiff::model::load_denoiser(&dir, &h, 1)
+            .unwrap_err()
+            .to_string();
+        let want = format!("trained for codec {codec} with {dim} features");
+        assert!(err.contains(&want), "{err}");
+        assert!(err.contains("this build reads codec 2 with 66"), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -10,7 +10,15 @@ training style in turn, none for the DeepMimic contents), `--frames` frames, `--
 steps of the cosine schedule respaced (DDPM posterior), classifier-free guidance `--guidance`
 against the unconditional pass (null content, null style). Prints one line per snapshot: size,
 minutes, steps trained, content accuracy (mean over contents), style accuracy, FID and diversity
-against windows of the training takes, and the same for the held-out takes (the real floor).
+against windows of the training takes, the glide of its walks (the walk family's samples; as
+`sim::physics::glide`: over the frame pairs whose root moves faster than 0.3 m/s, the slower
+ankle's horizontal displacement, mm per frame) and the same for the held-out takes (the real
+floor).
+
+The evaluator is its checkpoint (.pt) or its ONNX file (.onnx, run by ONNX Runtime); it reads the
+first `feature_dim` numbers of a frame (its metadata's), so a codec-1 evaluator judges codec-2
+samples, and a codec-1 snapshot (62 features) is measured beside codec-2 ones (66) on a codec-2
+data set: its samples are judged and their glide computed on the features both codecs share.
 This is a yardstick for choosing a size, not the report: `physdiff eval` is that.
 """
 
@@ -23,6 +31,7 @@ import numpy as np
 import torch
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from kinematics import Skeleton  # noqa: E402
 from model import Denoiser, Evaluator, cosine_alpha_bar  # noqa: E402
 from physdiff_data import load, model_stats, regions  # noqa: E402
 
@@ -58,7 +67,35 @@ def real_windows(data, regs, frames, per_content):
     return out
 
 
-def judge(ev, x):
+WALKS = ["walk", "walk-back", "walk-left", "walk-right", "walk-turn-left", "walk-turn-right"]
+
+
+def glide_mm(skeleton, x, fps):
+    """Mean glide (mm per frame) over the frame pairs of features x (B, L, F, not normalised)
+    whose root moves faster than 0.3 m/s: the slower ankle's horizontal displacement."""
+    with torch.no_grad():
+        p = skeleton.positions(torch.from_numpy(x.astype(np.float32)), fps).numpy()
+    ankles = sorted(set(skeleton.sole_joints))
+    d = np.linalg.norm(np.diff(p[..., [0, 2]], axis=1), axis=-1)  # (B, L-1, points)
+    moving = d[..., 0] * fps > 0.3
+    slower = d[..., ankles].min(-1)
+    return float(slower[moving].mean() * 1000) if moving.any() else float("nan")
+
+
+class OnnxJudge:
+    """The evaluator's ONNX file through ONNX Runtime, with the PyTorch module's outputs."""
+
+    def __init__(self, path):
+        import onnxruntime
+        self.session = onnxruntime.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+
+    def __call__(self, x, mask):
+        out = self.session.run(["logits", "embed", "style_logits"], {"x": x.numpy(), "mask": mask.numpy()})
+        return tuple(torch.from_numpy(o) for o in out)
+
+
+def judge(ev, x, dim):
+    x = x[..., :dim]
     with torch.no_grad():
         logits, embed, style = ev(torch.from_numpy(x.astype(np.float32)), torch.ones(x.shape[0], x.shape[1]))
     return logits.argmax(-1).numpy(), embed.numpy(), style.argmax(-1).numpy()
@@ -107,16 +144,25 @@ def main():
     data["mean"], data["std"] = model_stats(data)
     feats, classes, styles = data["sequences"][0].shape[1], len(data["classes"]), len(data["styles"])
     em = json.loads(pathlib.Path(args.evaluator_meta).read_text())
-    ev = Evaluator(feats, classes, styles, **em["model"])
-    ev.load_state_dict(torch.load(args.evaluator, weights_only=False)["model"])
-    ev.eval()
+    ev_dim = em["feature_dim"]
+    if args.evaluator.endswith(".onnx"):
+        ev = OnnxJudge(args.evaluator)
+    else:
+        ev = Evaluator(ev_dim, classes, styles, **em["model"])
+        ev.load_state_dict(torch.load(args.evaluator, weights_only=False)["model"])
+        ev.eval()
+    skeleton = Skeleton.load(args.data)
+    fps = float(data["fps"])
     norm = lambda w: (w - data["mean"]) / data["std"]  # noqa: E731
     train = real_windows(data, regions(data, False), args.frames, 24)
     held = real_windows(data, regions(data, True), args.frames, 24)
-    _, ref, _ = judge(ev, np.stack([norm(w) for _, _, w in train]))
-    hp, he, hs = judge(ev, np.stack([norm(w) for _, _, w in held]))
+    _, ref, _ = judge(ev, np.stack([norm(w) for _, _, w in train]), ev_dim)
+    hp, he, hs = judge(ev, np.stack([norm(w) for _, _, w in held]), ev_dim)
+    walk_ids = [data["classes"].index(w) for w in WALKS if w in data["classes"]]
+    held_walks = np.stack([w for c, _, w in held if c in walk_ids])
     print(f"real (held-out takes vs training takes): FID {fid(he, ref):.2f}, diversity {diversity(he):.2f}, "
-          f"content accuracy {np.mean([p == c for p, (c, _, _) in zip(hp, held)]):.3f}", flush=True)
+          f"content accuracy {np.mean([p == c for p, (c, _, _) in zip(hp, held)]):.3f}, "
+          f"walk glide {glide_mm(skeleton, held_walks, fps):.1f} mm/frame", flush=True)
     # What every snapshot is asked for: per content, its training styles in turn.
     train_styles = {}
     for i, a, b in regions(data, False, split_singles=False):
@@ -131,26 +177,31 @@ def main():
             style.append(st[k % len(st)] if st else data["null_style_id"])
     for path in args.snapshots:
         snap = torch.load(path, weights_only=False)
-        model = Denoiser(feats, classes, styles, **snap["config"])
+        weights = snap["ema"] if isinstance(snap.get("ema"), dict) else snap["model"]
+        width = weights["inp.weight"].shape[1]  # 62 for a codec-1 snapshot
+        model = Denoiser(width, classes, styles, **snap["config"])
         # A training checkpoint with an EMA of its weights is sampled with the EMA (as exported);
         # a snapshot's "model" already is what it samples with.
-        model.load_state_dict(snap["ema"] if isinstance(snap.get("ema"), dict) else snap["model"])
+        model.load_state_dict(weights)
         model.eval()
-        x = sample(model, content, style, data["null_class_id"], data["null_style_id"], args.frames, feats,
+        x = sample(model, content, style, data["null_class_id"], data["null_style_id"], args.frames, width,
                    args.steps, args.guidance, 0)
         if not np.isfinite(x).all():
             print(f"{path}: not finite", flush=True)
             continue
-        p, e, ps = judge(ev, x)
+        p, e, ps = judge(ev, x, ev_dim)
+        raw = x * data["std"][:width] + data["mean"][:width]
+        walks = [i for i in range(len(content)) if content[i] in walk_ids]
+        glide = glide_mm(skeleton, raw[walks], fps)
         per = [np.mean([p[i] == c for i in range(len(content)) if content[i] == c]) for c in range(classes)]
         has = [i for i in range(len(style)) if style[i] != data["null_style_id"]]
         res = {"snapshot": pathlib.Path(path).name, "size": snap.get("size"), "minutes": snap.get("minutes"),
                "step": snap.get("step"), "content_accuracy": float(np.mean(per)),
                "style_accuracy": float(np.mean([ps[i] == style[i] for i in has])),
-               "fid": fid(e, ref), "diversity": diversity(e), "samples": len(content)}
+               "fid": fid(e, ref), "diversity": diversity(e), "walk_glide_mm": glide, "samples": len(content)}
         print(f"{res['snapshot']}: {res['size']} {res['minutes']} min, step {res['step']}: content accuracy "
               f"{res['content_accuracy']:.3f}, style accuracy {res['style_accuracy']:.3f}, FID {res['fid']:.2f}, "
-              f"diversity {res['diversity']:.2f}", flush=True)
+              f"diversity {res['diversity']:.2f}, walk glide {glide:.1f} mm/frame", flush=True)
         if args.json:
             with open(args.json, "a") as f:
                 f.write(json.dumps(res) + "\n")

@@ -187,14 +187,27 @@ pub fn encode(h: &Humanoid, m: &Motion) -> Result<(Features, Placement)> {
     ))
 }
 
-/// Decodes feature vectors into a motion starting at `start` (see the module docs). Fails with one
-/// line naming the frame when a value is NaN or infinite or a 6D block is degenerate.
+/// The feature count of codec `version` for `h` (1 or 2; `None` for a version this build does
+/// not know).
+pub fn feature_dim_of(h: &Humanoid, version: u32) -> Option<usize> {
+    match version {
+        1 => Some(feature_dim_v1(h)),
+        CODEC_VERSION => Some(feature_dim(h)),
+        _ => None,
+    }
+}
+
+/// Decodes feature vectors into a motion starting at `start` (see the module docs): codec 2's
+/// [`feature_dim`] numbers a frame, or codec 1's [`feature_dim_v1`] (a motion without contact
+/// labels). Fails with one line naming the frame when a value is NaN or infinite or a 6D block is
+/// degenerate.
 pub fn decode(h: &Humanoid, f: &Features, start: Placement) -> Result<Motion> {
-    if f.dim != feature_dim(h) {
+    if f.dim != feature_dim(h) && f.dim != feature_dim_v1(h) {
         return Err(SimError::Invalid(format!(
-            "features have {} numbers per frame, the codec {}",
+            "features have {} numbers per frame, the codec {} (codec 1: {})",
             f.dim,
-            feature_dim(h)
+            feature_dim(h),
+            feature_dim_v1(h)
         )));
     }
     if !(f.fps.is_finite() && f.fps > 0.0) || f.frames() == 0 || f.data.len() % f.dim != 0 {
@@ -202,7 +215,11 @@ pub fn decode(h: &Humanoid, f: &Features, start: Placement) -> Result<Motion> {
     }
     let bad = |t: usize, what: &str| SimError::Invalid(format!("features: frame {t}: {what}"));
     let mut frames = Vec::with_capacity(f.frames());
-    let points = contact_count(h);
+    let points = if f.dim == feature_dim(h) {
+        contact_count(h)
+    } else {
+        0
+    };
     let first_contact = f.dim - points;
     let mut contacts = FootContacts {
         points,

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use physdiff::assets::Assets;
 
-use crate::report::metrics_line;
+use crate::report::{glide_line, metrics_line};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -33,14 +33,7 @@ pub fn run(a: Args) -> Result<()> {
         }
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        let g = match glide.glide_mm {
-            Some(mm) => format!(
-                "glide {mm:.1} mm/frame over {} moving frame pairs",
-                glide.moving_pairs
-            ),
-            None => "glide - (the root never moves faster than 0.3 m/s)".to_string(),
-        };
-        println!("{}; {g}", metrics_line(&metrics));
+        println!("{}; {}", metrics_line(&metrics), glide_line(&glide));
     }
     Ok(())
 }

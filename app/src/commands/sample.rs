@@ -12,7 +12,7 @@ use sim::formats::{OutputFormat, output_format, write_motion};
 use sim::motion::MotionMeta;
 
 use crate::args::{ProjectionArgs, SamplingArgs};
-use crate::report::metrics_line;
+use crate::report::{glide_line, metrics_line};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -95,7 +95,11 @@ pub fn run(a: Args) -> Result<()> {
         s.steps,
         reports.len(),
     );
-    println!("metrics  {}", metrics_line(&metrics));
+    println!(
+        "metrics  {}; {}",
+        metrics_line(&metrics),
+        glide_line(&sim::physics::glide(h, &motion))
+    );
     println!("wrote {}", a.out.display());
     Ok(())
 }

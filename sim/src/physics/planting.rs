@@ -743,6 +743,43 @@ mod tests {
         );
     }
 
+    /// Told which feet stand (the contact labels a model predicts), the planter holds those and
+    /// no others: the swaying walk's labelled stance feet stop sliding, and told that no foot
+    /// stands, it holds none, whatever the feet's heights and speeds say.
+    #[test]
+    fn told_stance_is_what_is_planted() {
+        let h = humanoid();
+        let m = grounded(&h, &walk(&h));
+        let mut swaying = m.clone();
+        for (t, f) in swaying.frames.iter_mut().enumerate() {
+            f.root_pos.x += 0.03 * (std::f32::consts::TAU * 1.5 * t as f32 / m.fps).sin();
+        }
+        let labels = crate::contact::contact_labels(&h, &m);
+        let per = crate::contact::sole_points(&h).len();
+        let plant = |told: &dyn Fn(usize) -> Vec<bool>| {
+            let mut planter = FootPlanter::new(&h, PlantSettings::default(), m.fps);
+            let mut out = swaying.clone();
+            let mut held = 0;
+            for (t, f) in out.frames.iter_mut().enumerate() {
+                *f = planter.plant_told(&h, f, &told(t));
+                held += planter.stance().iter().filter(|&&s| s).count();
+            }
+            (physics_metrics(&h, &out).skate_mm, held)
+        };
+        let stance = |t: usize| {
+            labels[t * per..(t + 1) * per]
+                .chunks(crate::contact::POINTS_PER_FOOT)
+                .map(|foot| foot.iter().any(|&c| c > 0.5))
+                .collect()
+        };
+        let before = physics_metrics(&h, &swaying).skate_mm;
+        let (labelled, held) = plant(&stance);
+        assert!(labelled < 0.2 * before, "skate {before} -> {labelled}");
+        assert!(held > m.frames.len(), "{held} foot-frames held");
+        let (_, held) = plant(&|_| vec![false; 2]);
+        assert_eq!(held, 0, "told no stance, a foot was held");
+    }
+
     #[test]
     fn a_clean_walk_is_barely_changed() {
         let h = humanoid();
