@@ -128,10 +128,10 @@ pub fn contact_labels(h: &Humanoid, m: &Motion) -> Vec<f32> {
             (false, true) => (t - 1, t),
             (false, false) => (t, t),
         };
-        for k in 0..points.len() {
-            let d = positions[b][k] - positions[a][k];
+        for ((now, from), to) in positions[t].iter().zip(&positions[a]).zip(&positions[b]) {
+            let d = *to - *from;
             let speed = (d.x * d.x + d.z * d.z).sqrt() * m.fps;
-            let low = positions[t][k].y < CONTACT_HEIGHT;
+            let low = now.y < CONTACT_HEIGHT;
             out.push(f32::from(u8::from(low && speed < CONTACT_SPEED)));
         }
     }

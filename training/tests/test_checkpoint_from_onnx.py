@@ -13,7 +13,7 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE / "tests"))
 from model import Denoiser  # noqa: E402
 from test_ddp import tiny_dataset  # noqa: E402
-from train_denoiser import SIZES, export  # noqa: E402
+from train_denoiser import SIZES, export, widened  # noqa: E402
 
 
 def test_weights_come_back_from_the_onnx_file_and_resume(tmp_path):
@@ -56,7 +56,25 @@ def test_weights_come_back_from_the_onnx_file_and_resume(tmp_path):
     cmd = [sys.executable, str(HERE / "train_denoiser.py"), "--data", str(tmp_path / "data"),
            "--out", str(tmp_path / "out"), "--checkpoints", str(ck.parent), "--size", "small",
            "--max-steps", "13", "--batch", "4", "--min-len", "10", "--max-len", "20",
-           "--threads", "1", "--device", "cpu", "--no-export", "--ema", "0.5"]
+           "--threads", "1", "--device", "cpu", "--no-export", "--ema", "0.5",
+           "--lambda-pos", "0", "--lambda-vel", "0", "--lambda-fc", "0"]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-4000:]
     assert torch.load(ck, weights_only=False)["step"] == 13
+
+
+def test_a_widened_model_starts_as_the_narrower_one():
+    """--init-from a codec-1 model (fewer features): the widened model gives the old model's
+    output on the old features, and zeros on the new ones, whatever the new inputs hold."""
+    torch.manual_seed(3)
+    cfg = SIZES["small"]
+    old = Denoiser(6, 2, 2, **cfg).eval()
+    new = Denoiser(8, 2, 2, **cfg).eval()
+    new.load_state_dict(widened(old.state_dict(), new.state_dict()))
+    x = torch.randn(2, 9, 6)
+    t, c, s, mask = torch.tensor([3, 700]), torch.tensor([0, 2]), torch.tensor([1, 2]), torch.ones(2, 9)
+    wide = torch.cat([x, torch.randn(2, 9, 2)], -1)
+    with torch.no_grad():
+        a, b = old(x, t, c, s, mask), new(wide, t, c, s, mask)
+    assert torch.allclose(a, b[..., :6], atol=1e-6)
+    assert torch.equal(b[..., 6:], torch.zeros_like(b[..., 6:]))

@@ -4,6 +4,7 @@ averaged across the processes, not skipped)."""
 
 import json
 import os
+import shutil
 import pathlib
 import socket
 import subprocess
@@ -17,13 +18,21 @@ sys.path.insert(0, str(HERE))
 from physdiff_data import ARRAYS, CODEC_VERSION, content_hash  # noqa: E402
 
 
-def tiny_dataset(directory, feats=6, seqs=6, frames=50):
+def tiny_dataset(directory, feats=6, seqs=6, frames=50, real=False):
     """A data set in the physdiff layout: random features, two contents, two styles, one
-    held-out take."""
+    held-out take. `real`: the kinematics fixture's codec-2 frames instead (its three sequences
+    twice, 66 features) with its skeleton tables, for the geometric losses."""
     rng = np.random.default_rng(0)
+    features = rng.standard_normal((seqs * frames, feats)).astype(np.float32)
+    if real:
+        fixture = HERE / "tests" / "fixtures" / "kinematics"
+        x = np.load(fixture / "fk_check.npz")["features"]
+        frames, feats = x.shape[1], x.shape[2]
+        features = np.concatenate([x, x])[:seqs].reshape(-1, feats)
+        shutil.copy(fixture / "skeleton.json", directory / "skeleton.json")
     lengths = np.full(seqs, frames, dtype=np.int64)
     arrays = {
-        "features.npy": rng.standard_normal((seqs * frames, feats)).astype(np.float32),
+        "features.npy": features,
         "lengths.npy": lengths,
         "offsets.npy": np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64),
         "class_ids.npy": np.array([0, 0, 0, 1, 1, 1], dtype=np.int64),

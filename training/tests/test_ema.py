@@ -1,6 +1,7 @@
 """train_denoiser.py --ema: the checkpoint keeps an exponential moving average of the weights
 beside them, e <- d e + (1 - d) w after every step, and a resumed run carries it on (the run
-also decays its learning rate, --lr-final, which must not break the loop)."""
+also decays its learning rate, --lr-final, and trains with the geometric losses on real codec-2
+frames, which must not break the loop)."""
 
 import pathlib
 import subprocess
@@ -25,7 +26,7 @@ def run(tmp_path, steps):
 
 def test_ema_is_kept_resumed_and_differs_from_the_weights(tmp_path):
     (tmp_path / "data").mkdir()
-    tiny_dataset(tmp_path / "data")
+    tiny_dataset(tmp_path / "data", real=True)
     first = run(tmp_path, 3)
     assert first["step"] == 3 and "ema" in first
     w, e = first["model"], first["ema"]
@@ -38,3 +39,5 @@ def test_ema_is_kept_resumed_and_differs_from_the_weights(tmp_path):
     # in the sense that it is not equal to either.
     assert any(not torch.equal(e[k], second["ema"][k]) for k in floats)
     assert any(not torch.equal(second["model"][k], second["ema"][k]) for k in floats)
+    log = (tmp_path / "out" / "denoiser-train.log").read_text()
+    assert "resumed at step 3" in log, log
