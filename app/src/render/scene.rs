@@ -1,8 +1,9 @@
 //! What a view shows of a motion at one frame: the character (over the renderer's sky and
 //! ground), and its artifacts made
 //! visible (parts below the ground are tinted red by the shader; the gap under a floating body is a
-//! blue bar; feet in contact get a green mark, feet sliding while in contact an orange one; the
-//! heels and toes that a generated motion's contact labels say stand get a cyan mark), and,
+//! blue bar; in the physics views feet in contact get a green mark, feet sliding while in contact
+//! an orange one; in the others the heels and toes that a generated motion's contact labels say
+//! stand get a cyan mark), and,
 //! for a projection, the forces that carried the body as arrows ([`ForceArrows`]): the residual
 //! force on the pelvis in magenta, the ground's force on each body from its centre of pressure in
 //! yellow, both at [`ARROW_M_PER_MG`].
@@ -135,7 +136,8 @@ pub fn scene(
             list.marker(meshes.unit_box, p, if slid { 0.07 } else { 0.05 }, rgb);
         }
     }
-    if show_contacts {
+    if !show_contacts {
+        // The views without the physics' marks (the kinematic x~, x_t) show what the model says.
         labelled_contacts(h, meshes, motion, frame, pose, &mut list);
     }
     if let Some(f) = forces {
@@ -161,7 +163,7 @@ fn labelled_contacts(
     let at = sim::contact::sole_positions(h, &points, pose);
     for (p, &stands) in at.iter().zip(labels.frame(frame)) {
         if stands {
-            list.marker(meshes.unit_box, *p, 0.035, LABEL_RGB);
+            list.marker(meshes.unit_box, *p, 0.05, LABEL_RGB);
         }
     }
 }

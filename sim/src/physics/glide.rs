@@ -17,7 +17,7 @@ use crate::humanoid::Humanoid;
 use crate::legs::legs;
 use crate::motion::Motion;
 
-use super::metrics::METRICS_FPS;
+use super::metrics::{METRICS_FPS, at_metrics_fps};
 
 /// The root speed above which a frame pair counts (m/s).
 pub const GLIDE_ROOT_SPEED: f32 = 0.3;
@@ -34,13 +34,7 @@ pub struct Glide {
 
 /// The glide of `m` (resampled to 30 fps if it is at another rate).
 pub fn glide(h: &Humanoid, m: &Motion) -> Glide {
-    let resampled;
-    let m = if (m.fps - METRICS_FPS).abs() > 1e-3 {
-        resampled = m.resampled(METRICS_FPS);
-        &resampled
-    } else {
-        m
-    };
+    let m = &at_metrics_fps(m);
     let ankles: Vec<usize> = legs(h).iter().map(|l| l.ankle).collect();
     if ankles.is_empty() {
         return Glide::default();

@@ -54,15 +54,18 @@ pub fn lowest_heights(h: &Humanoid, m: &Motion) -> Vec<f32> {
         .collect()
 }
 
+/// `m` at [`METRICS_FPS`]: itself, or resampled if it is at another rate.
+pub(crate) fn at_metrics_fps(m: &Motion) -> std::borrow::Cow<'_, Motion> {
+    if (m.fps - METRICS_FPS).abs() > 1e-3 {
+        std::borrow::Cow::Owned(m.resampled(METRICS_FPS))
+    } else {
+        std::borrow::Cow::Borrowed(m)
+    }
+}
+
 /// The metrics of a motion (resampled to 30 fps if it is at another rate).
 pub fn physics_metrics(h: &Humanoid, m: &Motion) -> PhysicsMetrics {
-    let resampled;
-    let m = if (m.fps - METRICS_FPS).abs() > 1e-3 {
-        resampled = m.resampled(METRICS_FPS);
-        &resampled
-    } else {
-        m
-    };
+    let m = &at_metrics_fps(m);
     let feet: Vec<usize> = h
         .joints()
         .iter()

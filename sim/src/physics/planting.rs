@@ -727,14 +727,20 @@ mod tests {
         out
     }
 
+    /// `m` with its root swaying 3 cm forward and back at 1.5 Hz: its stance feet slide.
+    fn swaying(m: &Motion) -> Motion {
+        let mut out = m.clone();
+        for (t, f) in out.frames.iter_mut().enumerate() {
+            f.root_pos.x += 0.03 * (std::f32::consts::TAU * 1.5 * t as f32 / m.fps).sin();
+        }
+        out
+    }
+
     #[test]
     fn planted_feet_of_a_swaying_walk_do_not_slide() {
         let h = humanoid();
         let m = grounded(&h, &walk(&h));
-        let mut swaying = m.clone();
-        for (t, f) in swaying.frames.iter_mut().enumerate() {
-            f.root_pos.x += 0.03 * (std::f32::consts::TAU * 1.5 * t as f32 / m.fps).sin();
-        }
+        let swaying = swaying(&m);
         let before = physics_metrics(&h, &swaying).skate_mm;
         let after = physics_metrics(&h, &planted(&h, &swaying)).skate_mm;
         assert!(
@@ -750,10 +756,7 @@ mod tests {
     fn told_stance_is_what_is_planted() {
         let h = humanoid();
         let m = grounded(&h, &walk(&h));
-        let mut swaying = m.clone();
-        for (t, f) in swaying.frames.iter_mut().enumerate() {
-            f.root_pos.x += 0.03 * (std::f32::consts::TAU * 1.5 * t as f32 / m.fps).sin();
-        }
+        let swaying = swaying(&m);
         let labels = crate::contact::contact_labels(&h, &m);
         let per = crate::contact::sole_points(&h).len();
         let plant = |told: &dyn Fn(usize) -> Vec<bool>| {
@@ -768,7 +771,7 @@ mod tests {
         };
         let stance = |t: usize| {
             labels[t * per..(t + 1) * per]
-                .chunks(crate::contact::POINTS_PER_FOOT)
+                .chunks(crate::foot_contacts::POINTS_PER_FOOT)
                 .map(|foot| foot.iter().any(|&c| c > 0.5))
                 .collect()
         };

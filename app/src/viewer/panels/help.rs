@@ -13,6 +13,6 @@ pub fn help_ui(ui: &mut egui::Ui, open: &mut bool) {
         ui.label("x~: the denoiser's estimate of the clean motion from x_t (left view).");
         ui.label("x^: the projection of x~: what a simulated humanoid does when it tries to imitate it (right view).");
         ui.label("A projection step feeds x^ instead of x~ into the next sampling step; that is PhysDiff.");
-        ui.label("Red: below the ground. Blue bar: the gap under a floating body. Green: a foot in contact; orange: sliding. Cyan: a heel or toe the model says stands.");
+        ui.label("Red: below the ground. Blue bar: the gap under a floating body. Green: a foot in contact; orange: sliding. Cyan (in the kinematic view): a heel or toe the model says stands.");
     });
 }
