@@ -16,6 +16,7 @@
 use glam::Vec3;
 
 use crate::fk::{forward_kinematics, lowest_point};
+pub use crate::foot_contacts::{FootContacts, POINTS_PER_FOOT};
 use crate::humanoid::{Geometry, Humanoid, Iso3};
 use crate::legs::legs;
 use crate::motion::{Motion, Pose};
@@ -24,8 +25,6 @@ use crate::motion::{Motion, Pose};
 pub const CONTACT_HEIGHT: f32 = 0.05;
 /// ... and slides slower than this horizontally (m/s).
 pub const CONTACT_SPEED: f32 = 0.5;
-/// Contact points per leg: heel, toe.
-pub const POINTS_PER_FOOT: usize = 2;
 
 /// A sole point of a foot: the ankle joint whose body carries it and where it is in that body.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -136,30 +135,4 @@ pub fn contact_labels(h: &Humanoid, m: &Motion) -> Vec<f32> {
         }
     }
     out
-}
-
-/// Which sole points stand, per frame, as a motion carries them (decoded from a model's
-/// features, [`crate::codec::decode`]): `frames x points`, leg order, heel then toe.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct FootContacts {
-    /// Sole points per frame ([`sole_points`]).
-    pub points: usize,
-    /// `frames * points` flags.
-    pub flags: Vec<bool>,
-}
-
-impl FootContacts {
-    /// Frame `t`'s flags (empty past the end).
-    pub fn frame(&self, t: usize) -> &[bool] {
-        self.flags
-            .get(t * self.points..(t + 1) * self.points)
-            .unwrap_or(&[])
-    }
-
-    /// Whether leg `leg` (in [`crate::legs`] order) stands in frame `t`: its heel or its toe.
-    pub fn foot_stands(&self, t: usize, leg: usize) -> Option<bool> {
-        let f = self.frame(t);
-        let parts = f.get(leg * POINTS_PER_FOOT..(leg + 1) * POINTS_PER_FOOT)?;
-        Some(parts.iter().any(|&c| c))
-    }
 }

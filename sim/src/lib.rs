@@ -17,6 +17,7 @@ pub mod contact;
 pub mod dataset;
 pub mod error;
 pub mod fk;
+mod foot_contacts;
 pub mod formats;
 pub mod humanoid;
 pub(crate) mod legs;

@@ -52,7 +52,7 @@ pub struct MotionMeta {
     /// features); `None` for captured motions and files, whose contacts foot planting reads off
     /// their kinematics. Not written to files.
     #[serde(skip)]
-    pub contacts: Option<crate::contact::FootContacts>,
+    pub contacts: Option<crate::foot_contacts::FootContacts>,
 }
 
 /// A motion of the humanoid: frames sampled uniformly at `fps`.

@@ -478,7 +478,7 @@ fn simulated_character_takes_and_reports_any_pose_exactly() {
 fn residual_stays_within_its_budget_on_every_clip() {
     let h = common::humanoid();
     let cat = common::catalogue();
-    let mg = h.total_mass() * sim::physics::projection::GRAVITY;
+    let mg = h.total_mass() * sim::physics::GRAVITY;
     for budget in [1.0f32, 0.1] {
         let cfg = ProjectionConfig {
             residual_budget: budget,
@@ -530,7 +530,7 @@ fn residual_stays_within_its_budget_on_every_clip() {
 #[test]
 fn frame_forces_match_the_report() {
     let h = common::humanoid();
-    let mg = h.total_mass() * sim::physics::projection::GRAVITY;
+    let mg = h.total_mass() * sim::physics::GRAVITY;
     let m = looped("walk", 2.0);
     let (_, r, _) = projected(&m);
     assert_eq!(r.forces.len(), m.frames.len());

@@ -162,7 +162,7 @@ pub const MAX_ASSET_BYTES: u64 = 64 << 20;
 /// Loads a humanoid from a `.glb` or `.gltf` file in the layout of the module docs (at most
 /// [`MAX_ASSET_BYTES`]).
 pub fn load_humanoid(path: &Path) -> Result<Humanoid> {
-    let bytes = super::files::read_limited(path, MAX_ASSET_BYTES)?;
+    let bytes = super::limited::read_limited(path, MAX_ASSET_BYTES)?;
     humanoid_from_gltf(&bytes).map_err(|m| SimError::format(path, m))
 }
 

@@ -57,7 +57,7 @@ pub struct DeepMimicClip {
 
 /// Reads a DeepMimic clip for humanoid `h` (which must have DeepMimic's joint names and kinds).
 pub fn read_deepmimic(path: &Path, h: &Humanoid) -> Result<DeepMimicClip> {
-    let text = super::files::read_text_limited(path, super::files::MAX_MOTION_FILE_BYTES)?;
+    let text = super::limited::read_text_limited(path, super::limited::MAX_MOTION_FILE_BYTES)?;
     parse_deepmimic(&text, h).map_err(|m| SimError::format(path, m))
 }
 

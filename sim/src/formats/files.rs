@@ -4,6 +4,7 @@ use std::path::Path;
 
 use super::bvh_source::SourceMotion;
 use super::deepmimic::{DeepMimicClip, read_deepmimic};
+use super::limited::{MAX_MOTION_FILE_BYTES, read_text_limited};
 use super::{bvh, gltf};
 use crate::error::{Result, SimError};
 use crate::humanoid::Humanoid;
@@ -12,30 +13,6 @@ use crate::retarget::{RetargetOptions, RetargetReport, retarget};
 
 /// The frame rate every motion is brought to on import.
 pub const PROJECT_FPS: f32 = 30.0;
-
-/// The largest motion file read (64 MiB: the longest motion, [`crate::motion::MAX_FRAMES`]
-/// frames, is about 25 MB in any of the formats).
-pub const MAX_MOTION_FILE_BYTES: u64 = 64 << 20;
-
-/// The bytes of the file at `path`, refused unread if it is larger than `limit` bytes.
-pub fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>> {
-    let len = std::fs::metadata(path)
-        .map_err(|e| SimError::io(path, e))?
-        .len();
-    if len > limit {
-        return Err(SimError::format(
-            path,
-            format!("{len} bytes, more than the {limit} this file may have"),
-        ));
-    }
-    std::fs::read(path).map_err(|e| SimError::io(path, e))
-}
-
-/// The text of the file at `path`: [`read_limited`], then refused if it is not UTF-8.
-pub fn read_text_limited(path: &Path, limit: u64) -> Result<String> {
-    String::from_utf8(read_limited(path, limit)?)
-        .map_err(|_| SimError::format(path, "stream did not contain valid UTF-8"))
-}
 
 /// A motion read from a file, with the DeepMimic keyframes where that is what it was.
 #[derive(Debug, Clone)]

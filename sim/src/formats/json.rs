@@ -1,6 +1,6 @@
 //! The project's own JSON motion file (format `physdiff-motion`, version 1): the frame rate, the
 //! joint order, per frame the root position (m, +Y up), the root rotation as a `w, x, y, z`
-//! quaternion and every animated joint's local rotation (documented in the README).
+//! quaternion and every animated joint's local rotation (documented in docs/formats.md).
 
 use std::path::Path;
 

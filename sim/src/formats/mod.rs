@@ -13,6 +13,7 @@
 
 mod atomic;
 mod files;
+mod limited;
 
 pub mod asset;
 pub mod bvh;
@@ -26,6 +27,7 @@ pub mod urdf;
 pub use atomic::write_atomic;
 pub(crate) use files::retarget_bvh;
 pub use files::{
-    LoadedMotion, MAX_MOTION_FILE_BYTES, OutputFormat, PROJECT_FPS, output_format, read_limited,
-    read_motion, read_motion_with, read_text_limited, write_motion,
+    LoadedMotion, OutputFormat, PROJECT_FPS, output_format, read_motion, read_motion_with,
+    write_motion,
 };
+pub use limited::{MAX_MOTION_FILE_BYTES, read_limited, read_text_limited};

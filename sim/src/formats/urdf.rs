@@ -30,7 +30,7 @@ pub const MAX_URDF_BYTES: u64 = 4 << 20;
 
 /// Parses a URDF file; see the module docs for what is supported.
 pub fn load_urdf(path: &Path, scale: f32) -> Result<Humanoid> {
-    let bytes = super::files::read_limited(path, MAX_URDF_BYTES)?;
+    let bytes = super::limited::read_limited(path, MAX_URDF_BYTES)?;
     let text = String::from_utf8_lossy(&bytes);
     parse_urdf(text.trim_end_matches(['\0', ' ', '\n', '\r', '\t']), scale)
         .map_err(|m| SimError::format(path, m))

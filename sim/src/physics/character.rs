@@ -46,7 +46,7 @@ pub struct SimSettings {
     /// rapier's `Multibody::set_implicit_coriolis`). rapier's energy guard threw the
     /// semi-implicit solve away and re-solved with the plain matrix in about 552 of the 714
     /// steps of a 4 s walk, so its second matrix and factorization were mostly wasted: `false`
-    /// measured -24.5 % of a projection's instructions (see the README's sampler section).
+    /// measured -24.5 % of a projection's instructions (docs/model.md, the sampler's speed).
     pub implicit_coriolis: bool,
 }
 
@@ -364,7 +364,7 @@ impl SimCharacter {
     pub fn new(h: &Humanoid, settings: SimSettings) -> Result<Self> {
         settings.validate()?;
         let mut world = PhysicsWorld::new();
-        world.gravity = Vec3::new(0.0, -9.81, 0.0);
+        world.gravity = Vec3::new(0.0, -super::gravity::GRAVITY, 0.0);
         world.integration_parameters.num_solver_iterations = settings.solver_iterations;
         // rapier lets contacts sink by 5 mm by default; the metrics' tolerance band is 5 mm.
         world.integration_parameters.normalized_allowed_linear_error = 0.0005;

@@ -13,6 +13,7 @@
 
 pub mod character;
 pub mod glide;
+pub(crate) mod gravity;
 pub mod metrics;
 pub mod planting;
 pub mod policy;
@@ -23,6 +24,7 @@ mod test_support;
 
 pub use character::{GroundForce, MAX_SUBSTEPS, SimCharacter, SimSettings};
 pub use glide::{Glide, glide};
+pub use gravity::GRAVITY;
 pub use metrics::{PhysicsMetrics, physics_metrics};
 pub use policy::{Action, Observation, Policy, TrackingPolicy};
 pub use projection::{FrameForces, ProjectionConfig, ProjectionReport, project};

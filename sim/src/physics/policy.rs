@@ -6,8 +6,8 @@
 use glam::Vec3;
 
 use super::character::{PoseVelocity, RootTarget};
+use super::gravity::GRAVITY;
 use super::planting::{FootPlanter, PlantSettings, capture_error};
-use super::projection::GRAVITY;
 use crate::humanoid::Humanoid;
 use crate::motion::{JointValue, Pose};
 
@@ -223,7 +223,7 @@ impl TrackingPolicy {
 /// Each leg's stance from its sole points' contact flags (heel, toe): standing on either.
 fn leg_stance(flags: &[bool]) -> Vec<bool> {
     flags
-        .chunks(crate::contact::POINTS_PER_FOOT)
+        .chunks(crate::foot_contacts::POINTS_PER_FOOT)
         .map(|foot| foot.iter().any(|&c| c))
         .collect()
 }

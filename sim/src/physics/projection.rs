@@ -43,16 +43,15 @@ use super::character::{
     PoseVelocity, RootGains, RootLimits, SimCharacter, SimSettings, finite_difference_velocity,
     rotation_error,
 };
+use super::gravity::GRAVITY;
 use super::policy::{Action, Observation, Policy};
 use super::stance::{self, StanceSettings};
-use crate::contact::FootContacts;
 use crate::error::{Result, SimError};
 use crate::fk::{forward_kinematics, lowest_point_of_pose};
+use crate::foot_contacts::FootContacts;
 use crate::humanoid::Humanoid;
 use crate::motion::{JointValue, Motion, MotionMeta, Pose};
 
-/// Gravity (m/s^2).
-pub const GRAVITY: f32 = 9.81;
 /// The upward residual force never exceeds this fraction of the body's weight, whatever the
 /// configuration says.
 pub const MAX_VERTICAL_FRACTION: f32 = 0.9;

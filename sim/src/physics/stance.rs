@@ -102,7 +102,7 @@ pub(crate) fn carry(
     if !s.enabled || !force.is_finite() || !torque.is_finite() {
         return share;
     }
-    let weight = sim.mass() * super::projection::GRAVITY;
+    let weight = sim.mass() * super::gravity::GRAVITY;
     let stance: Vec<(&Leg, &GroundForce)> = stance_feet(legs, contacts, weight, s).collect();
     let total: f32 = stance.iter().map(|(_, g)| g.force.y).sum();
     if stance.is_empty() || total <= 0.0 {
@@ -172,7 +172,7 @@ mod tests {
     fn feet_share_a_push_inside_their_friction_cones() {
         let (mut sim, legs) = standing();
         let ground = sim.ground_forces(1.0 / 180.0);
-        let weight = sim.mass() * crate::physics::projection::GRAVITY;
+        let weight = sim.mass() * crate::physics::gravity::GRAVITY;
         let load: f32 = ground.iter().map(|g| g.force.y).sum();
         assert!(load > 0.5 * weight, "standing: the ground carries {load} N");
         let s = StanceSettings::default();
