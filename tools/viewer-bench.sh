@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The viewer's frame rates under Xvfb + Mesa lavapipe at 1280x720 (README, "The viewer"): the
+# The viewer's frame rates under Xvfb + Mesa lavapipe at 1280x720 (docs/viewer.md): the
 # viewer drawing as fast as it can (PHYSDIFF_VIEWER_BENCH=1), paced as in normal use (=paced), the
 # bare yardstick window (=bare), then the
 # CPU the viewer takes while playing (seconds 15-25 after start, no bench toggles). Needs Xvfb;

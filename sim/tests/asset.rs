@@ -18,7 +18,7 @@ fn asset_is_what_the_urdf_importer_makes() {
             .expect("URDF loads");
     assert_eq!(
         from_glb, from_urdf,
-        "assets/humanoid.glb is stale: run physdiff make-humanoid (see README)"
+        "assets/humanoid.glb is stale: run physdiff make-humanoid (see docs/formats.md)"
     );
     let bytes = sim::formats::asset::humanoid_to_glb(&from_urdf).expect("encodes");
     assert_eq!(

@@ -387,7 +387,7 @@ fn rss_and_threads() -> Option<(u64, u64)> {
 /// Soak: the last step's projection toggled on and off through the window, each time waiting
 /// for the recompute (and letting the per-step metrics and the preview finish): memory stays
 /// flat (RSS growth under 10 % after a warm-up) and no thread is left behind.
-/// `PHYSDIFF_SOAK_TOGGLES` sets the count (default 100; the README's figure is 1,000).
+/// `PHYSDIFF_SOAK_TOGGLES` sets the count (default 100; docs/viewer.md's figure is 1,000).
 #[test]
 fn a_thousand_toggles_leak_neither_memory_nor_threads() {
     // Memory and threads are the process's: the soak runs alone, in a process of its own (this

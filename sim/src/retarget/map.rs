@@ -1,6 +1,6 @@
 //! Skeleton maps: which joint of a source skeleton stands where each joint of the humanoid sits.
 //!
-//! A map file is JSON in exactly this form (the README documents it):
+//! A map file is JSON in exactly this form (docs/formats.md documents it):
 //! `{"format": "physdiff-skeleton-map", "version": 1, "joints": {"root": "Hips",
 //! "chest": ["Spine", "Chest"], ...}}`. Keys are the humanoid's joint names as in the JSON motion
 //! format plus `root`; a value is the source joint at the humanoid joint's place, or a list naming
