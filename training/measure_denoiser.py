@@ -101,8 +101,9 @@ def judge(ev, x, dim):
     return logits.argmax(-1).numpy(), embed.numpy(), style.argmax(-1).numpy()
 
 
-def sample(model, content, style, null_c, null_s, frames, feats, steps, guidance, seed):
-    """DDPM-posterior sampling of the batch (content, style) over `steps` respaced steps."""
+def sample(model, content, style, null_c, null_s, frames, feats, steps, guidance, seed, device="cpu"):
+    """DDPM-posterior sampling of the batch (content, style) over `steps` respaced steps; the
+    noise is drawn on the CPU, so a GPU samples the same motions up to rounding."""
     abar = cosine_alpha_bar(1000)
     ts = np.linspace(999, 0, steps).round().astype(int)
     g = torch.Generator().manual_seed(seed)
@@ -115,7 +116,8 @@ def sample(model, content, style, null_c, null_s, frames, feats, steps, guidance
         for k, t in enumerate(ts):
             a_t = float(abar[t])
             a_s = float(abar[ts[k + 1]]) if k + 1 < len(ts) else 1.0
-            out = model(torch.cat([x, x]), torch.full((2 * b,), int(t)), c, s, mask)
+            inputs = (torch.cat([x, x]), torch.full((2 * b,), int(t)), c, s, mask)
+            out = model(*(v.to(device) for v in inputs)).cpu()
             x0 = out[b:] + guidance * (out[:b] - out[b:])
             if k + 1 == len(ts):
                 x = x0
@@ -136,10 +138,12 @@ def main():
     ap.add_argument("--steps", type=int, default=50)
     ap.add_argument("--guidance", type=float, default=2.5)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--device", default="auto", help="auto (a GPU if there is one), cpu, cuda")
     ap.add_argument("--json", help="also append the results to this JSON-lines file")
     ap.add_argument("snapshots", nargs="+")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
+    device = ("cuda" if torch.cuda.is_available() else "cpu") if args.device == "auto" else args.device
     data = load(args.data)
     data["mean"], data["std"] = model_stats(data)
     feats, classes, styles = data["sequences"][0].shape[1], len(data["classes"]), len(data["styles"])
@@ -176,16 +180,16 @@ def main():
             content.append(c)
             style.append(st[k % len(st)] if st else data["null_style_id"])
     for path in args.snapshots:
-        snap = torch.load(path, weights_only=False)
+        snap = torch.load(path, weights_only=False, map_location="cpu")
         weights = snap["ema"] if isinstance(snap.get("ema"), dict) else snap["model"]
         width = weights["inp.weight"].shape[1]  # 62 for a codec-1 snapshot
         model = Denoiser(width, classes, styles, **snap["config"])
         # A training checkpoint with an EMA of its weights is sampled with the EMA (as exported);
         # a snapshot's "model" already is what it samples with.
         model.load_state_dict(weights)
-        model.eval()
+        model.eval().to(device)
         x = sample(model, content, style, data["null_class_id"], data["null_style_id"], args.frames, width,
-                   args.steps, args.guidance, 0)
+                   args.steps, args.guidance, 0, device)
         if not np.isfinite(x).all():
             print(f"{path}: not finite", flush=True)
             continue

@@ -283,7 +283,7 @@ def main():
     meta = {
         "format": "physdiff-denoiser",
         "codec_version": data["meta"]["codec_version"],
-        "dataset_hash": data["meta"]["hash"],
+        "dataset_hash": data["meta"].get("source_hash", data["meta"]["hash"]),
         "fps": data["fps"],
         "feature_dim": feats,
         "feature_mean": data["mean"].tolist(),
