@@ -18,7 +18,11 @@ fn bench(c: &mut Criterion) {
         eprintln!("assets not found");
         return;
     };
-    let (model, mut denoiser) = match load_denoiser(&assets.dir, &assets.humanoid, 2) {
+    let (model, mut denoiser) = match load_denoiser(
+        &assets.dir,
+        &assets.humanoid,
+        physdiff::model::DENOISER_THREADS,
+    ) {
         Ok(x) => x,
         Err(e) => {
             eprintln!("the denoiser does not load: {e}");

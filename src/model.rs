@@ -178,6 +178,10 @@ impl ModelInfo {
     }
 }
 
+/// Threads of the denoiser's ONNX session where one run has the machine (the CLI, the viewer, the
+/// benchmarks): two, the cores of the laptop this project targets. `eval`'s workers take one each.
+pub const DENOISER_THREADS: usize = 2;
+
 /// The trained denoiser of the assets directory `assets`: its metadata (checked against this
 /// build's feature codecs for `h`: 2, or 1 without the contact labels) and its ONNX session on
 /// `threads` threads.

@@ -72,8 +72,8 @@ pub struct SimProjection {
     pub space: FeatureSpace,
     /// The report of every projection so far.
     pub reports: Vec<ProjectionReport>,
-    /// How the tracking policy plants the reference's stance feet (`sim::physics::planting`; on by
-    /// default, `None`: off, see [`SimProjection::with_planting`]).
+    /// How the tracking policy plants the reference's stance feet (`sim::physics::planting`;
+    /// `None`: off, the reference imitated as it is, [`TrackingPolicy::raw`]).
     pub planting: Option<PlantSettings>,
     /// Physics steps per frame of the projections that only guide the later denoising steps
     /// ([`Projection::project_guide`]); `config.sim.substeps` for the result's.
@@ -81,29 +81,24 @@ pub struct SimProjection {
 }
 
 impl SimProjection {
-    /// A projection for `humanoid` in `space`.
-    pub fn new(humanoid: Humanoid, space: FeatureSpace, config: ProjectionConfig) -> Self {
+    /// A projection for `humanoid` in `space` with `config`, `planting` and `guide_substeps`:
+    /// nothing of its own by default; the defaults are `ProjectionSettings`'
+    /// (`crate::session::ProjectionSettings::projection` builds the sampler's).
+    pub fn new(
+        humanoid: Humanoid,
+        space: FeatureSpace,
+        config: ProjectionConfig,
+        planting: Option<PlantSettings>,
+        guide_substeps: usize,
+    ) -> Self {
         Self {
             humanoid,
-            guide_substeps: config.sim.substeps,
+            guide_substeps,
             config,
             space,
             reports: Vec::new(),
-            planting: Some(PlantSettings::default()),
+            planting,
         }
-    }
-
-    /// The same projection with foot planting on or off (off: the reference imitated as it is,
-    /// [`TrackingPolicy::raw`]).
-    pub fn with_foot_planting(mut self, on: bool) -> Self {
-        self.planting = on.then(PlantSettings::default);
-        self
-    }
-
-    /// The same projection with these foot-planting settings (`None`: none).
-    pub fn with_planting(mut self, planting: Option<PlantSettings>) -> Self {
-        self.planting = planting;
-        self
     }
 
     /// The same projection with `substeps` physics steps per frame in the guiding projections

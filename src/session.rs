@@ -358,9 +358,13 @@ impl ProjectionSettings {
     /// The sampler's projection `P_pi` of generated motions on the normalised features of
     /// `space`, for `humanoid`.
     pub fn projection(&self, humanoid: &Humanoid, space: &FeatureSpace) -> SimProjection {
-        SimProjection::new(humanoid.clone(), space.clone(), self.config())
-            .with_planting(self.planting(true))
-            .with_guide_substeps(self.guide_substeps)
+        SimProjection::new(
+            humanoid.clone(),
+            space.clone(),
+            self.config(),
+            self.planting(true),
+            self.guide_substeps,
+        )
     }
 }
 

@@ -8,7 +8,8 @@ mod common;
 use physdiff::pipeline::{FeatureSpace, SimProjection};
 use sampler::Projection;
 use sim::codec::{Placement, decode, encode};
-use sim::physics::physics_metrics;
+use sim::physics::planting::PlantSettings;
+use sim::physics::{ProjectionConfig, physics_metrics};
 
 #[test]
 fn projecting_features_removes_what_physics_forbids() {
@@ -32,7 +33,7 @@ fn projecting_features_removes_what_physics_forbids() {
             .all(|(a, b)| (a - b).abs() < 1e-5),
         "normalisation round trip"
     );
-    let mut p = SimProjection::new(h.clone(), space.clone(), Default::default());
+    let mut p = projection(&h, &space, Default::default(), true);
     let projected = p.project(&x).unwrap();
     assert_eq!((projected.frames, projected.dim), (x.frames, x.dim));
     assert_eq!(p.reports.len(), 1);
@@ -45,6 +46,19 @@ fn projecting_features_removes_what_physics_forbids() {
         before.penetrate_mm > 20.0 && after.penetrate_mm < 1.0,
         "{before:?} -> {after:?}"
     );
+}
+
+/// A projection with `config`, with or without foot planting (a generated motion's default
+/// planting), its guides at the result's substeps.
+fn projection(
+    h: &sim::Humanoid,
+    space: &FeatureSpace,
+    config: ProjectionConfig,
+    planting: bool,
+) -> SimProjection {
+    let substeps = config.sim.substeps;
+    let plant = planting.then(PlantSettings::default);
+    SimProjection::new(h.clone(), space.clone(), config, plant, substeps)
 }
 
 /// The humanoid, an identity feature space and a DeepMimic walk in it.
@@ -65,11 +79,10 @@ fn walk_in_unit_features() -> (sim::Humanoid, FeatureSpace, sampler::Sample) {
 #[test]
 fn foot_planting_can_be_switched_off() {
     let (h, space, x) = walk_in_unit_features();
-    let planted = SimProjection::new(h.clone(), space.clone(), Default::default())
+    let planted = projection(&h, &space, Default::default(), true)
         .project(&x)
         .unwrap();
-    let raw = SimProjection::new(h.clone(), space.clone(), Default::default())
-        .with_foot_planting(false)
+    let raw = projection(&h, &space, Default::default(), false)
         .project(&x)
         .unwrap();
     // Off: exactly the projection with the raw tracking policy.
@@ -89,8 +102,8 @@ fn foot_planting_can_be_switched_off() {
 #[test]
 fn a_guiding_projection_is_the_projection_at_the_guide_substeps() {
     let (h, space, x) = walk_in_unit_features();
-    let base = SimProjection::new(h.clone(), space.clone(), Default::default());
-    // By default the guide is the full projection.
+    let base = projection(&h, &space, Default::default(), true);
+    // With the result's substeps the guide is the full projection.
     let full = base.clone().project(&x).unwrap();
     assert_eq!(base.clone().project_guide(&x).unwrap().data, full.data);
     // With 3 substeps: exactly the projection simulated at 3.
@@ -101,9 +114,7 @@ fn a_guiding_projection_is_the_projection_at_the_guide_substeps() {
         .unwrap();
     let mut coarse = base.config.clone();
     coarse.sim.substeps = 3;
-    let expected = SimProjection::new(h.clone(), space.clone(), coarse)
-        .project(&x)
-        .unwrap();
+    let expected = projection(&h, &space, coarse, true).project(&x).unwrap();
     assert_eq!(guide.data, expected.data);
     assert_ne!(guide.data, full.data, "the substeps change the simulation");
     // The result's projection keeps its own substeps.

@@ -12,6 +12,7 @@ mod commands;
 mod plot;
 mod render;
 mod report;
+mod two_views;
 mod video;
 mod viewer;
 

@@ -50,7 +50,8 @@ pub fn run(a: Args) -> Result<()> {
     let assets = Assets::load()?;
     let h = &assets.humanoid;
     let schedule: ProjectionSchedule = a.condition.schedule.parse()?;
-    let (model, mut denoiser) = physdiff::model::load_denoiser(&assets.dir, h, 2)?;
+    let (model, mut denoiser) =
+        physdiff::model::load_denoiser(&assets.dir, h, physdiff::model::DENOISER_THREADS)?;
     let settings = SessionSettings {
         action: a.condition.action.clone(),
         style: a.condition.style.clone(),

@@ -10,11 +10,11 @@ use physdiff::assets::Assets;
 use physdiff::session::Session;
 use sampler::ProjectionSchedule;
 
-use super::screenshot::{Source, parse_size, session_settings, two_motions};
 use crate::render::film::{
     FilmView, Segment, diffusion_film, frame_count, side_by_side, write_video,
 };
 use crate::render::offscreen::headless_device;
+use crate::two_views::{Source, parse_size, session_settings, two_motions};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -50,7 +50,8 @@ pub fn run(a: Args) -> Result<()> {
     let segments: Vec<Segment> = if a.film {
         let action = a.source.action.clone().unwrap_or_default();
         let schedule: ProjectionSchedule = a.source.schedule.parse()?;
-        let (model, mut denoiser) = physdiff::model::load_denoiser(&assets.dir, hu, 2)?;
+        let (model, mut denoiser) =
+            physdiff::model::load_denoiser(&assets.dir, hu, physdiff::model::DENOISER_THREADS)?;
         let settings = session_settings(&a.source, &action, &schedule)?;
         let mut session = Session::new(&model, hu, settings)?;
         let history = session.run(&mut denoiser, &mut |_| true)?;

@@ -9,6 +9,10 @@ use sim::Humanoid;
 
 use super::{Camera, DEPTH_FORMAT, DrawList, Renderer};
 
+/// Sides a screenshot may have (pixels): one limit for the viewer's button, its saved settings and
+/// `physdiff screenshot --size`.
+pub const SHOT_SIDE: std::ops::RangeInclusive<u32> = 64..=8192;
+
 /// The texture format screenshots are rendered in.
 pub const SHOT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 

@@ -93,7 +93,11 @@ impl RunState {
         let mut run = Self::default();
         match assets {
             Ok(a) => {
-                match physdiff::model::load_denoiser(&a.dir, &a.humanoid, 2) {
+                match physdiff::model::load_denoiser(
+                    &a.dir,
+                    &a.humanoid,
+                    physdiff::model::DENOISER_THREADS,
+                ) {
                     Ok((model, denoiser)) => {
                         run.space = Some(model.feature_space());
                         run.model = Some(model);

@@ -48,8 +48,7 @@ impl Default for Settings {
     }
 }
 
-/// Screenshot sides the viewer accepts (pixels).
-pub const SHOT_SIDE: std::ops::RangeInclusive<u32> = 64..=4096;
+pub use crate::render::offscreen::SHOT_SIDE;
 /// Playback speeds the viewer accepts.
 pub const SPEED: std::ops::RangeInclusive<f32> = 0.05..=8.0;
 

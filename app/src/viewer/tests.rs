@@ -12,15 +12,10 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use sim::physics::PhysicsMetrics;
 
-/// A 1280x720 harness. egui_kittest's accessibility check is off: it runs once a run of frames
-/// settles, which the viewer's frames never did while they repainted back to back, and since
-/// repaints are paced it finds 18 widgets without an accessible name (the settings grid's sliders
-/// and value fields, whose labels sit in the grid's first column, the combo boxes and the
-/// screenshot size fields). Known debt, left for a change of its own (README, the viewer).
+/// A 1280x720 harness, with egui_kittest's accessibility check: every input widget has an
+/// accessible name (a grid's widgets are labelled by the label in its first column).
 fn builder() -> egui_kittest::HarnessBuilder<ViewerApp> {
-    Harness::builder()
-        .with_size(egui::vec2(1280.0, 720.0))
-        .with_accessibility_check(false)
+    Harness::builder().with_size(egui::vec2(1280.0, 720.0))
 }
 
 fn wait_idle(h: &mut Harness<'_, ViewerApp>) {
@@ -576,4 +571,52 @@ fn a_picked_style_reruns_the_sample_in_that_style() {
     assert_eq!(h.state().settings.session.style, None);
     let again = h.state().run.history.clone().expect("a history").result;
     assert_eq!(again, any, "the same seed in any style, bit for bit");
+}
+
+/// Every input widget has an accessible name, asked for outright (the harness's own check runs
+/// only where a run of frames settles): after start-up and with a file open, and by name for the
+/// widgets whose label sits beside them.
+#[test]
+fn every_widget_has_an_accessible_name() {
+    let mut h = builder().build_eframe(|cc| ViewerApp::new(cc));
+    wait_idle(&mut h);
+    let unnamed = h.unnamed_widgets();
+    assert!(
+        unnamed.is_empty(),
+        "unnamed widgets:\n{}",
+        unnamed.join("\n")
+    );
+    for name in [
+        "action",
+        "seed",
+        "frames",
+        "steps",
+        "guidance",
+        "eta",
+        "residual budget",
+        "physics substeps",
+        "guide substeps",
+        "root follows feet",
+        "speed",
+        "screenshot width",
+        "screenshot height",
+        "motion file path",
+    ] {
+        // The widget itself, not the label beside it (a label that names a widget is left out).
+        let widget = egui_kittest::kittest::By::new()
+            .label(name)
+            .predicate(|n| n.role() != egui::accesskit::Role::Label);
+        assert!(
+            h.query_all(widget).next().is_some(),
+            "no widget is named {name:?}"
+        );
+    }
+    drop_file(&mut h, &bandai_kick());
+    wait_idle(&mut h);
+    let unnamed = h.unnamed_widgets();
+    assert!(
+        unnamed.is_empty(),
+        "with a file open:\n{}",
+        unnamed.join("\n")
+    );
 }

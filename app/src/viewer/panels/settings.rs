@@ -18,17 +18,19 @@ pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
     let [shortest, longest] = run.length_range();
     let mut rerun = false;
     egui::Grid::new("settings").num_columns(2).show(ui, |ui| {
-        ui.label("action");
+        let label = ui.label("action");
         egui::ComboBox::from_id_salt("action")
             .selected_text(&s.action)
             .show_ui(ui, |ui| {
                 for c in &classes {
                     rerun |= ui.selectable_value(&mut s.action, c.clone(), c).changed();
                 }
-            });
+            })
+            .response
+            .labelled_by(label.id);
         ui.end_row();
         if !styles.is_empty() {
-            ui.label("style").on_hover_text(
+            let label = ui.label("style").on_hover_text(
                 "how the action is performed (the Bandai-Namco styles); any style: the model's \
                  null style, whatever the data had most of",
             );
@@ -43,11 +45,16 @@ pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
                             .selectable_value(&mut s.style, Some(t.clone()), t)
                             .changed();
                     }
-                });
+                })
+                .response
+                .labelled_by(label.id);
             ui.end_row();
         }
-        ui.label("seed");
-        rerun |= ui.add(egui::DragValue::new(&mut s.seed)).changed();
+        let label = ui.label("seed");
+        rerun |= ui
+            .add(egui::DragValue::new(&mut s.seed))
+            .labelled_by(label.id)
+            .changed();
         ui.end_row();
         let (p, r) = (&mut s.sampling, &mut s.projection);
         rerun |= slider_row_ui(
@@ -107,13 +114,15 @@ pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
         );
         rerun |= ui.checkbox(&mut r.foot_planting, "on").changed();
         ui.end_row();
-        ui.label("root follows feet").on_hover_text(
+        let label = ui.label("root follows feet").on_hover_text(
             "where it follows, a body whose planted feet the motion slides lags behind the \
              motion (it walks as far as its steps carry it) instead of dragging its feet: by \
              default in generated motions, not in an opened clip or file; needs foot planting",
         );
         rerun |= ui
-            .add_enabled_ui(r.foot_planting, |ui| root_follow_ui(ui, &mut r.root_follow))
+            .add_enabled_ui(r.foot_planting, |ui| {
+                root_follow_ui(ui, &mut r.root_follow, label.id)
+            })
             .inner;
         ui.end_row();
     });
@@ -170,7 +179,7 @@ pub fn motion_source_ui(
     run: &mut RunState,
     file_path: &mut String,
 ) {
-    ui.label("Any motion, without diffusion:");
+    let label = ui.label("Any motion, without diffusion:");
     let mut pick = None;
     egui::ComboBox::from_id_salt("clip")
         .selected_text(run.clip.as_ref().map_or("bundled clip", |c| c.0.as_str()))
@@ -180,12 +189,15 @@ pub fn motion_source_ui(
                     pick = Some(c.clone());
                 }
             }
-        });
+        })
+        .response
+        .labelled_by(label.id);
     if let Some(name) = pick {
         run.show_clip(&name, &s.projection);
     }
     ui.horizontal(|ui| {
         ui.text_edit_singleline(file_path)
+            .accessible_name("motion file path")
             .on_hover_text(".json, .bvh or DeepMimic .txt; or drop a file on the window");
         if ui.button("Open").clicked() {
             run.open_file(&PathBuf::from(file_path.trim()), &s.projection);
@@ -235,7 +247,7 @@ pub fn retarget_report_ui(ui: &mut egui::Ui, r: &sim::retarget::RetargetReport) 
 }
 
 /// A picker of when the root follows the planted feet; true when it changed.
-fn root_follow_ui(ui: &mut egui::Ui, follow: &mut RootFollow) -> bool {
+fn root_follow_ui(ui: &mut egui::Ui, follow: &mut RootFollow, label: egui::Id) -> bool {
     let mut changed = false;
     egui::ComboBox::from_id_salt("root_follow")
         .selected_text(follow.to_string())
@@ -253,15 +265,17 @@ fn root_follow_ui(ui: &mut egui::Ui, follow: &mut RootFollow) -> bool {
                     .on_hover_text(hover)
                     .changed();
             }
-        });
+        })
+        .response
+        .labelled_by(label);
     changed
 }
 
 /// One row of a settings grid: a label with its hover text and a slider; `true` when a drag of
 /// the slider ended (the moment to recompute).
 fn slider_row_ui(ui: &mut egui::Ui, label: &str, hover: &str, slider: egui::Slider) -> bool {
-    ui.label(label).on_hover_text(hover);
-    let done = ui.add(slider).drag_stopped();
+    let label = ui.label(label).on_hover_text(hover);
+    let done = ui.add(slider).labelled_by(label.id).drag_stopped();
     ui.end_row();
     done
 }

@@ -5,7 +5,7 @@ use eframe::egui;
 
 use crate::viewer::playback::Playback;
 use crate::viewer::run_state::RunState;
-use crate::viewer::settings::Settings;
+use crate::viewer::settings::{SHOT_SIDE, Settings};
 
 /// What the timeline asks of the window.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
@@ -43,14 +43,16 @@ pub fn timeline_ui(
             playback.playing = false;
         }
         ui.label(format!("{:.2} s", playback.frame / 30.0));
-        ui.label("speed");
+        let label = ui.label("speed");
         egui::ComboBox::from_id_salt("speed")
             .selected_text(format!("{}x", settings.speed))
             .show_ui(ui, |ui| {
                 for s in [0.25f32, 0.5, 1.0, 2.0] {
                     ui.selectable_value(&mut settings.speed, s, format!("{s}x"));
                 }
-            });
+            })
+            .response
+            .labelled_by(label.id);
         ui.checkbox(&mut settings.looping, "loop");
         ui.checkbox(&mut settings.follow, "follow");
         ui.checkbox(&mut settings.ghost, "ghost of x~")
@@ -99,9 +101,11 @@ pub fn timeline_ui(
                 run.export(ext, &settings.session);
             }
         }
-        ui.add(egui::DragValue::new(&mut settings.shot_size[0]).range(64..=4096));
+        ui.add(egui::DragValue::new(&mut settings.shot_size[0]).range(SHOT_SIDE))
+            .accessible_name("screenshot width");
         ui.label("x");
-        ui.add(egui::DragValue::new(&mut settings.shot_size[1]).range(64..=4096));
+        ui.add(egui::DragValue::new(&mut settings.shot_size[1]).range(SHOT_SIDE))
+            .accessible_name("screenshot height");
         requests.toggle_help = ui.button("?").clicked();
         ui.label(format!("{:.0} fps", playback.fps_estimate));
     });
