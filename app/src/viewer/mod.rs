@@ -192,14 +192,16 @@ impl ViewerApp {
 
     fn screenshot(&mut self, frame: &eframe::Frame) {
         let (Some(rs), Some(meshes)) = (frame.wgpu_render_state(), self.meshes) else {
-            self.run.status = "no renderer for a screenshot".into();
+            self.run.warn("no renderer for a screenshot");
             return;
         };
         let f = self.playback.index();
-        self.run.status = match shot::save_screenshot(rs, &self.run, &self.settings, meshes, f) {
-            Ok(path) => format!("screenshot written to {}", path.display()),
-            Err(e) => format!("screenshot failed: {e:#}"),
-        };
+        match shot::save_screenshot(rs, &self.run, &self.settings, meshes, f) {
+            Ok(path) => self
+                .run
+                .tell(format!("screenshot written to {}", path.display())),
+            Err(e) => self.run.warn(format!("screenshot failed: {e:#}")),
+        }
     }
 }
 
@@ -223,6 +225,9 @@ impl eframe::App for ViewerApp {
             .default_size(330.0)
             .resizable(true)
             .show(ui, |ui| {
+                // Above the scrolled settings, so that it never moves.
+                panels::settings::motion_source_ui(ui, session, run, &mut self.file_path);
+                ui.separator();
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     panels::settings::settings_ui(ui, session, run);
                     ui.separator();
@@ -243,8 +248,6 @@ impl eframe::App for ViewerApp {
                         session.projection.residual_budget,
                         frame_shown,
                     );
-                    ui.separator();
-                    panels::settings::motion_source_ui(ui, session, run, &mut self.file_path);
                 });
             });
         let mut requests = panels::timeline::TimelineRequests::default();
@@ -255,6 +258,7 @@ impl eframe::App for ViewerApp {
             if let Some(n) = &self.run.notice {
                 ui.colored_label(egui::Color32::YELLOW, n);
             }
+            panels::message::message_ui(ui, &mut self.run.message);
             panels::strip::strip_ui(ui, &mut self.settings.session, &mut self.run);
             requests = panels::timeline::timeline_ui(
                 ui,

@@ -33,6 +33,15 @@ type VideoTask = (
 /// Phys-err of x~ (and of x^ where projected) per sampling step.
 pub type StepErrors = Vec<(f32, Option<f32>)>;
 
+/// One line for the user about what they asked for.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Message {
+    /// What happened.
+    pub text: String,
+    /// It failed (drawn in red).
+    pub error: bool,
+}
+
 /// Everything about the run that the panels show and change.
 #[derive(Debug, Default)]
 pub struct RunState {
@@ -70,6 +79,9 @@ pub struct RunState {
     rewind: bool,
     /// One line about the last thing that happened.
     pub status: String,
+    /// The outcome of the last thing the user asked for (an export, a file, a screenshot, a
+    /// video), shown in the bottom bar over the views until the next one or until dismissed.
+    pub message: Option<Message>,
     /// What keeps the viewer from working (no assets, no model, no renderer).
     pub error: Option<String>,
     /// A warning that stays while the viewer runs (its saved settings were not used, and why).
@@ -261,11 +273,11 @@ impl RunState {
         if self.video.as_ref().is_some_and(|(t, _)| t.is_finished())
             && let Some((task, _)) = self.video.take()
         {
-            self.status = match task.join() {
-                Ok(Ok(done)) => done,
-                Ok(Err(e)) => format!("video failed: {e}"),
-                Err(()) => "the video thread stopped unexpectedly".into(),
-            };
+            match task.join() {
+                Ok(Ok(done)) => self.tell(done),
+                Ok(Err(e)) => self.warn(format!("video failed: {e}")),
+                Err(()) => self.warn("the video thread stopped unexpectedly"),
+            }
         }
     }
 
@@ -324,7 +336,7 @@ impl RunState {
         let segments = match segments {
             Ok(s) => s,
             Err(e) => {
-                self.status = e;
+                self.warn(format!("no video: {e}"));
                 return;
             }
         };
@@ -627,7 +639,7 @@ impl RunState {
         });
         match loaded {
             Ok(m) => self.show_motion(name, m, projection),
-            Err(e) => self.status = e,
+            Err(e) => self.warn(e),
         }
     }
 
@@ -645,7 +657,7 @@ impl RunState {
                 self.show_motion(&name, l.motion, projection);
                 self.retarget = l.retarget;
             }
-            Err(e) => self.status = format!("cannot open: {e}"),
+            Err(e) => self.warn(format!("cannot open: {e}")),
         }
     }
 
@@ -715,13 +727,28 @@ impl RunState {
             }
             (None, Some(k)) => sim::formats::write_motion(h, &path, "kinematic", k, &[]),
             _ => {
-                self.status = "nothing to export yet".into();
+                self.warn("nothing to export yet");
                 return;
             }
         };
-        self.status = match result {
-            Ok(()) => format!("exported {}", path.display()),
-            Err(e) => format!("export failed: {e}"),
-        };
+        match result {
+            Ok(()) => self.tell(format!("exported {}", path.display())),
+            Err(e) => self.warn(format!("export failed: {e}")),
+        }
+    }
+
+    /// Says that what the user asked for was done: the status and the message line.
+    pub fn tell(&mut self, text: impl Into<String>) {
+        self.say(text.into(), false);
+    }
+
+    /// Says that what the user asked for failed, and why.
+    pub fn warn(&mut self, text: impl Into<String>) {
+        self.say(text.into(), true);
+    }
+
+    fn say(&mut self, text: String, error: bool) {
+        self.status.clone_from(&text);
+        self.message = Some(Message { text, error });
     }
 }

@@ -298,12 +298,29 @@ fn abuse_is_a_message_in_the_window_never_a_crash() {
         drop_file(&mut h, p);
         let status = h.state().run.status.clone();
         assert!(status.contains(needle), "{}: {status}", p.display());
-        assert!(
-            h.query_by_label_contains(needle).is_some(),
-            "{}: not in the window",
-            p.display()
-        );
+        // In the window where the eye is: in the bottom bar under the views.
+        let window = egui::Rect::from_min_size(egui::pos2(0.0, 360.0), egui::vec2(1280.0, 360.0));
+        let where_seen = h
+            .query_all_by_label_contains(needle)
+            .any(|n| window.contains_rect(n.rect()));
+        assert!(where_seen, "{}: not in the bottom bar", p.display());
     }
+    // A bad path typed into the path field, Return pressed, is a message there too.
+    h.get_by_label("motion file path").click();
+    h.run_steps(1);
+    h.get_by_label("motion file path")
+        .type_text("/no/such/motion.bvh");
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(2);
+    let m = h.state().run.message.clone().expect("a message");
+    assert!(m.error && m.text.contains("/no/such/motion.bvh"), "{m:?}");
+    let window = egui::Rect::from_min_size(egui::pos2(0.0, 360.0), egui::vec2(1280.0, 360.0));
+    assert!(
+        h.query_all_by_label_contains("/no/such/motion.bvh")
+            .any(|n| window.contains_rect(n.rect())),
+        "the bad path's message is not in the bottom bar"
+    );
     // It goes on working: a good file dropped is shown.
     drop_file(&mut h, &common::repo().join("assets/clips/walk.json"));
     wait_idle(&mut h);

@@ -6,9 +6,11 @@
 //! - [`strip`]: the step strip (show a step, toggle its projection, presets);
 //! - [`timeline`]: playback, camera, screenshot and export;
 //! - [`view3d`]: one 3D view (its camera controls and its paint callback);
+//! - [`message`]: the outcome of what the user last asked for, in the bottom bar;
 //! - [`help`]: keys and ideas.
 
 pub mod help;
+pub mod message;
 pub mod metrics;
 pub mod settings;
 pub mod strip;

@@ -196,10 +196,14 @@ pub fn motion_source_ui(
         run.show_clip(&name, &s.projection);
     }
     ui.horizontal(|ui| {
-        ui.text_edit_singleline(file_path)
+        let field = ui
+            .text_edit_singleline(file_path)
             .accessible_name("motion file path")
-            .on_hover_text(".json, .bvh or DeepMimic .txt; or drop a file on the window");
-        if ui.button("Open").clicked() {
+            .on_hover_text(
+                ".json, .bvh or DeepMimic .txt; Return opens it; or drop a file on the window",
+            );
+        let entered = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+        if ui.button("Open").clicked() || entered {
             run.open_file(&PathBuf::from(file_path.trim()), &s.projection);
         }
     });
