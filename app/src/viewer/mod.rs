@@ -225,7 +225,9 @@ impl eframe::App for ViewerApp {
             .default_size(330.0)
             .resizable(true)
             .show(ui, |ui| {
-                // Above the scrolled settings, so that it never moves.
+                // Above the scrolled settings, so that they never move.
+                panels::settings::title_ui(ui);
+                ui.separator();
                 panels::settings::motion_source_ui(ui, session, run, &mut self.file_path);
                 ui.separator();
                 egui::ScrollArea::vertical().show(ui, |ui| {

@@ -8,11 +8,14 @@ use physdiff::session::{RootFollow, SessionSettings};
 
 use crate::viewer::run_state::RunState;
 
-/// The sampling settings and the run controls; a changed setting starts a new run.
-pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunState) {
+/// The window's title and what it is, over the side panel.
+pub fn title_ui(ui: &mut egui::Ui) {
     ui.heading("physdiff");
     ui.label("PhysDiff: diffusion with a physics projection inside the loop.");
-    ui.separator();
+}
+
+/// The sampling settings and the run controls; a changed setting starts a new run.
+pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunState) {
     let classes = run.classes().to_vec();
     let styles = run.styles().to_vec();
     let [shortest, longest] = run.length_range();
@@ -197,7 +200,7 @@ pub fn motion_source_ui(
     }
     ui.horizontal(|ui| {
         let field = ui
-            .text_edit_singleline(file_path)
+            .add(egui::TextEdit::singleline(file_path).hint_text("a .json, .bvh or .txt file"))
             .accessible_name("motion file path")
             .on_hover_text(
                 ".json, .bvh or DeepMimic .txt; Return opens it; or drop a file on the window",
