@@ -597,12 +597,7 @@ fn a_picked_style_reruns_the_sample_in_that_style() {
 fn every_widget_has_an_accessible_name() {
     let mut h = builder().build_eframe(|cc| ViewerApp::new(cc));
     wait_idle(&mut h);
-    let unnamed = h.unnamed_widgets();
-    assert!(
-        unnamed.is_empty(),
-        "unnamed widgets:\n{}",
-        unnamed.join("\n")
-    );
+    assert_all_named(&h, "after start-up");
     for name in [
         "action",
         "seed",
@@ -630,10 +625,14 @@ fn every_widget_has_an_accessible_name() {
     }
     drop_file(&mut h, &bandai_kick());
     wait_idle(&mut h);
+    assert_all_named(&h, "with a file open");
+}
+
+fn assert_all_named(h: &Harness<'_, ViewerApp>, when: &str) {
     let unnamed = h.unnamed_widgets();
     assert!(
         unnamed.is_empty(),
-        "with a file open:\n{}",
+        "{when}, unnamed:\n{}",
         unnamed.join("\n")
     );
 }
