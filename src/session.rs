@@ -33,13 +33,9 @@ pub const MAX_RESIDUAL_BUDGET: f32 = 100.0;
 pub const MAX_SUBSTEPS: usize = sim::physics::MAX_SUBSTEPS;
 
 /// Physics steps per frame of the sampler's guiding projections (every projected sampling step
-/// but the last; [`ProjectionSettings::guide_substeps`]). 3 by measurement (`physdiff eval
-/// --bandai-namco DATA --seeds 8 --methods none,end4space1 --guide-substeps G`, 280 samples,
-/// 2026-12-16; end4space1's FID / content accuracy / phys-err / resets per sample, none 1.64 /
-/// 81.8 %): G = 6 (the result's) 1.87 / 76.4 % / 11.92 mm / 0.83; 4: 1.88 / 75.0 / 12.43 / 0.93;
-/// **3: 1.89 / 75.7 / 11.90 / 0.93**; 2: 1.90 / 75.7 / 11.48 / 1.04. The 20 clips at 3 substeps
-/// track 57.9 mm (52.7 at 6, 66.2 at 2), with the same 2 resets. Three guiding projections at 3
-/// instead of 6 halve their cost.
+/// but the last; [`ProjectionSettings::guide_substeps`]): their motion only guides the later
+/// denoising steps, so they may be coarser than the result's; 3 halve their cost and measured
+/// as 6 do (docs/decisions.md, "Guide substeps").
 pub const DEFAULT_GUIDE_SUBSTEPS: usize = 3;
 /// Most projection segments.
 pub const MAX_SEGMENTS: usize = 64;
@@ -79,14 +75,10 @@ pub struct SamplingSettings {
     pub steps: usize,
     /// Classifier-free guidance scale `w`: `x~ = x~_u + w (x~_c - x~_u)`.
     pub guidance: f32,
-    /// The paper's eta: 0 = DDPM-like, 1 = deterministic DDIM. 0.8 by default, by measurement
-    /// (2026-12-16, `physdiff eval --seeds 8 --methods none,end4space1 --eta E`, the 360-minute
-    /// model; none's content accuracy / style accuracy / FID, end4space1's phys-err / FID /
-    /// resets per sample): 0 (the paper's choice for its model): 76.4 % / 75.0 % / 1.96, 10.89
-    /// mm / 2.17 / 0.69; 0.5: 78.6 / 79.7 / 1.75, 11.84 / 2.02 / 0.88; **0.8: 81.8 / 80.7 / 1.64,
-    /// 12.21 / 1.94 / 0.89**; 1: 80.7 / 83.3 / 1.52, 12.83 / 1.89 / 1.00. This small model's
-    /// samples are truer to their content and style with less fresh noise (the paper found the
-    /// opposite for its model), while the projection's resets rise with eta.
+    /// The paper's eta: 0 = DDPM-like, 1 = deterministic DDIM, in `v_s = (1 - eta) sigma_s^2
+    /// (sigma_t^2 - sigma_s^2) / sigma_t^2` (Algorithm 1). 0.8 by default: this small model's
+    /// samples are truer to their content and style with less fresh noise, while the projection's
+    /// resets rise with eta (docs/decisions.md, "eta").
     pub eta: f32,
 }
 
@@ -151,11 +143,7 @@ impl SamplingSettings {
 /// By default it follows in the motions the model generates (the sampler's projection `P_pi` and
 /// the viewer's previews of its steps) and not in a given motion (a clip or a file that `project`
 /// tracks): a denoised root that outruns its steps is the error the projection is there to take
-/// out, while a captured motion is to be tracked where it goes. Measured 2026-12-16 (`physdiff
-/// eval --quick --methods none,end4space1 --seeds 8`, the full eval's samples): end4space1
-/// phys-err 14.48 -> 12.86 mm, resets per sample 1.43 -> 1.15, FID 2.35 -> 2.32; on the 20 clips
-/// the follow would cost 54 -> 125 mm of tracking error (a roll's feet slide under a body on its
-/// back; the walker clips' loop seams leave a lag).
+/// out, while a captured motion is to be tracked where it goes (docs/decisions.md, "Root follow").
 ///
 /// Read from JSON as its name, or as the boolean of settings saved before it had three values
 /// (`true`: always; `false`, the old default: the new default).
