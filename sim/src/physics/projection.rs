@@ -102,13 +102,8 @@ pub struct ProjectionConfig {
     /// Cap of the horizontal residual force while a foot stands on the ground (carries at least
     /// [`StanceSettings::min_load`] of the weight), as a fraction of `m g`, whatever the scale of
     /// [`ProjectionConfig::residual_scale`]: a body on its feet is moved by what its legs push
-    /// through friction, and a residual stronger than that drags the planted feet along (the
-    /// issue of a horizontal 1 mg beyond friction's 0.9). 0.5 by measurement (2026-12-16, `eval
-    /// --quick --methods none,end4space1 --seeds 4`, with the posture's fall criterion and an
-    /// upright reach of 2 m): end4space1 phys-err 15.50 -> 13.92 mm (run's skate 34.9 -> 29.7,
-    /// dash's 62.7 -> 48.0), FID 2.71 -> 2.70, resets per sample 1.19 -> 1.25; the 20 clips
-    /// 53.5 -> 54.0 mm of tracking error, the walk family unchanged. 0.3: 13.93 mm but 2.02
-    /// resets (upright reach 1 m), the clips 56.5 mm. 1.0: no cap.
+    /// through friction, and a residual stronger than that drags the planted feet along. 0.5 by
+    /// measurement (docs/decisions.md, "Stance horizontal cap").
     pub stance_horizontal_fraction: f32,
     /// The share of the budget the residual may use while the character tracks well: it grows
     /// linearly from this to the whole budget as the root strays from its target (see
@@ -125,20 +120,8 @@ pub struct ProjectionConfig {
     /// targets are: in physics step `s` of `S` between frames `t - 1` and `t`, the policy's action
     /// for frame `t` blended from frame `t - 1`'s by `alpha = min(1, (s + 1) / S + lead)`
     /// ([`Action::blended_from`]; the first frame after a start or a reset takes frame `t`'s
-    /// as it is). 1: frame `t`'s targets for every step of the frame, until late on 2026-12-16, when
-    /// the targets jumped every 1/30 s: at each jump the stance foot was unloaded for one step,
-    /// its friction saturated and it slid (walker_turn_left0: 2-3 mm per frame before the other
-    /// foot landed and after a landing). 1/3 by measurement (late 2026-12-16; walk family's skate
-    /// after projection, `physdiff project-clips --only walk`; the 20 clips' mean tracking error
-    /// and phys-err; `eval --bandai-namco DATA --seeds 8 --methods none,end4space1`'s FID /
-    /// phys-err / resets per sample of end4space1): 1: 0.50-0.88 mm, 52.7 mm, 17.5 mm, 1.89 /
-    /// 11.90 / 0.93; 2/3: 0.44-0.81, 53.2, 17.5, 1.90 / 11.72 / 0.93; **1/3: 0.30-0.75, 53.4,
-    /// 17.9, 1.88 / 11.53 / 0.94**; 1/6: 0.32-0.79, 53.4, 17.8, 1.90 / 11.00 / 0.88; 0: 0.41-0.85,
-    /// 53.9, 16.9, 1.91 / 10.71 / 0.88 (the rows but 1 and 1/3 measured with the experiment's
-    /// code, a lead of 0.34 for 1/3 that blended at alpha 1 too: within 0.02 mm and 0.2 mm). The
-    /// joints alone (the root's target at frame `t`): 1/3 0.41-0.84 mm, 54.4 mm. Against: the
-    /// run, whose legs launch it higher (float), 44.9 -> 67.3 mm of phys-err at 1/3, and the
-    /// backflip's tracking 85 -> 97 mm.
+    /// as it is). Targets that jump every 1/30 s unload the stance foot for one step and let it
+    /// slide; 1/3 by measurement (docs/decisions.md, "Target lead").
     pub target_lead: f32,
     /// The simulated character.
     pub sim: SimSettings,
@@ -146,12 +129,7 @@ pub struct ProjectionConfig {
     pub reset_distance: f32,
     /// The same while the character stands upright ([`ProjectionConfig::upright_fraction`]) (m):
     /// a body on its feet that lags catches up as fast as its legs carry it, rather than being
-    /// put back. By measurement (`eval --quick --methods none,end4space1 --seeds 4`, 2026-12-16,
-    /// with the posture's head criterion; resets per sample of end4space1): 0.5 (as when not
-    /// upright) 1.63; 1.0 1.19 (phys-err 15.50 mm), 1.5 1.13 (15.76 mm); with the horizontal
-    /// residual capped on the feet ([`ProjectionConfig::stance_horizontal_fraction`]) 1.0 1.52
-    /// (14.46 mm), **2.0 1.25 (13.92 mm)**, unbounded 1.20 (13.91 mm). The clips keep their
-    /// resets either way (a roll's body lies on the ground when it strays).
+    /// put back; 2 m by measurement (docs/decisions.md, "Upright reach").
     pub upright_reset_distance: f32,
     /// The character stands upright while its head is at least this fraction of its standing
     /// height (the zero pose's head above its lowest point) above its own lowest point.
@@ -159,30 +137,20 @@ pub struct ProjectionConfig {
     /// Reset when the root orientation is this far off (rad).
     pub reset_angle: f32,
     /// Reset when the head stands this much lower above the body's lowest point than the
-    /// reference's above its own (m). Measured from the lowest point (the posture) rather than the
-    /// ground since 2026-12-16: a reference floating above the ground (generated spins float 14
-    /// cm) or flying made a body on the ground "fall" at once after each reset (`eval --quick`:
-    /// resets per sample 1.81 -> 1.63, phys-err 17.55 -> 15.91 mm; the 20 clips' resets 3 -> 2).
-    /// 0.5 since the later 2026-12-16 (it was 0.35): a body crouching while its reference stands
-    /// up is not fallen and its legs may still raise it (`eval --quick --methods none,end4space1
-    /// --seeds 4`, the root following the feet: resets per sample 0.95 -> 0.84, phys-err 12.10 ->
-    /// 12.07 mm, generated spins 5.0 -> 3.0 resets; the 20 clips 54.0 -> 54.3 mm, 2 resets).
+    /// reference's above its own (m): measured from the lowest point (the posture), not the
+    /// ground, so that a floating or flying reference does not make a body on the ground "fall";
+    /// 0.5, so that a crouching body whose reference stands up may still rise (docs/decisions.md,
+    /// "Fall by the head").
     pub reset_head_drop: f32,
     /// The share of the reference's velocity that a reset starts with (0 to 1): `v = s v_ref`
-    /// for the root's linear and angular velocity and every joint's. 0.5 by measurement (`eval
-    /// --quick --methods none,end4space1 --seeds 4`, 2026-12-16, the root following the feet):
-    /// where a generated motion throws the body off, its finite-difference velocity is often the
-    /// impossible part (a generated spin's root rises 0.5 m in one frame, 15 m/s) and a restart at
-    /// full speed launched the body into the next fall: resets per sample 0.95 -> 0.84 at 0.5
-    /// (with the head drop of 0.5 as well 0.84 -> 0.76), phys-err 12.10 -> 12.21 mm; 0 (at rest)
-    /// no better than 0.5 (0.55 against 0.54 resets with a 0.8 m reach). The 20 clips: 54.3 ->
-    /// 54.2 mm.
+    /// for the root's linear and angular velocity and every joint's. Where a generated motion
+    /// throws the body off, its finite-difference velocity is often the impossible part; 0.5 by
+    /// measurement (docs/decisions.md, "Reset velocity").
     pub reset_velocity_scale: f32,
     /// Split the motion into this many segments simulated in parallel, one thread each (1: the
     /// whole motion in one simulation, as in the paper). See [`project`]. 2 by default, for the
-    /// two cores of a small laptop: over the 20 clips (4 s each) the mean tracking error was 35.8
-    /// mm in one segment and in two, phys-err the same within 0.5 mm per clip, and a 4 s
-    /// projection 33.4 -> 20.0 ms (`physdiff project-clips --segments 1|2`, the projection bench).
+    /// two cores of a small laptop: as accurate as one, and faster (docs/decisions.md,
+    /// "Segments").
     pub segments: usize,
     /// Frames a segment after the first starts early, to settle from its starting pose before the
     /// frames it delivers.
