@@ -16,124 +16,153 @@ pub fn title_ui(ui: &mut egui::Ui) {
 
 /// The sampling settings and the run controls; a changed setting starts a new run.
 pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunState) {
-    let classes = run.classes().to_vec();
-    let styles = run.styles().to_vec();
-    let [shortest, longest] = run.length_range();
     let mut rerun = false;
     egui::Grid::new("settings").num_columns(2).show(ui, |ui| {
-        let label = ui.label("action");
-        egui::ComboBox::from_id_salt("action")
-            .selected_text(&s.action)
-            .show_ui(ui, |ui| {
-                for c in &classes {
-                    rerun |= ui.selectable_value(&mut s.action, c.clone(), c).changed();
-                }
-            })
-            .response
-            .labelled_by(label.id);
-        ui.end_row();
-        if !styles.is_empty() {
-            let label = ui.label("style").on_hover_text(
-                "how the action is performed (the Bandai-Namco styles); any style: the model's \
-                 null style, whatever the data had most of",
-            );
-            egui::ComboBox::from_id_salt("style")
-                .selected_text(s.style.as_deref().unwrap_or("any style"))
-                .show_ui(ui, |ui| {
-                    rerun |= ui
-                        .selectable_value(&mut s.style, None, "any style")
-                        .changed();
-                    for t in &styles {
-                        rerun |= ui
-                            .selectable_value(&mut s.style, Some(t.clone()), t)
-                            .changed();
-                    }
-                })
-                .response
-                .labelled_by(label.id);
-            ui.end_row();
-        }
-        let label = ui.label("seed");
-        rerun |= ui
-            .add(egui::DragValue::new(&mut s.seed))
-            .labelled_by(label.id)
-            .changed();
-        ui.end_row();
-        let (p, r) = (&mut s.sampling, &mut s.projection);
-        rerun |= slider_row_ui(
-            ui,
-            "frames",
-            &format!("length at 30 fps (the model's range: {shortest}-{longest})"),
-            egui::Slider::new(&mut p.frames, shortest..=longest),
-        );
-        rerun |= slider_row_ui(
-            ui,
-            "steps",
-            "sampling steps S (the noise schedule respaced)",
-            egui::Slider::new(&mut p.steps, 5..=100),
-        );
-        rerun |= slider_row_ui(
-            ui,
-            "guidance",
-            "classifier-free guidance scale w",
-            egui::Slider::new(&mut p.guidance, 0.0..=5.0),
-        );
-        rerun |= slider_row_ui(
-            ui,
-            "eta",
-            "the paper's eta: 0 = DDPM-like (fresh noise), 1 = deterministic DDIM",
-            egui::Slider::new(&mut p.eta, 0.0..=1.0),
-        );
-        rerun |= slider_row_ui(
-            ui,
-            "residual budget",
-            "the residual force: a helping hand on the pelvis that no muscle makes. Its largest \
-             size in body weights (upward at most 0.3). Lower it to see how much of the motion \
-             the simulated body can do on its own (it falls more); 0 = pure physics",
-            egui::Slider::new(&mut r.residual_budget, 0.0..=2.0),
-        );
-        rerun |= slider_row_ui(
-            ui,
-            "physics substeps",
-            "simulation steps per 30 fps frame: more are more accurate and stable (contacts, \
-             stiff joints) and cost proportionally more time",
-            egui::Slider::new(&mut r.substeps, 1..=physdiff::session::MAX_SUBSTEPS.min(32)),
-        );
-        rerun |= slider_row_ui(
-            ui,
-            "guide substeps",
-            "simulation steps per frame of the projections before the last sampling step: \
-             their motion only guides the later denoising steps, so they may be coarser and \
-             cheaper than the last step's, which is the result",
-            egui::Slider::new(
-                &mut r.guide_substeps,
-                1..=physdiff::session::MAX_SUBSTEPS.min(32),
-            ),
-        );
-        ui.label("foot planting").on_hover_text(
-            "when on, the tracker pins a foot that the motion puts on the ground (the stance \
-             foot) so that it does not slide; off, the feet only follow the joint targets and \
-             skate more",
-        );
-        rerun |= ui.checkbox(&mut r.foot_planting, "on").changed();
-        ui.end_row();
-        let label = ui.label("root follows feet").on_hover_text(
-            "where it follows, a body whose planted feet the motion slides lags behind the \
-             motion (it walks as far as its steps carry it) instead of dragging its feet: by \
-             default in generated motions, not in an opened clip or file; needs foot planting",
-        );
-        rerun |= ui
-            .add_enabled_ui(r.foot_planting, |ui| {
-                root_follow_ui(ui, &mut r.root_follow, label.id)
-            })
-            .inner;
-        ui.end_row();
+        rerun |= condition_rows_ui(ui, s, run);
+        rerun |= sampling_rows_ui(ui, s, run.length_range());
+        rerun |= physics_rows_ui(ui, s);
     });
     let busy = run.busy();
     if rerun && !busy {
         run.history = None;
         run.start_run(s, None);
     }
+    run_controls_ui(ui, s, run);
+}
+
+/// The settings grid's rows of what is sampled: action, style, seed; `true` when one changed.
+fn condition_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &RunState) -> bool {
+    let classes = run.classes().to_vec();
+    let styles = run.styles().to_vec();
+    let mut rerun = false;
+    let label = ui.label("action");
+    egui::ComboBox::from_id_salt("action")
+        .selected_text(&s.action)
+        .show_ui(ui, |ui| {
+            for c in &classes {
+                rerun |= ui.selectable_value(&mut s.action, c.clone(), c).changed();
+            }
+        })
+        .response
+        .labelled_by(label.id);
+    ui.end_row();
+    if !styles.is_empty() {
+        let label = ui.label("style").on_hover_text(
+            "how the action is performed (the Bandai-Namco styles); any style: the model's \
+             null style, whatever the data had most of",
+        );
+        egui::ComboBox::from_id_salt("style")
+            .selected_text(s.style.as_deref().unwrap_or("any style"))
+            .show_ui(ui, |ui| {
+                rerun |= ui
+                    .selectable_value(&mut s.style, None, "any style")
+                    .changed();
+                for t in &styles {
+                    rerun |= ui
+                        .selectable_value(&mut s.style, Some(t.clone()), t)
+                        .changed();
+                }
+            })
+            .response
+            .labelled_by(label.id);
+        ui.end_row();
+    }
+    let label = ui.label("seed");
+    rerun |= ui
+        .add(egui::DragValue::new(&mut s.seed))
+        .labelled_by(label.id)
+        .changed();
+    ui.end_row();
+    rerun
+}
+
+/// The settings grid's rows of the sampler: frames, steps, guidance, eta; `true` when a drag ended.
+fn sampling_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings, range: [usize; 2]) -> bool {
+    let [shortest, longest] = range;
+    let mut rerun = false;
+    let p = &mut s.sampling;
+    rerun |= slider_row_ui(
+        ui,
+        "frames",
+        &format!("length at 30 fps (the model's range: {shortest}-{longest})"),
+        egui::Slider::new(&mut p.frames, shortest..=longest),
+    );
+    rerun |= slider_row_ui(
+        ui,
+        "steps",
+        "sampling steps S (the noise schedule respaced)",
+        egui::Slider::new(&mut p.steps, 5..=100),
+    );
+    rerun |= slider_row_ui(
+        ui,
+        "guidance",
+        "classifier-free guidance scale w",
+        egui::Slider::new(&mut p.guidance, 0.0..=5.0),
+    );
+    rerun |= slider_row_ui(
+        ui,
+        "eta",
+        "the paper's eta: 0 = DDPM-like (fresh noise), 1 = deterministic DDIM",
+        egui::Slider::new(&mut p.eta, 0.0..=1.0),
+    );
+    rerun
+}
+
+/// The settings grid's rows of the projection: residual budget, substeps, foot planting, root
+/// follow; `true` when one changed.
+fn physics_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings) -> bool {
+    let mut rerun = false;
+    let r = &mut s.projection;
+    rerun |= slider_row_ui(
+        ui,
+        "residual budget",
+        "the residual force: a helping hand on the pelvis that no muscle makes. Its largest \
+         size in body weights (upward at most 0.3). Lower it to see how much of the motion \
+         the simulated body can do on its own (it falls more); 0 = pure physics",
+        egui::Slider::new(&mut r.residual_budget, 0.0..=2.0),
+    );
+    rerun |= slider_row_ui(
+        ui,
+        "physics substeps",
+        "simulation steps per 30 fps frame: more are more accurate and stable (contacts, \
+         stiff joints) and cost proportionally more time",
+        egui::Slider::new(&mut r.substeps, 1..=physdiff::session::MAX_SUBSTEPS.min(32)),
+    );
+    rerun |= slider_row_ui(
+        ui,
+        "guide substeps",
+        "simulation steps per frame of the projections before the last sampling step: \
+         their motion only guides the later denoising steps, so they may be coarser and \
+         cheaper than the last step's, which is the result",
+        egui::Slider::new(
+            &mut r.guide_substeps,
+            1..=physdiff::session::MAX_SUBSTEPS.min(32),
+        ),
+    );
+    ui.label("foot planting").on_hover_text(
+        "when on, the tracker pins a foot that the motion puts on the ground (the stance \
+         foot) so that it does not slide; off, the feet only follow the joint targets and \
+         skate more",
+    );
+    rerun |= ui.checkbox(&mut r.foot_planting, "on").changed();
+    ui.end_row();
+    let label = ui.label("root follows feet").on_hover_text(
+        "where it follows, a body whose planted feet the motion slides lags behind the \
+         motion (it walks as far as its steps carry it) instead of dragging its feet: by \
+         default in generated motions, not in an opened clip or file; needs foot planting",
+    );
+    rerun |= ui
+        .add_enabled_ui(r.foot_planting, |ui| {
+            root_follow_ui(ui, &mut r.root_follow, label.id)
+        })
+        .inner;
+    ui.end_row();
+    rerun
+}
+
+/// Run, New seed, Pause, Step, the progress and the status.
+fn run_controls_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunState) {
+    let busy = run.busy();
     ui.horizontal(|ui| {
         if ui.add_enabled(!busy, egui::Button::new("Run")).clicked() {
             run.history = None;
