@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use physdiff::assets::Assets;
 use physdiff::evaluation::{
-    EvalContext, EvalSettings, Item, Method, all_methods, class_windows, content_styles,
+    EvalContext, EvalSettings, Item, Method, Outcome, all_methods, class_windows, content_styles,
     heldout_windows, method_rows, regions, row, run_eval, sample_metrics, window_sample,
 };
 use physdiff::model::{EvaluatorInfo, ModelInfo, library_dirs};
@@ -113,20 +113,7 @@ pub fn run(a: Args) -> Result<()> {
         bail!("the evaluator and the denoiser were trained on different data sets");
     }
     let methods = methods(&a)?;
-    let settings = EvalSettings {
-        sampling: a.sampling.settings()?,
-        seeds: a.seeds.unwrap_or(if a.quick { 2 } else { 8 }),
-        base_seed: 0,
-        projection: a.projection.settings()?,
-        reference_per_class: 24,
-    };
-    settings.sampling.check(&model)?;
-    if !(1..=MAX_SEEDS).contains(&settings.seeds) {
-        bail!("--seeds must be 1 to {MAX_SEEDS}, got {}", settings.seeds);
-    }
-    if !(1..=MAX_WORKERS).contains(&a.workers) {
-        bail!("--workers must be 1 to {MAX_WORKERS}, got {}", a.workers);
-    }
+    let settings = eval_settings(&a, &model)?;
     let library = sampler::onnx::find_onnxruntime(&library_dirs(&assets.dir))?;
     let ctx = EvalContext {
         humanoid: h,
@@ -182,43 +169,7 @@ pub fn run(a: Args) -> Result<()> {
         .any(|w| w.projected.is_some())
         .then(|| row(REAL_PROJECTED, &real_items(&real, true), &reference));
 
-    let jobs = plan.len() * settings.seeds;
-    eprintln!(
-        "eval: {} methods x {} contents x {} seeds on {} workers (cache {})",
-        methods.len(),
-        plan.len(),
-        settings.seeds,
-        a.workers,
-        cache.display()
-    );
-    let start = std::time::Instant::now();
-    let progress = |done: usize, total: usize| {
-        let secs = start.elapsed().as_secs_f64();
-        eprint!(
-            "\r  {done}/{total} jobs, {secs:.0} s elapsed, about {:.0} s left   ",
-            secs / done as f64 * (total - done) as f64
-        );
-        let _ = std::io::stderr().flush();
-    };
-    let run = run_eval(
-        &ctx, &plan, &settings, &methods, &cache, a.workers, &progress,
-    );
-    // The progress line ends here, whether the run did or failed.
-    eprintln!();
-    let run = run?;
-    let outcomes = run.outcomes;
-    eprintln!(
-        "eval: {} outcomes, {} computed, {} from the cache",
-        outcomes.len(),
-        run.computed,
-        outcomes.len() - run.computed
-    );
-    if let Some(first) = run.refused.first() {
-        let n = run.refused.len();
-        let entries = if n == 1 { "entry" } else { "entries" };
-        eprintln!("eval: {n} cache {entries} refused and recomputed, e.g. {first}");
-    }
-    debug_assert_eq!(outcomes.len(), jobs * methods.len());
+    let outcomes = run_methods(&ctx, &plan, &settings, &methods, &cache, a.workers)?;
     let rows = method_rows(&methods, &outcomes, &reference);
     report::write_report(
         &a.out,
@@ -242,6 +193,73 @@ pub fn run(a: Args) -> Result<()> {
             .collect::<Vec<_>>(),
     )?;
     Ok(())
+}
+
+/// The eval's settings from the flags, checked against the model and the limits.
+fn eval_settings(a: &Args, model: &ModelInfo) -> Result<EvalSettings> {
+    let settings = EvalSettings {
+        sampling: a.sampling.settings()?,
+        seeds: a.seeds.unwrap_or(if a.quick { 2 } else { 8 }),
+        base_seed: 0,
+        projection: a.projection.settings()?,
+        reference_per_class: 24,
+    };
+    settings.sampling.check(model)?;
+    if !(1..=MAX_SEEDS).contains(&settings.seeds) {
+        bail!("--seeds must be 1 to {MAX_SEEDS}, got {}", settings.seeds);
+    }
+    if !(1..=MAX_WORKERS).contains(&a.workers) {
+        bail!("--workers must be 1 to {MAX_WORKERS}, got {}", a.workers);
+    }
+    Ok(settings)
+}
+
+/// Every method of every job of `plan` on `workers` threads, from the cache where it can,
+/// with a progress line on stderr and what was computed and refused said after it.
+fn run_methods(
+    ctx: &EvalContext,
+    plan: &[(usize, Vec<usize>)],
+    settings: &EvalSettings,
+    methods: &[Method],
+    cache: &std::path::Path,
+    workers: usize,
+) -> Result<Vec<Outcome>> {
+    let jobs = plan.len() * settings.seeds;
+    eprintln!(
+        "eval: {} methods x {} contents x {} seeds on {} workers (cache {})",
+        methods.len(),
+        plan.len(),
+        settings.seeds,
+        workers,
+        cache.display()
+    );
+    let start = std::time::Instant::now();
+    let progress = |done: usize, total: usize| {
+        let secs = start.elapsed().as_secs_f64();
+        eprint!(
+            "\r  {done}/{total} jobs, {secs:.0} s elapsed, about {:.0} s left   ",
+            secs / done as f64 * (total - done) as f64
+        );
+        let _ = std::io::stderr().flush();
+    };
+    let run = run_eval(ctx, plan, settings, methods, cache, workers, &progress);
+    // The progress line ends here, whether the run did or failed.
+    eprintln!();
+    let run = run?;
+    let outcomes = run.outcomes;
+    eprintln!(
+        "eval: {} outcomes, {} computed, {} from the cache",
+        outcomes.len(),
+        run.computed,
+        outcomes.len() - run.computed
+    );
+    if let Some(first) = run.refused.first() {
+        let n = run.refused.len();
+        let entries = if n == 1 { "entry" } else { "entries" };
+        eprintln!("eval: {n} cache {entries} refused and recomputed, e.g. {first}");
+    }
+    debug_assert_eq!(outcomes.len(), jobs * methods.len());
+    Ok(outcomes)
 }
 
 /// The methods to run: `--methods` (with `none` first, added if missing), the quick three, or
