@@ -61,6 +61,42 @@ pub(super) fn write_report(
     outcomes: &[Outcome],
     real_by_class: &[RealWindow],
 ) -> Result<()> {
+    let mut md = intro_md(s, outcomes, heldout, held_windows);
+    md.push_str(&tables_md(real, real_projected, rows));
+    md.push_str(&stability_md(rows));
+    let results = serde_json::json!({
+        "settings": s,
+        "classes": classes,
+        "styles": styles,
+        "heldout_accuracy": heldout,
+        "real": real,
+        "real_projected": real_projected,
+        "rows": rows,
+        "outcomes": outcomes,
+    });
+    md.push_str(&findings(rows, real, real_projected));
+    md.push_str(&per_class(classes, outcomes, real_by_class));
+    md.push_str(&per_style(styles, outcomes));
+    let font = std::fs::read(physdiff::assets::assets_dir()?.join("fonts/DejaVuSans.ttf"))?;
+    for (name, charts) in figures(rows) {
+        let path = out.join(name);
+        crate::plot::save_png(&charts, 560, 420, &font, &path)?;
+        md.push_str(&format!("\n![{name}]({name})\n"));
+    }
+    let md_path = out.join("report.md");
+    let json_path = out.join("results.json");
+    sim::formats::write_atomic(
+        &json_path,
+        serde_json::to_string_pretty(&results)?.as_bytes(),
+    )?;
+    sim::formats::write_atomic(&md_path, md.as_bytes())?;
+    print!("{md}");
+    println!("\nwrote {} and {}", md_path.display(), json_path.display());
+    Ok(())
+}
+
+/// The report's title and what was run.
+fn intro_md(s: &EvalSettings, outcomes: &[Outcome], heldout: f64, held_windows: usize) -> String {
     let mut md = String::new();
     md.push_str("# physdiff eval\n\n");
     md.push_str(&format!(
@@ -89,9 +125,14 @@ pub(super) fn write_report(
         pct(heldout),
         s.reference_per_class
     ));
+    md
+}
+
+/// The paper's tables (Table 2: the real data, MDM = none, PhysDiff = end4space1; Table 4: the
+/// schedules; the data of Figures 5 and 6), then every row.
+fn tables_md(real: &Row, real_projected: Option<&Row>, rows: &[Row]) -> String {
+    let mut md = String::new();
     let header = "| method | FID | diversity | multimodality | content accuracy % | style accuracy % | penetrate | float | skate | phys-err | projections | resets | residual mg / share % |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    // The paper's tables: Table 2 (the real data, MDM = none, PhysDiff = end4space1), Table 4 (the
-    // schedules), the data of Figures 5 and 6; then every row.
     let names = |ms: Vec<Method>| -> Vec<String> { ms.into_iter().map(|m| m.name).collect() };
     let mut table2 = vec!["real".to_string()];
     table2.extend(real_projected.map(|r| r.method.clone()));
@@ -143,6 +184,12 @@ pub(super) fn write_report(
         md.push_str(&table_row(r));
         md.push('\n');
     }
+    md
+}
+
+/// The phys-err and accuracy of the even and odd seeds, per method.
+fn stability_md(rows: &[Row]) -> String {
+    let mut md = String::new();
     md.push_str("\nPhysics metrics in mm (skate: mm per frame at 30 fps). Stability: phys-err of the even / odd seeds:\n\n");
     for r in rows {
         md.push_str(&format!(
@@ -154,35 +201,7 @@ pub(super) fn write_report(
             pct(r.accuracy_halves[1])
         ));
     }
-    let results = serde_json::json!({
-        "settings": s,
-        "classes": classes,
-        "styles": styles,
-        "heldout_accuracy": heldout,
-        "real": real,
-        "real_projected": real_projected,
-        "rows": rows,
-        "outcomes": outcomes,
-    });
-    md.push_str(&findings(rows, real, real_projected));
-    md.push_str(&per_class(classes, outcomes, real_by_class));
-    md.push_str(&per_style(styles, outcomes));
-    let font = std::fs::read(physdiff::assets::assets_dir()?.join("fonts/DejaVuSans.ttf"))?;
-    for (name, charts) in figures(rows) {
-        let path = out.join(name);
-        crate::plot::save_png(&charts, 560, 420, &font, &path)?;
-        md.push_str(&format!("\n![{name}]({name})\n"));
-    }
-    let md_path = out.join("report.md");
-    let json_path = out.join("results.json");
-    sim::formats::write_atomic(
-        &json_path,
-        serde_json::to_string_pretty(&results)?.as_bytes(),
-    )?;
-    sim::formats::write_atomic(&md_path, md.as_bytes())?;
-    print!("{md}");
-    println!("\nwrote {} and {}", md_path.display(), json_path.display());
-    Ok(())
+    md
 }
 
 fn find<'a>(rows: &'a [Row], name: &str) -> Option<&'a Row> {
