@@ -82,23 +82,7 @@ pub fn motions_to_glb(h: &Humanoid, motions: &[(&str, &Motion)], spacing: f32) -
         };
         let nodes = push_character(&mut b, h, &materials, &prefix);
         let shift = Vec3::Z * spacing * c as f32;
-        // Past its end a shorter motion holds its last frame.
-        let pose = |i: usize| &m.frames[i.min(m.frames.len() - 1)];
-        let mut rotations: Vec<Vec<f32>> = vec![Vec::with_capacity(frames * 4); nodes.len()];
-        let mut translation = Vec::with_capacity(frames * 3);
-        for i in 0..frames {
-            let p = pose(i);
-            translation.extend_from_slice(&(p.root_pos + shift).to_array());
-            for (j, q) in local_rotations(h, p).into_iter().enumerate() {
-                // Shortest-path interpolation: keep each track sign-continuous.
-                let track = &mut rotations[j];
-                let q = match track.len().checked_sub(4) {
-                    Some(k) if Quat::from_slice(&track[k..]).dot(q) < 0.0 => -q,
-                    _ => q,
-                };
-                track.extend_from_slice(&q.to_array());
-            }
-        }
+        let (translation, rotations) = tracks(h, m, frames, nodes.len(), shift);
         add(
             &mut b,
             nodes[0],
@@ -141,6 +125,34 @@ pub fn motions_to_glb(h: &Humanoid, motions: &[(&str, &Motion)], spacing: f32) -
     });
     b.root.scene = Some(scene);
     b.finish()
+}
+
+/// The root's translation track (shifted by `shift`) and every joint's local rotation track of
+/// `m` over `frames` frames (past its end a shorter motion holds its last frame), each rotation
+/// track sign-continuous so that glTF's linear interpolation takes the shortest path.
+fn tracks(
+    h: &Humanoid,
+    m: &Motion,
+    frames: usize,
+    joints: usize,
+    shift: Vec3,
+) -> (Vec<f32>, Vec<Vec<f32>>) {
+    let pose = |i: usize| &m.frames[i.min(m.frames.len() - 1)];
+    let mut rotations: Vec<Vec<f32>> = vec![Vec::with_capacity(frames * 4); joints];
+    let mut translation = Vec::with_capacity(frames * 3);
+    for i in 0..frames {
+        let p = pose(i);
+        translation.extend_from_slice(&(p.root_pos + shift).to_array());
+        for (j, q) in local_rotations(h, p).into_iter().enumerate() {
+            let track = &mut rotations[j];
+            let q = match track.len().checked_sub(4) {
+                Some(k) if Quat::from_slice(&track[k..]).dot(q) < 0.0 => -q,
+                _ => q,
+            };
+            track.extend_from_slice(&q.to_array());
+        }
+    }
+    (translation, rotations)
 }
 
 /// Writes the motions as `.glb` to `path` (atomically).
