@@ -88,33 +88,8 @@ pub fn parse_deepmimic(text: &str, h: &Humanoid) -> std::result::Result<DeepMimi
             frames.len()
         ));
     }
-    // Where each DeepMimic joint goes among the humanoid's animated joints.
     let slots = h.motion_joints();
-    let mut slot_of = Vec::new();
-    for (name, n) in DEEPMIMIC_JOINTS {
-        let ji = h
-            .joint_index(name)
-            .ok_or_else(|| format!("the humanoid has no joint {name}"))?;
-        let k = slots
-            .iter()
-            .position(|&s| s == ji)
-            .ok_or_else(|| format!("joint {name} is not animated"))?;
-        let kind_ok = matches!(
-            (n, h.joints()[ji].kind),
-            (4, JointKind::Spherical) | (1, JointKind::Revolute { .. })
-        );
-        if !kind_ok {
-            return Err(format!("joint {name} has a different type in the humanoid"));
-        }
-        slot_of.push(k);
-    }
-    if slots.len() != DEEPMIMIC_JOINTS.len() {
-        return Err(format!(
-            "the humanoid animates {} joints, DeepMimic clips {}",
-            slots.len(),
-            DEEPMIMIC_JOINTS.len()
-        ));
-    }
+    let slot_of = deepmimic_slots(h)?;
     let mut times = Vec::with_capacity(frames.len());
     let mut poses = Vec::with_capacity(frames.len());
     let mut renormalised = 0;
@@ -192,6 +167,38 @@ pub fn parse_deepmimic(text: &str, h: &Humanoid) -> std::result::Result<DeepMimi
         poses,
         renormalised,
     })
+}
+
+/// Where each DeepMimic joint goes among the humanoid's animated joints (its slot in a pose), or
+/// why the humanoid cannot take DeepMimic's clips.
+fn deepmimic_slots(h: &Humanoid) -> std::result::Result<Vec<usize>, String> {
+    let slots = h.motion_joints();
+    let mut slot_of = Vec::new();
+    for (name, n) in DEEPMIMIC_JOINTS {
+        let ji = h
+            .joint_index(name)
+            .ok_or_else(|| format!("the humanoid has no joint {name}"))?;
+        let k = slots
+            .iter()
+            .position(|&s| s == ji)
+            .ok_or_else(|| format!("joint {name} is not animated"))?;
+        let kind_ok = matches!(
+            (n, h.joints()[ji].kind),
+            (4, JointKind::Spherical) | (1, JointKind::Revolute { .. })
+        );
+        if !kind_ok {
+            return Err(format!("joint {name} has a different type in the humanoid"));
+        }
+        slot_of.push(k);
+    }
+    if slots.len() != DEEPMIMIC_JOINTS.len() {
+        return Err(format!(
+            "the humanoid animates {} joints, DeepMimic clips {}",
+            slots.len(),
+            DEEPMIMIC_JOINTS.len()
+        ));
+    }
+    Ok(slot_of)
 }
 
 /// The planar placement of a pose: the root's ground position and heading ([`heading_of`]).
