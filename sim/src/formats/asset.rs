@@ -295,32 +295,7 @@ pub fn humanoid_from_gltf(bytes: &[u8]) -> std::result::Result<Humanoid, String>
             other => return Err(err(format!("unknown joint type {other:?}"))),
         };
         let bx = x.get("body").ok_or_else(|| err("missing body".into()))?;
-        let mut shapes = Vec::new();
-        for c in node.children() {
-            let Some(sx) = physdiff_extras(c.extras()).and_then(|v| v.get("shape").cloned()) else {
-                continue;
-            };
-            let cname = c.name().unwrap_or("").to_string();
-            let serr = |m: String| format!("shape node {cname:?}: {m}");
-            let geometry = match sx.get("type").and_then(Value::as_str) {
-                Some("sphere") => Geometry::Sphere {
-                    radius: f32_of(&sx, "radius").map_err(serr)?,
-                },
-                Some("capsule") => Geometry::Capsule {
-                    radius: f32_of(&sx, "radius").map_err(serr)?,
-                    half_height: f32_of(&sx, "half_height").map_err(serr)?,
-                },
-                Some("box") => Geometry::Cuboid {
-                    half_extents: vec3_of(&sx, "half_extents").map_err(serr)?,
-                },
-                other => return Err(serr(format!("unknown shape type {other:?}"))),
-            };
-            let (ct, cr, _) = c.transform().decomposed();
-            shapes.push(Shape {
-                geometry,
-                body_from_shape: Iso3::new(Quat::from_array(cr).normalize(), Vec3::from(ct)),
-            });
-        }
+        let shapes = node_shapes(&node)?;
         let body = Body {
             mass: f32_of(bx, "mass").map_err(err)?,
             com: vec3_of(bx, "com").map_err(err)?,
@@ -342,7 +317,44 @@ pub fn humanoid_from_gltf(bytes: &[u8]) -> std::result::Result<Humanoid, String>
         kids.reverse();
         stack.extend(kids);
     }
-    // Joint order: node order (the writer's order) as long as parents come first.
+    let out = ordered(joints)?;
+    Humanoid::new(out).map_err(|e| e.to_string())
+}
+
+/// The collision shapes of a joint node: its children with physdiff `shape` extras.
+fn node_shapes(node: &gltf::Node) -> std::result::Result<Vec<Shape>, String> {
+    let mut shapes = Vec::new();
+    for c in node.children() {
+        let Some(sx) = physdiff_extras(c.extras()).and_then(|v| v.get("shape").cloned()) else {
+            continue;
+        };
+        let cname = c.name().unwrap_or("").to_string();
+        let serr = |m: String| format!("shape node {cname:?}: {m}");
+        let geometry = match sx.get("type").and_then(Value::as_str) {
+            Some("sphere") => Geometry::Sphere {
+                radius: f32_of(&sx, "radius").map_err(serr)?,
+            },
+            Some("capsule") => Geometry::Capsule {
+                radius: f32_of(&sx, "radius").map_err(serr)?,
+                half_height: f32_of(&sx, "half_height").map_err(serr)?,
+            },
+            Some("box") => Geometry::Cuboid {
+                half_extents: vec3_of(&sx, "half_extents").map_err(serr)?,
+            },
+            other => return Err(serr(format!("unknown shape type {other:?}"))),
+        };
+        let (ct, cr, _) = c.transform().decomposed();
+        shapes.push(Shape {
+            geometry,
+            body_from_shape: Iso3::new(Quat::from_array(cr).normalize(), Vec3::from(ct)),
+        });
+    }
+    Ok(shapes)
+}
+
+/// The joints in node order (the writer's order) as long as parents come first, each parent an
+/// index into the result; `joints` holds (node index, parent position in `joints`, joint).
+fn ordered(joints: Vec<(usize, Option<usize>, Joint)>) -> std::result::Result<Vec<Joint>, String> {
     let mut order: Vec<usize> = (0..joints.len()).collect();
     order.sort_by_key(|&k| joints[k].0);
     let mut placed: Vec<usize> = Vec::new(); // positions in `joints`, in final order
@@ -357,7 +369,7 @@ pub fn humanoid_from_gltf(bytes: &[u8]) -> std::result::Result<Humanoid, String>
             return Err("joint tree has a cycle".into());
         }
     }
-    let out = placed
+    Ok(placed
         .iter()
         .map(|&k| {
             let mut jt = joints[k].2.clone();
@@ -366,6 +378,5 @@ pub fn humanoid_from_gltf(bytes: &[u8]) -> std::result::Result<Humanoid, String>
                 .and_then(|p| placed.iter().position(|&q| q == p));
             jt
         })
-        .collect();
-    Humanoid::new(out).map_err(|e| e.to_string())
+        .collect())
 }
