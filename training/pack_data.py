@@ -20,7 +20,9 @@ names the set it was packed from, which the trained model records.
 import json
 import lzma
 import pathlib
+import shutil
 import sys
+import zipfile
 
 import numpy as np
 
@@ -105,6 +107,11 @@ def mirrored_by_rule(sequences, pairs, rule):
     return mirror_of
 
 
+def packed_offsets(lengths, kept):
+    """Where each kept sequence starts among the kept frames (the mirrors left out)."""
+    return np.concatenate([[0], np.cumsum(lengths[kept])[:-1]]).astype(np.int64)
+
+
 def to_planes(d):
     """uint16 frames x dim -> bytes: column-major, every low byte, then every high byte."""
     cols = np.ascontiguousarray(d.T)
@@ -121,13 +128,12 @@ def from_planes(buf, dim):
 def pack(directory, out):
     directory = pathlib.Path(directory)
     data = physdiff_data.load(directory)  # verifies the hash: only a whole data set is packed
-    features = np.load(directory / "features.npy")
-    offsets, lengths = np.load(directory / "offsets.npy"), np.load(directory / "lengths.npy")
+    features, offsets, lengths = data["features"], data["offsets"], data["lengths"]
     pairs = mirror_pairs(data["meta"], data["sequences"])
     rule = mirror_rule(data["sequences"], pairs)
     mirror_of = mirrored_by_rule(data["sequences"], pairs, rule)
     keep = np.concatenate([np.arange(o, o + n) for o, n, m in zip(offsets, lengths, mirror_of) if m < 0])
-    kept_offsets = np.concatenate([[0], np.cumsum(lengths[mirror_of < 0])[:-1]]).astype(np.int64)
+    kept_offsets = packed_offsets(lengths, mirror_of < 0)
     q, lo, step = quantise(features[keep])
     stream = lzma.compress(to_planes(delta(q, kept_offsets, lengths[mirror_of < 0])),
                            preset=9 | lzma.PRESET_EXTREME)
@@ -161,32 +167,41 @@ def unpack(pack_file, out_dir):
     z = np.load(pack_file)
     if "format" not in z or bytes(z["format"]).decode() != FORMAT:
         raise ValueError(f"{pack_file}: not a {FORMAT} file")
-    out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    shape = tuple(int(s) for s in z["shape"])
-    offsets, lengths, mirror_of = z["array:offsets.npy"], z["array:lengths.npy"], z["mirror_of"]
-    kept = mirror_of < 0
-    d = from_planes(lzma.decompress(bytes(z["features_lzma"])), shape[1])
-    kept_offsets = np.concatenate([[0], np.cumsum(lengths[kept])[:-1]]).astype(np.int64)
-    x = z["lo"] + undelta(d, kept_offsets, lengths[kept]) * z["step"]
-    features = np.empty(shape, np.float64)
-    for o, n, ko in zip(offsets[kept], lengths[kept], kept_offsets):
-        features[o:o + n] = x[ko:ko + n]
-    for j in np.flatnonzero(~kept):
-        i, o, n = mirror_of[j], offsets[j], lengths[j]
-        features[o:o + n] = features[offsets[i]:offsets[i] + lengths[i]][:, z["mirror_perm"]] * z["mirror_sign"]
-    np.save(out / "features.npy", features.astype(np.float32))
-    for key in z.files:
-        if key.startswith("array:"):
-            np.save(out / key[6:], z[key])
-    for key in z.files:
-        if key.startswith("text:") and key != "text:meta.json":
-            (out / key[5:]).write_bytes(lzma.decompress(bytes(z[key])))
-    meta = json.loads(lzma.decompress(bytes(z["text:meta.json"])).decode())
-    meta["source_hash"] = meta.get("source_hash", meta["hash"])
-    meta["hash"] = physdiff_data.content_hash(out, meta["classes"], meta["codec_version"],
-                                              meta.get("styles"))
-    (out / "meta.json").write_text(json.dumps(meta, indent=1))
+    final = pathlib.Path(out_dir)
+    out = final.with_name(final.name + ".tmp")  # built here, then put in place whole
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir(parents=True)
+    try:
+        shape = tuple(int(s) for s in z["shape"])
+        offsets, lengths, mirror_of = z["array:offsets.npy"], z["array:lengths.npy"], z["mirror_of"]
+        kept = mirror_of < 0
+        d = from_planes(lzma.decompress(bytes(z["features_lzma"])), shape[1])
+        kept_offsets = packed_offsets(lengths, kept)
+        x = z["lo"] + undelta(d, kept_offsets, lengths[kept]) * z["step"]
+        features = np.empty(shape, np.float64)
+        for o, n, ko in zip(offsets[kept], lengths[kept], kept_offsets):
+            features[o:o + n] = x[ko:ko + n]
+        for j in np.flatnonzero(~kept):
+            i, o, n = mirror_of[j], offsets[j], lengths[j]
+            features[o:o + n] = features[offsets[i]:offsets[i] + lengths[i]][:, z["mirror_perm"]] * z["mirror_sign"]
+        np.save(out / "features.npy", features.astype(np.float32))
+        for key in z.files:
+            if key.startswith("array:"):
+                np.save(out / key[6:], z[key])
+        for key in z.files:
+            if key.startswith("text:") and key != "text:meta.json":
+                (out / key[5:]).write_bytes(lzma.decompress(bytes(z[key])))
+        meta = json.loads(lzma.decompress(bytes(z["text:meta.json"])).decode())
+        meta["source_hash"] = meta.get("source_hash", meta["hash"])
+        meta["hash"] = physdiff_data.content_hash(out, meta["classes"], meta["codec_version"],
+                                                  meta.get("styles"))
+        (out / "meta.json").write_text(json.dumps(meta, indent=1))
+        shutil.rmtree(final, ignore_errors=True)
+        out.rename(final)
+        out = final
+    except BaseException:
+        shutil.rmtree(out, ignore_errors=True)
+        raise
     print(f"{out}: {shape[0]} frames x {shape[1]} unpacked (packed from {meta['source_hash'][:16]})")
 
 
@@ -194,7 +209,11 @@ def main():
     if len(sys.argv) != 4 or sys.argv[1] not in ("pack", "unpack"):
         print(__doc__)
         sys.exit(2)
-    (pack if sys.argv[1] == "pack" else unpack)(sys.argv[2], sys.argv[3])
+    try:
+        (pack if sys.argv[1] == "pack" else unpack)(sys.argv[2], sys.argv[3])
+    except (OSError, ValueError, KeyError, lzma.LZMAError, zipfile.BadZipFile) as e:
+        # One line, no traceback; nothing half-written (both write beside and rename).
+        sys.exit(f"pack_data: error: {sys.argv[2]}: {e}")
 
 
 if __name__ == "__main__":

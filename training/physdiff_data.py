@@ -2,6 +2,7 @@
 
     data = load("DIR")           # verifies the content hash
     data["sequences"][i]         # float32 array (frames, feature_dim), un-normalised
+    data["features"]             # all of them in one array, sequence i at data["offsets"][i]
     data["class_ids"][i]         # int, index into data["classes"] (the contents); data["null_class_id"] is the null class
     data["style_ids"][i]         # int, index into data["styles"]; data["null_style_id"] is the null style
     data["held_out"][i]          # bool: a held-out take (not for training)
@@ -64,6 +65,9 @@ def load(directory, verify=True):
     sequences = [feats[o:o + n] for o, n in zip(arr["offsets"], arr["lengths"])]
     return {
         "sequences": sequences,
+        "features": feats,  # every frame, the sequences one after another
+        "offsets": arr["offsets"],
+        "lengths": arr["lengths"],
         "class_ids": arr["class_ids"].astype(np.int64),
         "classes": meta["classes"],
         "null_class_id": meta["null_class_id"],

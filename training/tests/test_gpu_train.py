@@ -92,3 +92,16 @@ def test_mirrored_sequences_travel_as_the_rule_and_come_back(tmp_path):
     y = np.load(tmp_path / "back" / "features.npy")
     step = (x.max(0) - x.min(0)) / 65535
     assert np.all(np.abs(x.astype(np.float64) - y) <= step[perm] / 2 + step / 2 + 1e-6 * (1 + np.abs(x)))
+
+
+def test_bad_input_is_one_line_and_leaves_nothing(tmp_path):
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"not a pack at all")
+    for args in (["unpack", str(junk), str(tmp_path / "out")],
+                 ["pack", str(tmp_path / "no-such-dir"), str(tmp_path / "p.npz")]):
+        done = subprocess.run([sys.executable, str(HERE / "pack_data.py"), *args],
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode != 0
+        lines = done.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("pack_data: error:"), done.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.npz"], "something was left behind"
