@@ -81,6 +81,11 @@ def drop_conditions(rng, cls, sty, n_classes, n_styles, args):
     return cls, sty
 
 
+def geometric_weight(abar, t, below):
+    """w_b = abar_{t_b} [t_b < below]: the geometric terms' weight of each batch item (losses.py)."""
+    return abar[t] * (t < below).to(abar.dtype)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", required=True)
@@ -104,6 +109,9 @@ def main():
                     help="weight of the joint-velocity loss ((m/s)^2), 0: off")
     ap.add_argument("--lambda-fc", type=float, default=1.0,
                     help="weight of the foot-contact loss ((m/s)^2 of the target's standing sole points), 0: off")
+    ap.add_argument("--geometric-below", type=int, default=1000,
+                    help="the geometric losses only on batch items whose noise level t (of 1000) is below this "
+                         "(1000: every item); each item's terms are weighted by abar_t either way")
     ap.add_argument("--init-from",
                     help="a checkpoint to start from when --checkpoints has none (a model of fewer features, "
                          "such as codec 1's, is widened: the new input columns and output rows start at 0)")
@@ -229,7 +237,7 @@ def main():
         parts = [float(loss.detach())]
         if geometric:
             l_pos, l_vel, l_fc = geometric_losses(skeleton, pred, x0, mask, mean_t, std_t, float(data["fps"]),
-                                                  weight=abar[t])
+                                                  weight=geometric_weight(abar, t, args.geometric_below))
             loss = loss + args.lambda_pos * l_pos + args.lambda_vel * l_vel + args.lambda_fc * l_fc
             parts += [float(l_pos.detach()), float(l_vel.detach()), float(l_fc.detach())]
         components.append(parts)

@@ -21,6 +21,7 @@ mod foot_contacts;
 pub mod formats;
 pub mod humanoid;
 pub(crate) mod legs;
+pub mod mannequin;
 pub mod mesh;
 pub mod motion;
 pub mod physics;

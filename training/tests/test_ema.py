@@ -41,3 +41,13 @@ def test_ema_is_kept_resumed_and_differs_from_the_weights(tmp_path):
     assert any(not torch.equal(second["model"][k], second["ema"][k]) for k in floats)
     log = (tmp_path / "out" / "denoiser-train.log").read_text()
     assert "resumed at step 3" in log, log
+
+
+def test_the_geometric_terms_can_be_kept_to_low_noise():
+    sys.path.insert(0, str(HERE))
+    from train_denoiser import geometric_weight
+    abar = torch.linspace(1.0, 0.0, 1000)
+    t = torch.tensor([0, 299, 300, 999])
+    w = geometric_weight(abar, t, 300)
+    assert torch.equal(w[2:], torch.zeros(2)) and torch.allclose(w[:2], abar[t[:2]])
+    assert torch.equal(geometric_weight(abar, t, 1000), abar[t])
