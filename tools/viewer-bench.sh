@@ -3,7 +3,8 @@
 # viewer drawing as fast as it can (PHYSDIFF_VIEWER_BENCH=1), paced as in normal use (=paced), the
 # bare yardstick window (=bare), then the
 # CPU the viewer takes while playing (seconds 15-25 after start, no bench toggles). Needs Xvfb;
-# builds the release binary first.
+# builds the release binary first. PHYSDIFF_VIEWER_BODY=bodies|mannequin|both draws every view so
+# (run it once with bodies and once without to compare the mannequin with the capsules).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
@@ -20,7 +21,7 @@ fi
 fresh_home() { rm -rf /tmp/physdiff-bench-home && mkdir -p /tmp/physdiff-bench-home; }
 for mode in 1 paced bare; do
   fresh_home
-  echo "PHYSDIFF_VIEWER_BENCH=$mode: $(HOME=/tmp/physdiff-bench-home PHYSDIFF_VIEWER_BENCH=$mode timeout 40 "$BIN" 2>&1 | grep 'viewer bench' | tail -1 || true)"
+  echo "PHYSDIFF_VIEWER_BENCH=$mode${PHYSDIFF_VIEWER_BODY:+ body=$PHYSDIFF_VIEWER_BODY}: $(HOME=/tmp/physdiff-bench-home PHYSDIFF_VIEWER_BENCH=$mode timeout 40 "$BIN" 2>&1 | grep 'viewer bench' | tail -1 || true)"
 done
 fresh_home
 HOME=/tmp/physdiff-bench-home timeout 30 "$BIN" >/dev/null 2>&1 &

@@ -14,6 +14,15 @@ use sim::physics::ProjectionReport;
 use crate::args::ProjectionArgs;
 use crate::render::offscreen::SHOT_SIDE;
 
+/// How the pictures draw the body (`screenshot`, `video`).
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct LookArgs {
+    /// The body in every view: the skinned mannequin, the simulated bodies (collision shapes) or
+    /// both; by default the mannequin in the kinematic views and both in the physics views.
+    #[arg(long, value_enum)]
+    pub body: Option<crate::render::scene::BodyStyle>,
+}
+
 /// What the views show: a motion file beside its projection, or a sample without and with
 /// projection.
 #[derive(Debug, clap::Args)]

@@ -409,9 +409,10 @@ fn export_writes_glb_and_bvh_that_read_back() {
     assert_eq!(doc.animations().count(), 1);
     assert_eq!(
         doc.scenes().next().unwrap().nodes().count(),
-        2,
-        "physics and kinematic"
+        4,
+        "physics and kinematic, each with its mannequin"
     );
+    assert_eq!(doc.skins().count(), 2);
     let r = physdiff(&["export", "--in", &walk, "--out", &bvh]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let v: serde_json::Value =
@@ -487,6 +488,8 @@ fn headless_screenshot_shows_the_character_and_the_projection() {
         "10",
         "--size",
         "640x320",
+        "--body",
+        "bodies",
         "--out",
         &out,
     ]);
@@ -915,6 +918,81 @@ fn videos_decode_with_an_independent_decoder_and_bad_requests_are_refused() {
         "--step-seconds",
     );
     assert!(!Path::new(&bad).exists(), "nothing half-written");
+}
+
+/// `screenshot --body`: by default the mannequin in the input view and the simulated bodies
+/// (blue on the left side) with the mannequin over them in the physics view; `mannequin` draws no
+/// shape in either, `bodies` the shapes in both; another name is a usage error.
+#[test]
+fn screenshot_draws_the_body_it_is_asked_for() {
+    let dir = common::temp_dir("cli-body");
+    let walk = common::repo()
+        .join("assets/clips/walk.json")
+        .display()
+        .to_string();
+    let blue_pixels = |body: Option<&str>| {
+        let out = dir
+            .join(format!("{}.png", body.unwrap_or("default")))
+            .display()
+            .to_string();
+        let mut args = vec![
+            "screenshot",
+            "--in",
+            &walk,
+            "--frame",
+            "12",
+            "--size",
+            "640x320",
+        ];
+        if let Some(b) = body {
+            args.extend(["--body", b]);
+        }
+        args.extend(["--out", &out]);
+        let r = physdiff(&args);
+        if no_graphics_adapter(&r) {
+            return None;
+        }
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let (w, hgt, px) = png_pixels(&out);
+        let blue = |i: usize| {
+            let (r, g, b) = (px[i], px[i + 1], px[i + 2]);
+            b > 120 && u16::from(b) > u16::from(r) + 40 && u16::from(b) > u16::from(g) + 20
+        };
+        let half = |x0: u32| {
+            (0..hgt)
+                .flat_map(|y| (x0..x0 + w / 2).map(move |x| ((y * w + x) * 4) as usize))
+                .filter(|&i| blue(i))
+                .count()
+        };
+        Some((half(0), half(w / 2)))
+    };
+    let Some((left, right)) = blue_pixels(None) else {
+        return;
+    };
+    // (A few blue pixels may be the bar under a foot in the air.)
+    assert!(left < 20 && right > 200, "default: {left} / {right}");
+    let mannequin = blue_pixels(Some("mannequin")).unwrap_or_default();
+    assert!(
+        mannequin.0 < 20 && mannequin.1 < 20,
+        "mannequin: {mannequin:?}"
+    );
+    let bodies = blue_pixels(Some("bodies")).unwrap_or_default();
+    assert!(bodies.0 > 200 && bodies.1 > 200, "bodies: {bodies:?}");
+    let r = physdiff(&[
+        "screenshot",
+        "--in",
+        &walk,
+        "--body",
+        "skin",
+        "--out",
+        "x.png",
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("invalid value 'skin' for '--body <BODY>'"),
+        "{err}"
+    );
 }
 
 /// `screenshot --forces`: the ground's force (yellow) and the residual (magenta) are drawn as

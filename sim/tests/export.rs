@@ -109,7 +109,20 @@ fn side_by_side_glb_passes_the_khronos_validator() {
     let path = dir.join("walk.glb");
     sim::formats::write_motion(&h, &path, "physics", &projected, &[("kinematic", &m)]).unwrap();
     let doc = gltf::Gltf::open(&path).unwrap();
-    assert_eq!(doc.scenes().next().unwrap().nodes().count(), 2);
+    // Two characters, each with its mannequin skinned to its own joint nodes.
+    assert_eq!(doc.scenes().next().unwrap().nodes().count(), 4);
+    let skins: Vec<_> = doc.skins().collect();
+    assert_eq!(skins.len(), 2);
+    for (skin, prefix) in skins.iter().zip(["physics/", "kinematic/"]) {
+        let names: Vec<&str> = skin.joints().filter_map(|n| n.name()).collect();
+        let expected: Vec<String> = h
+            .joints()
+            .iter()
+            .map(|j| format!("{prefix}{}", j.name))
+            .collect();
+        assert_eq!(names, expected);
+        assert!(skin.inverse_bind_matrices().is_some());
+    }
     if let Some(report) = common::gltf_validator_report(&path) {
         assert_eq!(report["errors"], 0, "{report}");
         assert_eq!(report["warnings"], 0, "{report}");
@@ -188,5 +201,10 @@ fn blender_imports_glb_and_bvh_with_the_feet_in_place() {
         eprintln!("{r}");
         assert_eq!(r["ok"], true, "{r}");
         assert_eq!(r["frames"], m.frames.len(), "{r}");
+        if file.ends_with(".glb") {
+            // One skinned mesh (an armature modifier) per character, deforming with it.
+            assert_eq!(r["skinned_meshes"], 2, "{r}");
+            assert!(r["skin_moves_mm"].as_f64() > Some(100.0), "{r}");
+        }
     }
 }

@@ -8,14 +8,17 @@ use physdiff::assets::Assets;
 use sim::Motion;
 
 use crate::render::offscreen::{ShotView, headless_device, render_views, save_png};
-use crate::render::scene::{ForceArrows, scene};
+use crate::render::scene::ViewBodies;
+use crate::render::scene::{ForceArrows, Look, scene};
 use crate::render::{Camera, Meshes};
-use crate::two_views::{Source, parse_size, two_motions};
+use crate::two_views::{LookArgs, Source, parse_size, two_motions};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
     source: Source,
+    #[command(flatten)]
+    look: LookArgs,
     /// Frame to show.
     #[arg(long, default_value_t = 0)]
     frame: usize,
@@ -77,6 +80,7 @@ pub fn run(a: Args) -> Result<()> {
     let meshes = Meshes::of(hu);
     let frame = a.frame.min(left.frames.len() - 1);
     let camera = camera_for(&[&left, &right], frame);
+    let bodies = ViewBodies::all_or_default(a.look.body);
     let views: Vec<ShotView> = [(&left, false), (&right, true)]
         .iter()
         .zip(&labels)
@@ -87,11 +91,14 @@ pub fn run(a: Args) -> Result<()> {
                 meshes,
                 m,
                 frame,
-                None,
-                *contacts,
-                forces
-                    .filter(|_| *contacts)
-                    .map(|forces| ForceArrows { forces, mg }),
+                &Look {
+                    contacts: *contacts,
+                    forces: forces
+                        .filter(|_| *contacts)
+                        .map(|forces| ForceArrows { forces, mg }),
+                    body: bodies.of(*contacts),
+                    ..Default::default()
+                },
             ),
             label: l.clone(),
         })

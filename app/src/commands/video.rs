@@ -14,12 +14,15 @@ use crate::render::film::{
     FilmView, Segment, diffusion_film, frame_count, side_by_side, write_video,
 };
 use crate::render::offscreen::headless_device;
-use crate::two_views::{Source, parse_size, session_settings, two_motions};
+use crate::render::scene::ViewBodies;
+use crate::two_views::{LookArgs, Source, parse_size, session_settings, two_motions};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
     source: Source,
+    #[command(flatten)]
+    look: LookArgs,
     /// The diffusion film of the --action sample with --schedule: each sampling step's x~ beside
     /// its x^ (where projected), then the final motion.
     #[arg(long, requires = "action")]
@@ -87,6 +90,7 @@ pub fn run(a: Args) -> Result<()> {
         &queue,
         hu,
         &segments,
+        ViewBodies::all_or_default(a.look.body),
         &a.out,
         (w, h),
         a.fps,

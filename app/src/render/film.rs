@@ -12,7 +12,7 @@ use sampler::History;
 use sim::{Humanoid, Motion};
 
 use super::offscreen::{Offscreen, ShotView, draw_labels};
-use super::scene::scene;
+use super::scene::{Look, ViewBodies, scene};
 use super::{Camera, Meshes};
 use crate::video::VideoWriter;
 
@@ -141,7 +141,8 @@ pub fn frame_count(segments: &[Segment], fps: u32) -> usize {
         .sum()
 }
 
-/// Renders `segments` at `width` x `height` and `fps` into `path` (.mp4 or .gif, atomically);
+/// Renders `segments` at `width` x `height` and `fps` into `path` (.mp4 or .gif, atomically),
+/// the bodies drawn as `bodies` says (a view that marks contacts is a physics view);
 /// `progress(done, total)` is called after every frame. Returns the frames and the file's bytes.
 #[allow(clippy::too_many_arguments)]
 pub fn write_video(
@@ -149,6 +150,7 @@ pub fn write_video(
     queue: &wgpu::Queue,
     h: &Humanoid,
     segments: &[Segment],
+    bodies: ViewBodies,
     path: &Path,
     (width, height): (u32, u32),
     fps: u32,
@@ -187,7 +189,14 @@ pub fn write_video(
                     list: v
                         .motion
                         .as_ref()
-                        .map(|m| scene(h, meshes, m, index(m), None, v.contacts, None))
+                        .map(|m| {
+                            let look = Look {
+                                contacts: v.contacts,
+                                body: bodies.of(v.contacts),
+                                ..Default::default()
+                            };
+                            scene(h, meshes, m, index(m), &look)
+                        })
                         .unwrap_or_default(),
                     label: v.label.clone(),
                 })

@@ -1,10 +1,16 @@
 //! The 3D renderer: the humanoid's collision shapes (one mesh each, placed per frame by forward
-//! kinematics) over a sky and a ground plane with a grid, in wgpu. The same renderer draws into eframe's
+//! kinematics) and its mannequin (skinned in the vertex shader, [`skinned`]) over a sky and a
+//! ground plane with a grid, in wgpu. The same renderer draws into eframe's
 //! render pass (a paint callback per view) and into an offscreen texture (headless screenshots).
 
 pub mod film;
+pub mod framing;
 pub mod offscreen;
 pub mod scene;
+mod skinned;
+
+pub use skinned::SkinDraw;
+use skinned::{PipelineParts, SkinnedMesh, SkinnedView};
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
@@ -136,6 +142,7 @@ impl Camera {
 pub struct DrawList {
     items: Vec<(usize, Mat4, [f32; 4])>,
     overlay: Vec<(usize, Mat4, [f32; 4])>,
+    skins: Vec<SkinDraw>,
 }
 
 /// The colour of a joint's shapes: left blue, right red, centre warm grey (as in the asset).
@@ -166,6 +173,15 @@ impl DrawList {
                 mesh += 1;
             }
         }
+    }
+
+    /// The mannequin in `pose` (alpha < 1: translucent, drawn after the opaque shapes).
+    pub fn mannequin(&mut self, h: &Humanoid, pose: &Pose, rgba: [f32; 4]) {
+        let world_from_body = forward_kinematics(h, pose)
+            .iter()
+            .map(|w| Mat4::from_rotation_translation(w.rotation, w.translation))
+            .collect();
+        self.skins.push((world_from_body, rgba));
     }
 
     /// A thin vertical bar from `from` down to `to` (the gap under a floating body).
@@ -223,6 +239,12 @@ impl DrawList {
         self.items.len() + self.overlay.len()
     }
 
+    /// Mannequins in the list (tests).
+    #[cfg(test)]
+    pub fn mannequins(&self) -> usize {
+        self.skins.len()
+    }
+
     /// A small flat marker on the ground at `at` (a contact or a sliding foot).
     pub fn marker(&mut self, mesh: usize, at: Vec3, size: f32, rgb: [f32; 3]) {
         self.items.push((
@@ -249,6 +271,8 @@ struct ViewGpu {
     opaque_draws: usize,
     /// Where the overlays start in `draws` (after the ghosts).
     overlay_draws: usize,
+    /// The mannequins' matrices and instances (none without a mannequin).
+    skin: Option<SkinnedView>,
 }
 
 /// Mesh indices the scene needs. The renderer uploads one mesh per shape of the humanoid, in
@@ -290,6 +314,8 @@ pub struct Renderer {
     indices: wgpu::Buffer,
     meshes: Vec<MeshRange>,
     views: Vec<ViewGpu>,
+    /// The mannequin, when the humanoid has one ([`sim::mannequin::Mannequin::build`]).
+    skinned: Option<SkinnedMesh>,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -303,7 +329,8 @@ impl std::fmt::Debug for Renderer {
 
 impl Renderer {
     /// Builds the pipelines for `color_format` (depth [`DEPTH_FORMAT`]) and uploads the meshes
-    /// of every shape of `h`, then a unit box (the layout of [`Meshes::of`]).
+    /// of every shape of `h`, then a unit box (the layout of [`Meshes::of`]), and `h`'s
+    /// mannequin (built here; about 0.3 s).
     pub fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat, h: &Humanoid) -> Self {
         let mut meshes = Vec::new();
         let mut verts: Vec<Vertex> = Vec::new();
@@ -462,6 +489,15 @@ impl Renderer {
             multiview_mask: None,
             cache: None,
         });
+        let parts = PipelineParts {
+            shader: &shader,
+            uniforms: &layout,
+            color_format,
+            depth_format: DEPTH_FORMAT,
+        };
+        let skinned = sim::mannequin::Mannequin::build(h)
+            .ok()
+            .map(|m| SkinnedMesh::new(device, &m, &parts));
         Self {
             pipeline,
             ghost_pipeline,
@@ -472,6 +508,7 @@ impl Renderer {
             indices,
             meshes,
             views: Vec::new(),
+            skinned,
         }
     }
 
@@ -508,6 +545,7 @@ impl Renderer {
                 draws: Vec::new(),
                 opaque_draws: 0,
                 overlay_draws: 0,
+                skin: self.skinned.as_ref().map(|m| m.view(device)),
             });
         }
         let eye = camera.eye();
@@ -552,10 +590,14 @@ impl Renderer {
             .enumerate()
             .map(|(k, item)| (item.0, k as u32))
             .collect();
+        if let (Some(m), Some(sv)) = (&self.skinned, v.skin.as_mut()) {
+            m.prepare(device, queue, sv, &list.skins);
+        }
     }
 
     /// Draws view `view` into `pass` (its viewport already set): the sky and the ground over
-    /// every pixel of the viewport, then the shapes.
+    /// every pixel of the viewport, then the opaque shapes and mannequins, the translucent ones,
+    /// and the overlays.
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>, view: usize) {
         let Some(v) = self.views.get(view) else {
             return;
@@ -563,19 +605,44 @@ impl Renderer {
         pass.set_bind_group(0, &v.bind_group, &[]);
         pass.set_pipeline(&self.sky_pipeline);
         pass.draw(0..3, 0..1);
+        self.paint_shapes(pass, v, 0..v.opaque_draws, &self.pipeline);
+        let skin = self.skinned.as_ref().zip(v.skin.as_ref());
+        if let Some((m, sv)) = skin {
+            m.paint(pass, sv, false);
+        }
+        self.paint_shapes(
+            pass,
+            v,
+            v.opaque_draws..v.overlay_draws,
+            &self.ghost_pipeline,
+        );
+        if let Some((m, sv)) = skin {
+            m.paint(pass, sv, true);
+        }
+        self.paint_shapes(
+            pass,
+            v,
+            v.overlay_draws..v.draws.len(),
+            &self.overlay_pipeline,
+        );
+    }
+
+    /// Draws `v.draws[range]` with `pipeline`; a mesh out of range is skipped.
+    fn paint_shapes(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        v: &ViewGpu,
+        range: std::ops::Range<usize>,
+        pipeline: &wgpu::RenderPipeline,
+    ) {
+        let Some(draws) = v.draws.get(range).filter(|d| !d.is_empty()) else {
+            return;
+        };
+        pass.set_pipeline(pipeline);
         pass.set_vertex_buffer(0, self.vertices.slice(..));
         pass.set_vertex_buffer(1, v.instances.slice(..));
         pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
-        for (k, &(mesh, instance)) in v.draws.iter().enumerate() {
-            if k == 0 {
-                pass.set_pipeline(&self.pipeline);
-            }
-            if k == v.opaque_draws {
-                pass.set_pipeline(&self.ghost_pipeline);
-            }
-            if k == v.overlay_draws {
-                pass.set_pipeline(&self.overlay_pipeline);
-            }
+        for &(mesh, instance) in draws {
             let Some(&m) = self.meshes.get(mesh) else {
                 continue;
             };

@@ -64,16 +64,127 @@ pub fn forces_line(f: &FrameForces, mg: f32) -> String {
     )
 }
 
-/// The draw list of `motion` at `frame`; `ghost` is drawn translucent inside it, `forces` (the
-/// projection's at this frame) as arrows.
+/// How the character is drawn.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum BodyStyle {
+    /// The skinned mannequin ([`sim::mannequin`]).
+    #[default]
+    Mannequin,
+    /// The simulated bodies: the collision shapes.
+    Bodies,
+    /// The shapes, with the mannequin translucent over them.
+    Both,
+}
+
+impl BodyStyle {
+    /// Every style, in the order of the viewer's choice.
+    pub const ALL: [BodyStyle; 3] = [BodyStyle::Mannequin, BodyStyle::Bodies, BodyStyle::Both];
+
+    /// The name a person reads.
+    pub fn label(self) -> &'static str {
+        match self {
+            BodyStyle::Mannequin => "mannequin",
+            BodyStyle::Bodies => "simulated bodies",
+            BodyStyle::Both => "both",
+        }
+    }
+}
+
+/// How the kinematic views (x_t, x~) and the physics views (x^) draw the body: by default the
+/// mannequin in the first and both in the second, so that a picture still shows what is
+/// simulated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct ViewBodies {
+    /// The kinematic views'.
+    pub kinematic: BodyStyle,
+    /// The physics views'.
+    pub physics: BodyStyle,
+}
+
+impl Default for ViewBodies {
+    fn default() -> Self {
+        Self {
+            kinematic: BodyStyle::Mannequin,
+            physics: BodyStyle::Both,
+        }
+    }
+}
+
+impl ViewBodies {
+    /// One style for every view, or the defaults.
+    pub fn all_or_default(style: Option<BodyStyle>) -> Self {
+        style.map_or_else(Self::default, |s| Self {
+            kinematic: s,
+            physics: s,
+        })
+    }
+
+    /// The style of a physics view (`physics`) or a kinematic one.
+    pub fn of(&self, physics: bool) -> BodyStyle {
+        if physics {
+            self.physics
+        } else {
+            self.kinematic
+        }
+    }
+}
+
+/// The mannequin's alpha over the shapes in [`BodyStyle::Both`].
+pub const BOTH_ALPHA: f32 = 0.4;
+/// A ghost's alpha and tint.
+const GHOST_ALPHA: f32 = 0.3;
+const GHOST_RGB: [f32; 3] = [0.55, 0.6, 0.7];
+
+/// What a view draws besides the motion's own pose.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Look<'a> {
+    /// Drawn translucent inside the body (the kinematic reference in a physics view).
+    pub ghost: Option<&'a Motion>,
+    /// The physics marks (contacts, sliding feet) instead of the model's contact labels.
+    pub contacts: bool,
+    /// The projection's forces at this frame, as arrows.
+    pub forces: Option<ForceArrows<'a>>,
+    /// How the body is drawn.
+    pub body: BodyStyle,
+}
+
+/// The character in `pose`, as `body` says; `ghost` draws it translucent and tinted.
+fn character(list: &mut DrawList, h: &Humanoid, pose: &sim::Pose, body: BodyStyle, ghost: bool) {
+    let [r, g, b, _] = sim::formats::MANNEQUIN_RGBA;
+    match (body, ghost) {
+        (BodyStyle::Mannequin, false) => list.mannequin(h, pose, [r, g, b, 1.0]),
+        (BodyStyle::Mannequin, true) => {
+            let [r, g, b] = GHOST_RGB;
+            list.mannequin(h, pose, [r, g, b, GHOST_ALPHA]);
+        }
+        (_, true) => list.character(h, pose, GHOST_ALPHA, Some(GHOST_RGB)),
+        (BodyStyle::Bodies, false) => list.character(h, pose, 1.0, None),
+        (BodyStyle::Both, false) => {
+            list.character(h, pose, 1.0, None);
+            list.mannequin(h, pose, [r, g, b, BOTH_ALPHA]);
+        }
+    }
+}
+
+/// The draw list of `motion` at `frame`, with what `look` adds.
 pub fn scene(
     h: &Humanoid,
     meshes: Meshes,
     motion: &Motion,
     frame: usize,
-    ghost: Option<&Motion>,
-    show_contacts: bool,
-    forces: Option<ForceArrows<'_>>,
+    look: &Look<'_>,
 ) -> DrawList {
     let mut list = DrawList::default();
     let Some(pose) = motion
@@ -82,11 +193,11 @@ pub fn scene(
     else {
         return list;
     };
-    list.character(h, pose, 1.0, None);
-    if let Some(g) = ghost
+    character(&mut list, h, pose, look.body, false);
+    if let Some(g) = look.ghost
         && let Some(p) = g.frames.get(frame.min(g.frames.len().saturating_sub(1)))
     {
-        list.character(h, p, 0.3, Some([0.55, 0.6, 0.7]));
+        character(&mut list, h, p, look.body, true);
     }
     let wfb = forward_kinematics(h, pose);
     let lows = body_lowest_points(h, &wfb);
@@ -104,7 +215,7 @@ pub fn scene(
             [0.2, 0.45, 0.95],
         );
     }
-    if show_contacts {
+    if look.contacts {
         let prev = frame
             .checked_sub(1)
             .and_then(|f| motion.frames.get(f))
@@ -136,11 +247,11 @@ pub fn scene(
             list.marker(meshes.unit_box, p, if slid { 0.07 } else { 0.05 }, rgb);
         }
     }
-    if !show_contacts {
+    if !look.contacts {
         // The views without the physics' marks (the kinematic x~, x_t) show what the model says.
         labelled_contacts(h, meshes, motion, frame, pose, &mut list);
     }
-    if let Some(f) = forces {
+    if let Some(f) = look.forces {
         f.draw(&mut list, meshes.unit_box);
     }
     list
@@ -165,5 +276,45 @@ fn labelled_contacts(
         if stands {
             list.marker(meshes.unit_box, *p, 0.05, LABEL_RGB);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_body_style_draws_what_it_names() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let h = sim::formats::asset::load_humanoid(&root.join("assets/humanoid.glb"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        let walk = sim::formats::read_motion(&root.join("assets/clips/walk.json"), &h)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .motion;
+        let meshes = Meshes::of(&h);
+        let drawn = |body: BodyStyle, ghost: bool| {
+            let look = Look {
+                body,
+                ghost: ghost.then_some(&walk),
+                ..Default::default()
+            };
+            let list = scene(&h, meshes, &walk, 5, &look);
+            (list.mannequins(), list.shapes())
+        };
+        let (none, marks) = drawn(BodyStyle::Mannequin, false);
+        assert_eq!(none, 1);
+        let shapes = meshes.unit_box;
+        assert_eq!(drawn(BodyStyle::Bodies, false), (0, marks + shapes));
+        assert_eq!(drawn(BodyStyle::Both, false), (1, marks + shapes));
+        // The ghost is drawn in the same style: a second mannequin, or the shapes again.
+        assert_eq!(drawn(BodyStyle::Mannequin, true), (2, marks));
+        assert_eq!(drawn(BodyStyle::Both, true), (1, marks + 2 * shapes));
+        assert_eq!(ViewBodies::default().of(false), BodyStyle::Mannequin);
+        assert_eq!(ViewBodies::default().of(true), BodyStyle::Both);
+        let all = ViewBodies::all_or_default(Some(BodyStyle::Bodies));
+        assert_eq!(
+            (all.of(false), all.of(true)),
+            (BodyStyle::Bodies, BodyStyle::Bodies)
+        );
     }
 }

@@ -41,6 +41,36 @@ fn vs_main(v: VertexIn) -> VertexOut {
     return out;
 }
 
+// The mannequin (render/skinned.rs): linear blend skinning, v' = sum_i w_i J[base + j_i] v, with
+// J = world_from_body(pose) * body_from_world(bind) for each drawn body's joints.
+struct Joints {
+    m: array<mat4x4<f32>, 256>,
+};
+@group(1) @binding(0) var<uniform> joints: Joints;
+
+struct SkinIn {
+    @location(0) pos: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) joint: vec4<u32>,
+    @location(3) weight: vec4<f32>,
+    @location(4) base: u32,
+    @location(5) color: vec4<f32>,
+};
+
+@vertex
+fn vs_skinned(v: SkinIn) -> VertexOut {
+    let j = vec4<u32>(v.base) + v.joint;
+    let model = joints.m[j.x] * v.weight.x + joints.m[j.y] * v.weight.y
+        + joints.m[j.z] * v.weight.z + joints.m[j.w] * v.weight.w;
+    let world = model * vec4<f32>(v.pos, 1.0);
+    var out: VertexOut;
+    out.clip = u.view_proj * world;
+    out.world = world.xyz;
+    out.normal = (model * vec4<f32>(v.normal, 0.0)).xyz;
+    out.color = v.color;
+    return out;
+}
+
 @fragment
 fn fs_main(v: VertexOut) -> @location(0) vec4<f32> {
     let n = normalize(v.normal);

@@ -4,6 +4,9 @@
 //! It draws as fast as it can; `PHYSDIFF_VIEWER_BENCH=paced` measures the same with the window's
 //! normal pacing (each motion frame drawn once), which is what a user gets.
 //!
+//! `PHYSDIFF_VIEWER_BODY=mannequin|bodies|both` draws every view's body so (the bare window's
+//! too), for measuring the mannequin side by side with the capsules.
+//!
 //! `PHYSDIFF_VIEWER_BENCH=bare`: the yardstick, a plain eframe window of the same size with one 3D
 //! callback (the walk clip playing, through the same renderer) and nothing else, measured and
 //! printed the same way (it never recomputes).
@@ -15,8 +18,14 @@ use eframe::{egui, egui_wgpu};
 
 use super::panels::view3d::ViewCallback;
 use super::playback::Playback;
-use crate::render::scene::scene;
+use crate::render::scene::{BodyStyle, Look, scene};
 use crate::render::{Camera, Meshes, Renderer};
+
+/// The body style `PHYSDIFF_VIEWER_BODY` asks for (module docs), if it names one.
+pub fn body_override() -> Option<BodyStyle> {
+    let v = std::env::var("PHYSDIFF_VIEWER_BODY").ok()?;
+    clap::ValueEnum::from_str(&v, true).ok()
+}
 
 /// Frame-rate bookkeeping of the benchmark mode.
 #[derive(Debug, Default)]
@@ -100,9 +109,10 @@ impl eframe::App for BareApp {
                 self.meshes,
                 &self.motion,
                 self.playback.index(),
-                None,
-                false,
-                None,
+                &Look {
+                    body: body_override().unwrap_or_default(),
+                    ..Default::default()
+                },
             );
             let camera = Camera::default();
             ui.painter().add(egui_wgpu::Callback::new_paint_callback(

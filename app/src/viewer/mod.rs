@@ -6,11 +6,13 @@
 //! - [`run_state`]: the model, the sampling job, the history, what the views show, and every
 //!   slow computation off the UI thread ([`task`]);
 //! - [`settings`]: what persists between runs (the session's settings, the camera);
+//! - [`camera`]: each view's camera (framed on its bodies while following);
 //! - [`playback`]: the frame clock; [`bench`]: the `PHYSDIFF_VIEWER_BENCH` mode;
 //! - [`panels`]: one file per panel, each with its `*_ui`; [`shot`]: the screenshot button;
 //! - the renderer and its scenes in [`crate::render`].
 
 pub mod bench;
+pub mod camera;
 pub mod panels;
 pub mod playback;
 pub mod run_state;
@@ -27,7 +29,7 @@ use std::path::PathBuf;
 use anyhow::{Result, anyhow};
 use eframe::egui;
 
-use crate::render::{Camera, Meshes, Renderer};
+use crate::render::{Meshes, Renderer};
 use bench::Bench;
 use panels::view3d::View;
 use playback::Playback;
@@ -63,7 +65,10 @@ impl ViewerApp {
         stored: Option<&str>,
     ) -> Self {
         square_widgets(&cc.egui_ctx);
-        let (settings, notice) = settings_or_default(stored);
+        let (mut settings, notice) = settings_or_default(stored);
+        if let Some(body) = bench::body_override() {
+            settings.body = crate::render::scene::ViewBodies::all_or_default(Some(body));
+        }
         let mut app = Self::headless_with(settings, assets);
         app.run.notice = notice;
         if let (Some(rs), Some(assets)) = (cc.wgpu_render_state.as_ref(), app.run.assets.as_ref()) {
@@ -159,20 +164,6 @@ impl ViewerApp {
                 self.run.toggle_step(&mut self.settings.session, k);
             }
         }
-        // The views share the camera: it follows the middle of their bodies (a projection whose
-        // root follows its planted feet lags behind the generated motion).
-        let frame = self.playback.index();
-        let views = &self.run.views;
-        if self.settings.follow
-            && let Some(t) = Camera::framing_target(
-                [&views.kinematic, &views.physics]
-                    .into_iter()
-                    .flatten()
-                    .filter_map(|m| m.frames.get(frame)),
-            )
-        {
-            self.settings.camera.target = self.settings.camera.target.lerp(t, 0.2);
-        }
         let working =
             self.run.busy() || self.run.projecting() || self.run.video_progress().is_some();
         if self.bench.as_ref().is_some_and(|b| !b.paced) {
@@ -232,6 +223,8 @@ impl eframe::App for ViewerApp {
                 ui.separator();
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     panels::settings::settings_ui(ui, session, run);
+                    ui.separator();
+                    panels::look::body_ui(ui, &mut self.settings.body, &mut self.settings.camera);
                     ui.separator();
                     panels::metrics::metrics_ui(ui, &run.views);
                     if let Some(r) = &run.retarget {

@@ -298,6 +298,7 @@ impl RunState {
         three_views: bool,
         size: [u32; 2],
         session: &SessionSettings,
+        bodies: crate::render::scene::ViewBodies,
     ) {
         use crate::render::film::{FilmView, Segment, diffusion_film, played, write_video};
         if self.video.is_some() {
@@ -364,6 +365,7 @@ impl RunState {
                 &queue,
                 &h,
                 &segments,
+                bodies,
                 &path,
                 (w, hgt),
                 30,

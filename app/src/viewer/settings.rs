@@ -4,6 +4,7 @@
 use physdiff::session::SessionSettings;
 
 use crate::render::Camera;
+use crate::render::scene::ViewBodies;
 
 /// Settings that persist between runs (eframe's storage, key [`SETTINGS_KEY`]).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -27,6 +28,8 @@ pub struct Settings {
     pub shot_size: [u32; 2],
     /// Three views (x_t, x~, x^) instead of two (x~, x^).
     pub three_views: bool,
+    /// How the kinematic and the physics views draw the body.
+    pub body: ViewBodies,
 }
 
 /// The storage key of [`Settings`].
@@ -44,6 +47,7 @@ impl Default for Settings {
             forces: true,
             shot_size: [1600, 800],
             three_views: false,
+            body: ViewBodies::default(),
         }
     }
 }

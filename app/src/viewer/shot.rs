@@ -6,11 +6,13 @@ use std::path::PathBuf;
 use anyhow::{Result, anyhow};
 use eframe::egui_wgpu::RenderState;
 
+use super::camera::view_camera;
+use super::panels::view3d::View;
 use super::run_state::RunState;
 use super::settings::Settings;
 use crate::render::Meshes;
 use crate::render::offscreen::{ShotView, render_views, save_png};
-use crate::render::scene::{ForceArrows, scene};
+use crate::render::scene::{ForceArrows, Look, scene};
 
 /// Renders the shown views of `run` at `frame` and writes `physdiff-<action>-seed<S>-frame<F>.png`.
 pub fn save_screenshot(
@@ -27,22 +29,35 @@ pub fn save_screenshot(
     let views = &run.views;
     let mg = sim::physics::projection::weight(&a.humanoid);
     let [w, h] = settings.shot_size;
-    let shots: Vec<ShotView> = views
-        .shown(settings.three_views)
+    let shown = views.shown(settings.three_views);
+    let kinds: &[View] = if shown.len() == 3 {
+        &[View::Noisy, View::Kinematic, View::Physics]
+    } else {
+        &[View::Kinematic, View::Physics]
+    };
+    let aspect = w as f32 / shown.len() as f32 / h.max(1) as f32;
+    let shots: Vec<ShotView> = shown
         .into_iter()
-        .map(|(m, label, physics)| {
+        .zip(kinds)
+        .map(|((m, label, physics), &kind)| {
             let ghost = (physics && settings.ghost)
                 .then_some(views.kinematic.as_ref())
                 .flatten();
             ShotView {
-                camera: settings.camera,
+                camera: view_camera(&a.humanoid, views, settings, kind, frame, aspect),
                 list: m
                     .map(|m| {
                         let forces = (physics && settings.forces)
                             .then(|| views.forces_at(frame))
                             .flatten()
                             .map(|forces| ForceArrows { forces, mg });
-                        scene(&a.humanoid, meshes, m, frame, ghost, physics, forces)
+                        let look = Look {
+                            ghost,
+                            contacts: physics,
+                            forces,
+                            body: settings.body.of(physics),
+                        };
+                        scene(&a.humanoid, meshes, m, frame, &look)
                     })
                     .unwrap_or_default(),
                 label: label.into(),

@@ -194,16 +194,17 @@ fn an_opened_clip_is_projected_off_the_ui_thread() {
         "the walk stands on a foot at frame 20"
     );
     let meshes = crate::render::Meshes::of(&a.humanoid);
-    let plain = crate::render::scene::scene(&a.humanoid, meshes, m, 20, None, true, None);
-    let arrows = crate::render::scene::scene(
-        &a.humanoid,
-        meshes,
-        m,
-        20,
-        None,
-        true,
-        Some(crate::render::scene::ForceArrows { forces: f, mg }),
-    );
+    use crate::render::scene::{ForceArrows, Look, scene};
+    let plain = Look {
+        contacts: true,
+        ..Default::default()
+    };
+    let with_forces = Look {
+        forces: Some(ForceArrows { forces: f, mg }),
+        ..plain
+    };
+    let arrows = scene(&a.humanoid, meshes, m, 20, &with_forces);
+    let plain = scene(&a.humanoid, meshes, m, 20, &plain);
     let drawn = 2 * f.ground.len()
         + if f.residual.length() > mg / 800.0 {
             2
@@ -635,4 +636,84 @@ fn assert_all_named(h: &Harness<'_, ViewerApp>, when: &str) {
         "{when}, unnamed:\n{}",
         unnamed.join("\n")
     );
+}
+
+/// Every joint of every body a view draws projects inside that view through its camera, at
+/// every frame and one loop on, for two aspects (a wide and a narrow view).
+fn assert_bodies_in_view(app: &ViewerApp, when: &str) {
+    use super::camera::view_camera;
+    use super::panels::view3d::View;
+    let hu = &app.run.assets.as_ref().expect("assets").humanoid;
+    let v = &app.run.views;
+    let drawn: [(View, Vec<&sim::Motion>); 3] = [
+        (View::Noisy, v.noisy.iter().collect()),
+        (View::Kinematic, v.kinematic.iter().collect()),
+        (
+            View::Physics,
+            v.physics
+                .iter()
+                .chain(v.kinematic.iter().filter(|_| app.settings.ghost))
+                .collect(),
+        ),
+    ];
+    let len = app.run.frames_len().max(1);
+    for (view, motions) in &drawn {
+        for aspect in [0.8f32, 1.6] {
+            for f in 0..len + 5 {
+                let frame = f % len;
+                let cam = view_camera(hu, v, &app.settings, *view, frame, aspect);
+                let clip_from_world = cam.clip_from_world(aspect);
+                for m in motions {
+                    let Some(p) = crate::render::framing::pose_at(m, frame) else {
+                        continue;
+                    };
+                    for j in sim::fk::joint_positions(hu, p) {
+                        let c = clip_from_world * j.extend(1.0);
+                        let (x, y) = (c.x / c.w, c.y / c.w);
+                        assert!(
+                            c.w > 0.0 && x.abs() < 0.95 && y.abs() < 0.95,
+                            "{when}: {view:?} view, frame {frame}, aspect {aspect}: a joint at ({x:.2}, {y:.2})"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The camera keeps every body in its view: the walk sampled on start, its x_t at a step, a dash
+/// (its physics body lags), and an opened file, each across a loop; from each fixed angle.
+#[test]
+fn every_body_stays_in_its_view() {
+    let mut h = builder().build_eframe(|cc| ViewerApp::new(cc));
+    wait_idle(&mut h);
+    assert!(h.state().settings.follow);
+    assert_bodies_in_view(h.state(), "the walk");
+    h.get_by_label("x_t view").click();
+    h.run_steps(2);
+    for step in [1, 10, 40] {
+        h.get_by_label(&format!("show step {step}")).click();
+        h.run_steps(2);
+        assert!(h.state().run.views.noisy.is_some());
+        assert_bodies_in_view(h.state(), &format!("step {step}"));
+    }
+    for angle in ["side", "front", "three-quarter"] {
+        h.get_by_label(angle).click();
+        h.run_steps(1);
+        assert_bodies_in_view(h.state(), angle);
+    }
+    h.get_by_label("show the final motion").click();
+    h.state_mut().settings.session.action = "dash".into();
+    h.get_by_label("Run").click();
+    wait_idle(&mut h);
+    assert_bodies_in_view(h.state(), "a dash");
+    h.state_mut()
+        .open_file(&common::repo().join("assets/clips/run.json"));
+    let start = Instant::now();
+    while h.state().run.views.physics.is_none() || h.state().run.projecting() {
+        assert!(start.elapsed().as_secs() < 120, "the file's projection");
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert_bodies_in_view(h.state(), "a file");
 }

@@ -10,6 +10,9 @@
 //!   the body frame, carrying a triangle mesh of the shape (so any glTF viewer shows the character)
 //!   and `extras.physdiff = {"shape": {"type": "sphere"|"capsule"|"box", "radius": m,
 //!   "half_height": m, "half_extents": [x,y,z]}}` (capsules run along the node's Y axis);
+//! - the mannequin ([`crate::mannequin`], a skinned mesh bound to the joint nodes, as
+//!   [`super::skin`] writes it) at the scene's root, for any glTF viewer; the loader ignores it
+//!   (it has no `physdiff` extras) and the viewer builds the same mesh from the humanoid;
 //! - the scene's `extras.physdiff`: `{"format": "physdiff-humanoid", "version": 1, "up": "+y",
 //!   "forward": "+x", "right": "+z", "units": "m kg rad"}`.
 //!
@@ -23,9 +26,11 @@ use gltf::json;
 use serde_json::{Value, json as j};
 
 use super::atomic::write_atomic;
+use super::skin::push_mannequin;
 use crate::error::{Result, SimError};
 use crate::formats::glb::{GlbBuilder, extras};
 use crate::humanoid::{Body, Geometry, Humanoid, Iso3, Joint, JointKind, Shape};
+use crate::mannequin::Mannequin;
 use crate::mesh::TriMesh;
 
 /// The `format` string of the scene extras.
@@ -57,12 +62,12 @@ pub(crate) fn push_materials(b: &mut GlbBuilder) -> [json::Index<json::Material>
 }
 
 /// Pushes one character: a node per joint (named `prefix` + the joint's name, with the layout's
-/// extras) holding its shapes' mesh nodes. Returns the joint nodes, index = joint index; the first
-/// is the root of the character's tree.
+/// extras) holding its shapes' mesh nodes when `materials` are given (none: the joints alone).
+/// Returns the joint nodes, index = joint index; the first is the root of the character's tree.
 pub(crate) fn push_character(
     b: &mut GlbBuilder,
     h: &Humanoid,
-    materials: &[json::Index<json::Material>; 3],
+    materials: Option<&[json::Index<json::Material>; 3]>,
     prefix: &str,
 ) -> Vec<json::Index<json::Node>> {
     let n = h.joints().len();
@@ -91,6 +96,7 @@ pub(crate) fn push_character(
         }
     }
     for (i, joint) in h.joints().iter().enumerate() {
+        let Some(materials) = materials else { break };
         let material = match joint.name.split('_').next() {
             Some("left") => materials[1],
             Some("right") => materials[2],
@@ -137,7 +143,11 @@ pub fn humanoid_to_glb(h: &Humanoid) -> Result<Vec<u8>> {
     let mut b = GlbBuilder::new("physdiff humanoid exporter");
     let materials = push_materials(&mut b);
     // Joint nodes first, in joint order, so that node i is joint i.
-    let nodes = push_character(&mut b, h, &materials, "");
+    let nodes = push_character(&mut b, h, Some(&materials), "");
+    let mut roots = vec![nodes[0]];
+    if let Ok(m) = Mannequin::build(h) {
+        roots.push(push_mannequin(&mut b, &m, &nodes, "mannequin"));
+    }
     let scene = b.root.push(json::Scene {
         extensions: None,
         extras: extras(&j!({ "physdiff": {
@@ -145,7 +155,7 @@ pub fn humanoid_to_glb(h: &Humanoid) -> Result<Vec<u8>> {
             "up": "+y", "forward": "+x", "right": "+z", "units": "m kg rad"
         }})),
         name: Some("humanoid".into()),
-        nodes: vec![nodes[0]],
+        nodes: roots,
     });
     b.root.scene = Some(scene);
     b.finish()

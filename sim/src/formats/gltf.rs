@@ -1,9 +1,11 @@
-//! The glTF 2.0 (`.glb`) export of motions: the character as in `assets/humanoid.glb` (one node
-//! per joint, its shape meshes as children) and one animation whose channels are, per frame at the
+//! The glTF 2.0 (`.glb`) export of motions: the character's skeleton as in `assets/humanoid.glb`
+//! (one node per joint) and one animation whose channels are, per frame at the
 //! motion's rate, the root node's translation and rotation and every animated joint node's
 //! rotation (local, child from parent). Several motions go into one file as several characters,
 //! `spacing` metres apart along +Z (the character's right), all animated by the one animation, so
-//! any viewer plays them together.
+//! any viewer plays them together. Each character is drawn by the mannequin, skinned to its joint
+//! nodes ([`super::skin`]), so Blender imports an armature whose mesh deforms with it (a humanoid
+//! whose mannequin cannot be built keeps its shapes' meshes instead).
 
 use std::path::Path;
 
@@ -14,9 +16,11 @@ use json::validation::Checked::Valid;
 use super::asset::{push_character, push_materials};
 use super::atomic::write_atomic;
 use super::glb::{GlbBuilder, extras};
+use super::skin::push_mannequin;
 use crate::error::{Result, SimError};
 use crate::fk::local_rotations;
 use crate::humanoid::{Humanoid, JointKind};
+use crate::mannequin::Mannequin;
 use crate::motion::Motion;
 
 /// animated by one animation (see the module docs). All motions must share one frame rate.
@@ -34,7 +38,8 @@ pub fn motions_to_glb(h: &Humanoid, motions: &[(&str, &Motion)], spacing: f32) -
         }
     }
     let mut b = GlbBuilder::new("physdiff motion exporter");
-    let materials = push_materials(&mut b);
+    let mannequin = Mannequin::build(h).ok();
+    let materials = mannequin.is_none().then(|| push_materials(&mut b));
     let frames = motions
         .iter()
         .map(|(_, m)| m.frames.len())
@@ -80,7 +85,17 @@ pub fn motions_to_glb(h: &Humanoid, motions: &[(&str, &Motion)], spacing: f32) -
         } else {
             String::new()
         };
-        let nodes = push_character(&mut b, h, &materials, &prefix);
+        // With a mannequin the shapes' meshes are left out: they lie on its surface and would
+        // show through it in any viewer.
+        let nodes = push_character(&mut b, h, materials.as_ref(), &prefix);
+        if let Some(m) = &mannequin {
+            roots.push(push_mannequin(
+                &mut b,
+                m,
+                &nodes,
+                &format!("{prefix}mannequin"),
+            ));
+        }
         let shift = Vec3::Z * spacing * c as f32;
         let (translation, rotations) = tracks(h, m, frames, nodes.len(), shift);
         add(

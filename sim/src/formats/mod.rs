@@ -22,6 +22,7 @@ pub mod deepmimic;
 pub(crate) mod glb;
 pub mod gltf;
 pub mod json;
+mod skin;
 pub mod urdf;
 
 pub use atomic::write_atomic;
@@ -31,3 +32,4 @@ pub use files::{
     write_motion,
 };
 pub use limited::{MAX_MOTION_FILE_BYTES, read_limited, read_text_limited};
+pub use skin::MANNEQUIN_RGBA;

@@ -78,14 +78,20 @@ pub fn timeline_ui(
                 .on_hover_text("an .mp4 (H.264) of the views as shown, played once, at the screenshot size")
                 .clicked()
             {
-                run.write_video(false, settings.three_views, settings.shot_size, &settings.session);
+                run.write_video(
+                    false,
+                    settings.three_views,
+                    settings.shot_size,
+                    &settings.session,
+                    settings.body,
+                );
             }
             if ui
                 .button("Film")
                 .on_hover_text("the diffusion film (.mp4): every sampling step's x~ beside its x^ where projected, then the final motion")
                 .clicked()
             {
-                run.write_video(true, false, settings.shot_size, &settings.session);
+                run.write_video(true, false, settings.shot_size, &settings.session, settings.body);
             }
         }
         for ext in ["glb", "bvh"] {

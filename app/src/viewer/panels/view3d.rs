@@ -4,8 +4,9 @@
 use eframe::egui;
 use eframe::egui_wgpu;
 
-use crate::render::scene::{ForceArrows, RESIDUAL_RGB, scene};
+use crate::render::scene::{ForceArrows, Look, RESIDUAL_RGB, scene};
 use crate::render::{Camera, DrawList, Meshes, Renderer};
+use crate::viewer::camera::view_camera;
 use crate::viewer::run_state::RunState;
 use crate::viewer::settings::Settings;
 
@@ -36,8 +37,13 @@ pub fn view_ui(
         egui::Id::unique(("physdiff-view", id)),
         egui::Sense::click_and_drag(),
     );
-    camera_controls(ui, &response, settings);
     let views = &run.views;
+    if let Some(a) = run.assets.as_ref() {
+        // Panning stops following: it starts from where this view's framing looks.
+        let aspect = rect.width() / rect.height().max(1.0);
+        let framed = view_camera(&a.humanoid, views, settings, view, frame, aspect);
+        camera_controls(ui, &response, settings, framed.target);
+    }
     let physics = view == View::Physics;
     let motion = match view {
         View::Noisy => &views.noisy,
@@ -63,17 +69,17 @@ pub fn view_ui(
         let ghost = (physics && settings.ghost)
             .then_some(views.kinematic.as_ref())
             .flatten();
-        scene(
-            &a.humanoid,
-            meshes,
-            m,
-            frame,
+        let look = Look {
             ghost,
-            physics,
-            forces.map(|forces| ForceArrows { forces, mg }),
-        )
+            contacts: physics,
+            forces: forces.map(|forces| ForceArrows { forces, mg }),
+            body: settings.body.of(physics),
+        };
+        scene(&a.humanoid, meshes, m, frame, &look)
     });
-    let cb = ViewCallback::new(id, settings.camera, rect, list);
+    let aspect = rect.width() / rect.height().max(1.0);
+    let camera = view_camera(&a.humanoid, views, settings, view, frame, aspect);
+    let cb = ViewCallback::new(id, camera, rect, list);
     ui.painter()
         .add(egui_wgpu::Callback::new_paint_callback(rect, cb));
     let label = match (view, &run.clip, views.preview) {
@@ -125,8 +131,20 @@ pub fn view_ui(
     }
 }
 
-/// Drag: orbit; right or middle drag: pan (stops following); scroll: zoom.
-fn camera_controls(ui: &egui::Ui, response: &egui::Response, settings: &mut Settings) {
+/// Drag: orbit; right or middle drag: pan (stops following, from `framed`, where the view looked);
+/// scroll: zoom.
+fn camera_controls(
+    ui: &egui::Ui,
+    response: &egui::Response,
+    settings: &mut Settings,
+    framed: glam::Vec3,
+) {
+    if settings.follow
+        && (response.drag_started_by(egui::PointerButton::Secondary)
+            || response.drag_started_by(egui::PointerButton::Middle))
+    {
+        settings.camera.target = framed;
+    }
     let cam = &mut settings.camera;
     if response.dragged_by(egui::PointerButton::Primary) {
         let d = response.drag_delta();
