@@ -1,7 +1,8 @@
 //! The views' cameras: with *follow* on, each view framed on its own bodies at the shown frame
 //! ([`crate::render::framing`]); the kinematic and the physics view share one distance (the
-//! larger), so that they compare at one scale, and the x_t view has its own (its noisy body is
-//! larger). The user's orbit sets the angle for all; scrolling out draws every view back by the
+//! larger) while their fits are within [`SHARE_RATIO`] of each other, so that they compare at one
+//! scale, and each has its own once the bodies diverge (a physics body and its ghost a metre
+//! apart); the x_t view has its own (its noisy body is larger). The user's orbit sets the angle for all; scrolling out draws every view back by the
 //! same factor (in, no closer than the fit). With *follow* off, every view has the user's camera.
 
 use sim::Humanoid;
@@ -12,6 +13,10 @@ use super::settings::Settings;
 use super::views::Views;
 use crate::render::Camera;
 use crate::render::framing::{distance, framed, pose_at, reach, shared, target};
+
+/// The most the kinematic and the physics views' fitted distances may differ by and still be
+/// shared.
+pub const SHARE_RATIO: f32 = 1.5;
 
 /// The bodies view `view` draws: its motion, and in the physics view the ghost of x~ when on.
 fn bodies(views: &Views, view: View, ghost: bool) -> Vec<&Motion> {
@@ -43,13 +48,13 @@ pub fn view_camera(
         (!b.is_empty()).then(|| distance(reach(h, &b), aspect))
     };
     let d = match view {
-        View::Noisy => fit(View::Noisy).unwrap_or(settings.camera.distance),
-        _ => shared(
-            [fit(View::Kinematic), fit(View::Physics)]
-                .into_iter()
-                .flatten(),
-        ),
-    };
+        View::Noisy => fit(View::Noisy),
+        _ => match [fit(View::Kinematic), fit(View::Physics)] {
+            [Some(a), Some(b)] if a.max(b) <= SHARE_RATIO * a.min(b) => Some(shared([a, b])),
+            _ => fit(view),
+        },
+    }
+    .unwrap_or(settings.camera.distance);
     let zoom = (settings.camera.distance / Camera::default().distance).max(1.0);
     let own = bodies(views, view, settings.ghost);
     let poses: Vec<_> = own.iter().filter_map(|m| pose_at(m, frame)).collect();

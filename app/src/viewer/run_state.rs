@@ -663,6 +663,15 @@ impl RunState {
         }
     }
 
+    /// A new run from scratch (*Run*, *New seed*) that shows the sample it makes, even where a
+    /// motion file or clip was shown.
+    pub fn run_fresh(&mut self, settings: &mut SessionSettings) {
+        self.clip = None;
+        self.retarget = None;
+        self.history = None;
+        self.start_run(settings, None);
+    }
+
     /// Back from a shown motion to the diffusion run.
     pub fn back_to_diffusion(&mut self, projection: &ProjectionSettings) {
         self.clip = None;

@@ -716,4 +716,11 @@ fn every_body_stays_in_its_view() {
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
     assert_bodies_in_view(h.state(), "a file");
+    // Run after a file shows the sample it made, not the file.
+    h.get_by_label("Run").click();
+    wait_idle(&mut h);
+    let app = h.state();
+    assert!(app.run.clip.is_none(), "the file is still shown after Run");
+    let frames = app.run.views.kinematic.as_ref().map(|m| m.frames.len());
+    assert_eq!(frames, Some(app.settings.session.sampling.frames));
 }

@@ -165,16 +165,14 @@ fn run_controls_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
     let busy = run.busy();
     ui.horizontal(|ui| {
         if ui.add_enabled(!busy, egui::Button::new("Run")).clicked() {
-            run.history = None;
-            run.start_run(s, None);
+            run.run_fresh(s);
         }
         if ui
             .add_enabled(!busy, egui::Button::new("New seed"))
             .clicked()
         {
             s.seed += 1;
-            run.history = None;
-            run.start_run(s, None);
+            run.run_fresh(s);
         }
         if ui
             .add_enabled(busy, egui::Button::new("Pause"))
