@@ -224,7 +224,12 @@ impl eframe::App for ViewerApp {
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     panels::settings::settings_ui(ui, session, run);
                     ui.separator();
-                    panels::look::body_ui(ui, &mut self.settings.body, &mut self.settings.camera);
+                    panels::look::look_ui(
+                        ui,
+                        &mut self.settings.body,
+                        &mut self.settings.camera,
+                        &mut self.settings.output_dir,
+                    );
                     ui.separator();
                     panels::metrics::metrics_ui(ui, &run.views);
                     if let Some(r) = &run.retarget {

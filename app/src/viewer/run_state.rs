@@ -289,17 +289,16 @@ impl RunState {
             .map(|(_, p)| (p[0].load(Relaxed), p[1].load(Relaxed)))
     }
 
-    /// Writes a video off the UI thread into the working directory: the shown views played
-    /// (`film = false`; three with `three_views`), or the diffusion film of the run (`film`),
-    /// at `size` (rounded down to even sides, at most 1920x1080) and 30 fps.
-    pub fn write_video(
-        &mut self,
-        film: bool,
-        three_views: bool,
-        size: [u32; 2],
-        session: &SessionSettings,
-        bodies: crate::render::scene::ViewBodies,
-    ) {
+    /// Writes a video off the UI thread into `settings`' output folder: the shown views played
+    /// (`film = false`; three with its `three_views`), or the diffusion film of the run (`film`),
+    /// at its screenshot size (rounded down to even sides, at most 1920x1080) and 30 fps.
+    pub fn write_video(&mut self, film: bool, settings: &super::settings::Settings) {
+        let (three_views, size, session) = (
+            settings.three_views && !film,
+            settings.shot_size,
+            &settings.session,
+        );
+        let bodies = settings.body;
         use crate::render::film::{FilmView, Segment, diffusion_film, played, write_video};
         if self.video.is_some() {
             return;
@@ -341,7 +340,7 @@ impl RunState {
                 return;
             }
         };
-        let path = std::env::current_dir().unwrap_or_default().join(format!(
+        let path = settings.output_folder().join(format!(
             "physdiff-{name}{}.mp4",
             if film { "-film" } else { "" }
         ));
@@ -725,17 +724,26 @@ impl RunState {
 
     /// Writes the shown motions to `physdiff-<name>.<ext>` in the working directory (`name`: the
     /// clip's, else `<action>-seed<S>`).
-    pub fn export(&mut self, ext: &str, settings: &SessionSettings) {
+    pub fn export(&mut self, ext: &str, settings: &SessionSettings, folder: &std::path::Path) {
         let Some(a) = &self.assets else { return };
         let name = self.file_stem(settings);
-        let path = std::env::current_dir()
-            .unwrap_or_default()
-            .join(format!("physdiff-{name}.{ext}"));
+        // A .glb holds x^ and x~ side by side; a .bvh one motion, x^ where there is one.
+        let both = ext == "glb";
+        let (held, what) = match (&self.views.physics, both) {
+            (Some(_), true) => (
+                "physics-and-kinematic",
+                "x^ (physics) and x~ (kinematic) side by side",
+            ),
+            (Some(_), false) => ("physics", "x^ (physics)"),
+            (None, _) => ("kinematic", "x~ (kinematic)"),
+        };
+        let path = folder.join(format!("physdiff-{name}-{held}.{ext}"));
         let h = &a.humanoid;
         let result = match (&self.views.physics, &self.views.kinematic) {
-            (Some(p), Some(k)) => {
+            (Some(p), Some(k)) if both => {
                 sim::formats::write_motion(h, &path, "physics", p, &[("kinematic", k)])
             }
+            (Some(p), _) => sim::formats::write_motion(h, &path, "physics", p, &[]),
             (None, Some(k)) => sim::formats::write_motion(h, &path, "kinematic", k, &[]),
             _ => {
                 self.warn("nothing to export yet");
@@ -743,7 +751,7 @@ impl RunState {
             }
         };
         match result {
-            Ok(()) => self.tell(format!("exported {}", path.display())),
+            Ok(()) => self.tell(format!("exported {what} to {}", path.display())),
             Err(e) => self.warn(format!("export failed: {e}")),
         }
     }

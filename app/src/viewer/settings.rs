@@ -30,6 +30,8 @@ pub struct Settings {
     pub three_views: bool,
     /// How the kinematic and the physics views draw the body.
     pub body: ViewBodies,
+    /// Where screenshots, videos and exports go (empty: the working directory).
+    pub output_dir: String,
 }
 
 /// The storage key of [`Settings`].
@@ -48,6 +50,7 @@ impl Default for Settings {
             shot_size: [1600, 800],
             three_views: false,
             body: ViewBodies::default(),
+            output_dir: String::new(),
         }
     }
 }
@@ -57,6 +60,15 @@ pub use crate::render::offscreen::SHOT_SIDE;
 pub const SPEED: std::ops::RangeInclusive<f32> = 0.05..=8.0;
 
 impl Settings {
+    /// The folder outputs go to: [`Settings::output_dir`], or the working directory when empty.
+    pub fn output_folder(&self) -> std::path::PathBuf {
+        if self.output_dir.trim().is_empty() {
+            std::env::current_dir().unwrap_or_default()
+        } else {
+            std::path::PathBuf::from(self.output_dir.trim())
+        }
+    }
+
     /// An error unless every setting is within its limits: the session's
     /// ([`SessionSettings::validate`]), a finite camera at a positive distance, a playback
     /// speed in [`SPEED`] and screenshot sides in [`SHOT_SIDE`].

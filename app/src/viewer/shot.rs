@@ -1,5 +1,5 @@
 //! The viewer's screenshot button (and key P): the views shown (two or three) at the current frame, rendered
-//! offscreen at the chosen size into a PNG in the working directory.
+//! offscreen at the chosen size into a PNG in the output folder (the working directory unless set).
 
 use std::path::PathBuf;
 
@@ -29,7 +29,8 @@ pub fn save_screenshot(
     let views = &run.views;
     let mg = sim::physics::projection::weight(&a.humanoid);
     let [w, h] = settings.shot_size;
-    let shown = views.shown(settings.three_views);
+    // No empty x_t panel: at the final motion (no step shown) the picture has two views.
+    let shown = views.shown(settings.three_views && views.noisy.is_some());
     let kinds: &[View] = if shown.len() == 3 {
         &[View::Noisy, View::Kinematic, View::Physics]
     } else {
@@ -65,8 +66,8 @@ pub fn save_screenshot(
         })
         .collect();
     let s = &settings.session;
-    let path = std::env::current_dir()
-        .unwrap_or_default()
+    let path = settings
+        .output_folder()
         .join(format!("physdiff-{}-frame{frame}.png", s.stem()));
     let rgba = render_views(&rs.device, &rs.queue, &a.humanoid, &shots, w, h)?;
     let font = std::fs::read(a.dir.join("fonts/DejaVuSans.ttf"))?;

@@ -724,3 +724,52 @@ fn every_body_stays_in_its_view() {
     let frames = app.run.views.kinematic.as_ref().map(|m| m.frames.len());
     assert_eq!(frames, Some(app.settings.session.sampling.frames));
 }
+
+/// Exports go to the output folder, named for what they hold, and the message says it.
+#[test]
+fn exports_are_named_for_what_they_hold_in_the_output_folder() {
+    let dir = common::temp_dir("viewer-exports");
+    let mut settings = super::settings::Settings::default();
+    settings.output_dir = dir.display().to_string();
+    let mut app = ViewerApp::headless(settings.clone());
+    let projection = &settings.session.projection;
+    app.run.show_clip("walk", projection);
+    let start = Instant::now();
+    while app.run.views.physics.is_none() {
+        assert!(
+            start.elapsed().as_secs() < 120,
+            "the projection did not come"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        app.run.poll(projection);
+    }
+    let folder = settings.output_folder();
+    assert_eq!(folder, dir);
+    for (ext, held, what) in [
+        (
+            "glb",
+            "physics-and-kinematic",
+            "x^ (physics) and x~ (kinematic)",
+        ),
+        ("bvh", "physics", "x^ (physics)"),
+    ] {
+        app.run.export(ext, &settings.session, &folder);
+        let text = app
+            .run
+            .message
+            .as_ref()
+            .map(|m| m.text.clone())
+            .unwrap_or_default();
+        assert!(text.contains(what), "{text}");
+        let written: Vec<String> = std::fs::read_dir(&dir)
+            .expect("the folder")
+            .filter_map(|e| e.ok()?.file_name().into_string().ok())
+            .filter(|n| n.ends_with(&format!("-{held}.{ext}")))
+            .collect();
+        assert_eq!(written.len(), 1, "{written:?} for {ext}");
+    }
+    assert_eq!(
+        super::settings::Settings::default().output_folder(),
+        std::env::current_dir().unwrap_or_default()
+    );
+}

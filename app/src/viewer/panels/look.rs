@@ -1,13 +1,14 @@
-//! How the views look: the body (the mannequin, the simulated bodies or both, for the kinematic
-//! and the physics views apart) and the camera's fixed angles.
+//! How the views look and where their pictures go: the body (the mannequin, the simulated bodies
+//! or both, for the kinematic and the physics views apart), the camera's fixed angles and the
+//! output folder of screenshots, videos and exports.
 
 use crate::render::Camera;
 use crate::render::framing::Angle;
 use crate::render::scene::{BodyStyle, ViewBodies};
 
-/// Two rows of the body choice (persisted with the viewer's settings) and a row of camera angles.
-pub fn body_ui(ui: &mut egui::Ui, bodies: &mut ViewBodies, camera: &mut Camera) {
-    egui::Grid::new("body").num_columns(2).show(ui, |ui| {
+/// The body rows, the camera angles and the output folder (all persisted with the settings).
+pub fn look_ui(ui: &mut egui::Ui, bodies: &mut ViewBodies, camera: &mut Camera, dir: &mut String) {
+    egui::Grid::new("look").num_columns(2).show(ui, |ui| {
         style_row_ui(
             ui,
             "body (x~, x_t)",
@@ -16,7 +17,22 @@ pub fn body_ui(ui: &mut egui::Ui, bodies: &mut ViewBodies, camera: &mut Camera) 
         );
         style_row_ui(ui, "body (physics)", "body-physics", &mut bodies.physics);
         angle_row_ui(ui, camera);
+        output_row_ui(ui, dir);
     });
+}
+
+/// Where screenshots, videos and exports are written (empty: the working directory).
+fn output_row_ui(ui: &mut egui::Ui, dir: &mut String) {
+    let label = ui.label("output folder").on_hover_text(
+        "where Screenshot, Video, Film and Export write their files; empty: the folder physdiff was started in",
+    );
+    ui.add(
+        egui::TextEdit::singleline(dir)
+            .hint_text("the working directory")
+            .desired_width(150.0),
+    )
+    .labelled_by(label.id);
+    ui.end_row();
 }
 
 /// Buttons that turn the camera to a fixed angle (world axes: they do not drift).

@@ -6,7 +6,8 @@
 //! - [`strip`]: the step strip (show a step, toggle its projection, presets);
 //! - [`timeline`]: playback, camera, screenshot and export;
 //! - [`view3d`]: one 3D view (its camera controls and its paint callback);
-//! - [`look`]: how the views draw the body (mannequin, simulated bodies, both);
+//! - [`look`]: how the views draw the body (mannequin, simulated bodies, both), camera angles,
+//!   the output folder;
 //! - [`message`]: the outcome of what the user last asked for, in the bottom bar;
 //! - [`help`]: keys and ideas.
 

@@ -78,20 +78,14 @@ pub fn timeline_ui(
                 .on_hover_text("an .mp4 (H.264) of the views as shown, played once, at the screenshot size")
                 .clicked()
             {
-                run.write_video(
-                    false,
-                    settings.three_views,
-                    settings.shot_size,
-                    &settings.session,
-                    settings.body,
-                );
+                run.write_video(false, settings);
             }
             if ui
                 .button("Film")
                 .on_hover_text("the diffusion film (.mp4): every sampling step's x~ beside its x^ where projected, then the final motion")
                 .clicked()
             {
-                run.write_video(true, false, settings.shot_size, &settings.session, settings.body);
+                run.write_video(true, settings);
             }
         }
         for ext in ["glb", "bvh"] {
@@ -104,7 +98,7 @@ pub fn timeline_ui(
                 })
                 .clicked()
             {
-                run.export(ext, &settings.session);
+                run.export(ext, &settings.session, &settings.output_folder());
             }
         }
         ui.add(egui::DragValue::new(&mut settings.shot_size[0]).range(SHOT_SIDE))
