@@ -729,8 +729,10 @@ fn every_body_stays_in_its_view() {
 #[test]
 fn exports_are_named_for_what_they_hold_in_the_output_folder() {
     let dir = common::temp_dir("viewer-exports");
-    let mut settings = super::settings::Settings::default();
-    settings.output_dir = dir.display().to_string();
+    let settings = super::settings::Settings {
+        output_dir: dir.display().to_string(),
+        ..Default::default()
+    };
     let mut app = ViewerApp::headless(settings.clone());
     let projection = &settings.session.projection;
     app.run.show_clip("walk", projection);
