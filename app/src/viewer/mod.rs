@@ -50,6 +50,9 @@ pub struct ViewerApp {
     shot_requested: bool,
 }
 
+/// How much larger everything is drawn in presentation mode.
+pub const PRESENT_ZOOM: f32 = 1.35;
+
 impl ViewerApp {
     /// The app, with the settings of the last run from `storage` and the renderer installed in
     /// eframe's wgpu state; the first run starts.
@@ -127,6 +130,9 @@ impl ViewerApp {
         }
         if pressed(egui::Key::P) {
             self.shot_requested = true;
+        }
+        if pressed(egui::Key::F5) || (self.settings.present && pressed(egui::Key::Escape)) {
+            self.settings.present = !self.settings.present;
         }
         if pressed(egui::Key::H) || pressed(egui::Key::F1) {
             self.help = !self.help;
@@ -211,11 +217,21 @@ impl eframe::App for ViewerApp {
         // cleared to their colour, see `clear_color`) and the 3D views shade each of their pixels
         // once (sky and ground included), over no background.
         let panel = egui::Frame::side_top_panel(ui.style()).fill(egui::Color32::TRANSPARENT);
+        let zoom = if self.settings.present {
+            PRESENT_ZOOM
+        } else {
+            1.0
+        };
+        if ctx.zoom_factor() != zoom {
+            ctx.set_zoom_factor(zoom);
+        }
+        // Collapsible (drag its edge shut, or double-click it); hidden while presenting.
+        let mut open = self.settings.side_open && !self.settings.present;
         egui::Panel::left("side")
             .frame(panel)
             .default_size(330.0)
             .resizable(true)
-            .show(ui, |ui| {
+            .show_collapsible(ui, &mut open, |ui| {
                 // Above the scrolled settings, so that they never move.
                 panels::settings::title_ui(ui);
                 ui.separator();
@@ -250,6 +266,9 @@ impl eframe::App for ViewerApp {
                     );
                 });
             });
+        if !self.settings.present {
+            self.settings.side_open = open;
+        }
         let mut requests = panels::timeline::TimelineRequests::default();
         egui::Panel::bottom("bottom").frame(panel).show(ui, |ui| {
             if let Some(e) = &self.run.error {

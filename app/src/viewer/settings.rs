@@ -32,6 +32,10 @@ pub struct Settings {
     pub body: ViewBodies,
     /// Where screenshots, videos and exports go (empty: the working directory).
     pub output_dir: String,
+    /// Presentation mode: no side panel, everything larger, the metrics over the views.
+    pub present: bool,
+    /// The side panel is open (it collapses by dragging or double-clicking its edge).
+    pub side_open: bool,
 }
 
 /// The storage key of [`Settings`].
@@ -51,6 +55,8 @@ impl Default for Settings {
             three_views: false,
             body: ViewBodies::default(),
             output_dir: String::new(),
+            present: false,
+            side_open: true,
         }
     }
 }

@@ -775,3 +775,28 @@ fn exports_are_named_for_what_they_hold_in_the_output_folder() {
         std::env::current_dir().unwrap_or_default()
     );
 }
+
+/// Presentation mode: F5 hides the side panel, draws everything larger and the phys-err over
+/// the views; Esc (or F5) gives the panel back; the Present button does the same.
+#[test]
+fn presentation_mode_hides_the_panel_and_enlarges() {
+    let mut h = builder().build_eframe(|cc| ViewerApp::new(cc));
+    wait_idle(&mut h);
+    assert!(h.query_by_label("seed").is_some(), "the side panel");
+    h.key_press(egui::Key::F5);
+    h.run_steps(3);
+    assert!(h.state().settings.present);
+    assert_eq!(h.ctx.zoom_factor(), super::PRESENT_ZOOM);
+    assert!(
+        h.query_by_label("seed").is_none(),
+        "the side panel while presenting"
+    );
+    h.key_press(egui::Key::Escape);
+    h.run_steps(3);
+    assert!(!h.state().settings.present);
+    assert_eq!(h.ctx.zoom_factor(), 1.0);
+    assert!(h.query_by_label("seed").is_some());
+    h.get_by_label("Present").click();
+    h.run_steps(3);
+    assert!(h.state().settings.present);
+}

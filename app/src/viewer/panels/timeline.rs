@@ -66,6 +66,9 @@ pub fn timeline_ui(
         if ui.button("Frame all").clicked() {
             frame_all(settings, run);
         }
+        ui.toggle_value(&mut settings.present, "Present").on_hover_text(
+            "F5: presentation mode, for a projector: no side panel, everything larger, phys-err over the views (F5 or Esc to leave)",
+        );
         requests.screenshot = ui
             .button("Screenshot")
             .on_hover_text("P: a PNG of both views, rendered offscreen")

@@ -114,6 +114,9 @@ pub fn view_ui(
             egui::Color32::from_rgb(r, g, b),
         );
     }
+    if settings.present && motion.is_some() {
+        present_overlay_ui(ui, rect, view, run);
+    }
     if motion.is_none() {
         ui.painter().text(
             rect.center(),
@@ -129,6 +132,31 @@ pub fn view_ui(
             egui::Color32::from_gray(60),
         );
     }
+}
+
+/// Presentation mode's large line over a view: its phys-err (and, in the physics view, the share
+/// of it the projection removed).
+fn present_overlay_ui(ui: &egui::Ui, rect: egui::Rect, view: View, run: &RunState) {
+    let v = &run.views;
+    let (k, p) = (
+        v.kin_shown.metrics.phys_err_mm,
+        v.phys_shown.metrics.phys_err_mm,
+    );
+    let text = match view {
+        View::Noisy => return,
+        View::Kinematic => format!("phys-err {k:.1} mm"),
+        View::Physics if k > 0.0 => {
+            format!("phys-err {p:.1} mm ({:+.0} %)", 100.0 * (p - k) / k)
+        }
+        View::Physics => format!("phys-err {p:.1} mm"),
+    };
+    ui.painter().text(
+        rect.right_top() + egui::vec2(-12.0, 34.0),
+        egui::Align2::RIGHT_TOP,
+        text,
+        egui::FontId::proportional(26.0),
+        egui::Color32::from_gray(25),
+    );
 }
 
 /// Drag: orbit; right or middle drag: pan (stops following, from `framed`, where the view looked);
