@@ -21,6 +21,10 @@ pub struct LookArgs {
     /// both; by default the mannequin in the kinematic views and both in the physics views.
     #[arg(long, value_enum)]
     pub body: Option<crate::render::scene::BodyStyle>,
+    /// Draw the left view's motion (the input, or the sample without projection) translucent
+    /// inside the physics view, as the viewer's "ghost of x~".
+    #[arg(long)]
+    pub ghost: bool,
 }
 
 /// What the views show: a motion file beside its projection, or a sample without and with

@@ -995,6 +995,107 @@ fn screenshot_draws_the_body_it_is_asked_for() {
     );
 }
 
+/// `video --ghost --forces`: the video carries what the viewer shows: the force arrows (yellow
+/// ground forces) and the ghost in the physics view; without the flags neither; a schedule whose
+/// result no projection made has no forces to draw (one line).
+#[test]
+fn a_video_carries_the_ghost_and_the_forces_when_asked() {
+    let dir = common::temp_dir("cli-video-look");
+    let walk = common::repo()
+        .join("assets/clips/walk.json")
+        .display()
+        .to_string();
+    let frames = |name: &str, flags: &[&str]| -> Option<Vec<Vec<u8>>> {
+        let out = dir.join(name).display().to_string();
+        let mut args = vec![
+            "video", "--in", &walk, "--size", "640x320", "--fps", "10", "--out", &out,
+        ];
+        args.extend_from_slice(flags);
+        let r = physdiff(&args);
+        if no_graphics_adapter(&r) {
+            return None;
+        }
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let mut options = gif::DecodeOptions::new();
+        options.set_color_output(gif::ColorOutput::RGBA);
+        let mut decoder = options
+            .read_info(std::fs::File::open(&out).expect("the gif"))
+            .expect("a gif");
+        let mut all = Vec::new();
+        while let Some(f) = decoder.read_next_frame().expect("a frame") {
+            all.push(f.buffer.to_vec());
+        }
+        Some(all)
+    };
+    let Some(plain) = frames("plain.gif", &[]) else {
+        return;
+    };
+    let shown = frames("shown.gif", &["--ghost", "--forces"]).unwrap_or_default();
+    assert_eq!(plain.len(), shown.len());
+    // Pixels of the right half (the physics view) only.
+    let right = |px: &[u8], pred: &dyn Fn(&[u8]) -> bool| {
+        px.chunks(4)
+            .enumerate()
+            .filter(|(i, c)| i % 640 >= 320 && pred(c))
+            .count()
+    };
+    let yellow = |c: &[u8]| c[0] > 150 && c[1] > 110 && c[2] < 60 && c[0] > c[1];
+    let arrows: usize = shown.iter().map(|f| right(f, &yellow)).sum();
+    let none: usize = plain.iter().map(|f| right(f, &yellow)).sum();
+    assert!(
+        arrows > 50 && none < arrows / 10,
+        "yellow pixels {arrows} with, {none} without"
+    );
+    // The ghost: the physics view differs beyond the arrows' pixels.
+    let differ: usize = plain
+        .iter()
+        .zip(&shown)
+        .map(|(a, b)| {
+            a.chunks(4)
+                .zip(b.chunks(4))
+                .enumerate()
+                .filter(|(i, (p, q))| {
+                    i % 640 >= 320
+                        && !yellow(q)
+                        && p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > 24)
+                })
+                .count()
+        })
+        .sum();
+    assert!(differ > 200 * plain.len(), "ghost pixels {differ}");
+    // The input view (left half) is the same with and without (up to the GIF's palettes).
+    let left_differ: usize = plain
+        .iter()
+        .zip(&shown)
+        .map(|(a, b)| {
+            a.chunks(4)
+                .zip(b.chunks(4))
+                .enumerate()
+                .filter(|(i, (p, q))| {
+                    i % 640 < 300 && p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > 24)
+                })
+                .count()
+        })
+        .sum();
+    assert!(
+        left_differ < differ / 20,
+        "input view pixels {left_differ} changed"
+    );
+    fails_with(
+        &[
+            "video",
+            "--action",
+            "walk",
+            "--schedule",
+            "none",
+            "--forces",
+            "--out",
+            "x.gif",
+        ],
+        "is not a projection's output",
+    );
+}
+
 /// `screenshot --forces`: the ground's force (yellow) and the residual (magenta) are drawn as
 /// arrows in the physics view only, and only when asked; the view's label gives both in body
 /// weights. A schedule whose result is not a projection's output is refused in one line.

@@ -92,6 +92,7 @@ pub fn run(a: Args) -> Result<()> {
                 m,
                 frame,
                 &Look {
+                    ghost: (*contacts && a.look.ghost).then_some(&left),
                     contacts: *contacts,
                     forces: forces
                         .filter(|_| *contacts)

@@ -33,6 +33,10 @@ pub struct Args {
     /// Video size, WIDTHxHEIGHT (even sides).
     #[arg(long, default_value = "960x480")]
     size: String,
+    /// Draw the projection's forces as arrows in the physics view at every frame (residual
+    /// magenta, ground yellow, 0.8 m per body weight).
+    #[arg(long, conflicts_with = "film")]
+    forces: bool,
     /// Frames per second of the video (the motion plays in real time).
     #[arg(long, default_value_t = 30)]
     fps: u32,
@@ -60,18 +64,21 @@ pub fn run(a: Args) -> Result<()> {
         let history = session.run(&mut denoiser, &mut |_| true)?;
         diffusion_film(hu, &model.feature_space(), &history, a.step_seconds)?
     } else {
-        let (left, right, [l, r], _) = two_motions(&a.source, &assets)?;
+        let (left, right, [l, r], report) = two_motions(&a.source, &assets)?;
+        if a.forces && report.is_none() {
+            bail!(
+                "--forces: the result of --schedule {} is not a projection's output",
+                a.source.schedule
+            );
+        }
+        let physics = FilmView {
+            ghost: a.look.ghost.then(|| left.clone()),
+            forces: report.filter(|_| a.forces),
+            ..FilmView::new(Some(right), r, true)
+        };
         vec![side_by_side(
-            FilmView {
-                motion: Some(left),
-                label: l,
-                contacts: false,
-            },
-            FilmView {
-                motion: Some(right),
-                label: r,
-                contacts: true,
-            },
+            FilmView::new(Some(left), l, false),
+            physics,
             "",
         )]
     };

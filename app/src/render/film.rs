@@ -9,10 +9,11 @@ use std::path::Path;
 use anyhow::Result;
 use physdiff::pipeline::FeatureSpace;
 use sampler::History;
+use sim::physics::ProjectionReport;
 use sim::{Humanoid, Motion};
 
 use super::offscreen::{Offscreen, ShotView, draw_labels};
-use super::scene::{Look, ViewBodies, scene};
+use super::scene::{ForceArrows, Look, ViewBodies, scene};
 use super::{Camera, Meshes};
 use crate::video::VideoWriter;
 
@@ -26,6 +27,23 @@ pub struct FilmView {
     pub label: String,
     /// Mark foot contacts (the physics views).
     pub contacts: bool,
+    /// Drawn translucent inside the view (the kinematic reference of a physics view).
+    pub ghost: Option<Motion>,
+    /// The projection that made the motion: its forces drawn as arrows at each frame.
+    pub forces: Option<ProjectionReport>,
+}
+
+impl FilmView {
+    /// A view of `motion` without ghost or forces.
+    pub fn new(motion: Option<Motion>, label: String, contacts: bool) -> Self {
+        Self {
+            motion,
+            label,
+            contacts,
+            ghost: None,
+            forces: None,
+        }
+    }
 }
 
 /// A stretch of video: views side by side playing from `start` (seconds into their motions) for
@@ -87,20 +105,20 @@ pub fn diffusion_film(
         let projected = phys.is_some();
         segments.push(Segment {
             views: vec![
-                FilmView {
-                    motion: Some(kin.clone()),
-                    label: "x~ (the denoiser's estimate)".into(),
-                    contacts: false,
-                },
-                FilmView {
-                    motion: phys,
-                    label: if projected {
+                FilmView::new(
+                    Some(kin.clone()),
+                    "x~ (the denoiser's estimate)".into(),
+                    false,
+                ),
+                FilmView::new(
+                    phys,
+                    if projected {
                         "x^ (physics projection, fed back)".into()
                     } else {
                         "x^: not projected at this step".into()
                     },
-                    contacts: true,
-                },
+                    true,
+                ),
             ],
             start: clock,
             seconds: step_seconds,
@@ -118,16 +136,12 @@ pub fn diffusion_film(
     }
     let result = space.motion(h, &history.result)?;
     segments.push(side_by_side(
-        FilmView {
-            motion: last_kin,
-            label: "x~ of the last step".into(),
-            contacts: false,
-        },
-        FilmView {
-            motion: Some(result),
-            label: format!("final motion ({})", history.schedule),
-            contacts: true,
-        },
+        FilmView::new(last_kin, "x~ of the last step".into(), false),
+        FilmView::new(
+            Some(result),
+            format!("final motion ({})", history.schedule),
+            true,
+        ),
         "the final motion",
     ));
     Ok(segments)
@@ -159,6 +173,7 @@ pub fn write_video(
 ) -> Result<(usize, u64)> {
     let mut writer = VideoWriter::new(path, width, height, fps)?;
     let meshes = Meshes::of(h);
+    let mg = sim::physics::projection::weight(h);
     let mut offscreen = Offscreen::new(device, h, width, height);
     let total = frame_count(segments, fps);
     for seg in segments {
@@ -190,10 +205,12 @@ pub fn write_video(
                         .motion
                         .as_ref()
                         .map(|m| {
+                            let forces = v.forces.as_ref().and_then(|r| r.forces_at(index(m)));
                             let look = Look {
+                                ghost: v.ghost.as_ref(),
                                 contacts: v.contacts,
+                                forces: forces.map(|forces| ForceArrows { forces, mg }),
                                 body: bodies.of(v.contacts),
-                                ..Default::default()
                             };
                             scene(h, meshes, m, index(m), &look)
                         })

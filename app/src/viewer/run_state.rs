@@ -322,9 +322,10 @@ impl RunState {
                 .shown(three_views && v.noisy.is_some())
                 .into_iter()
                 .map(|(m, label, physics)| FilmView {
-                    motion: m.cloned(),
-                    label: label.into(),
-                    contacts: physics,
+                    // As shown: the ghost of x~ and the forces in the physics view when on.
+                    ghost: v.kinematic.clone().filter(|_| physics && settings.ghost),
+                    forces: v.report.clone().filter(|_| physics && settings.forces),
+                    ..FilmView::new(m.cloned(), label.into(), physics)
                 })
                 .collect();
             let follow = usize::from(views.len() == 3);
