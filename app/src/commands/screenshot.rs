@@ -98,7 +98,6 @@ pub fn run(a: Args) -> Result<()> {
                         .filter(|_| *contacts)
                         .map(|forces| ForceArrows { forces, mg }),
                     body: bodies.of(*contacts),
-                    ..Default::default()
                 },
             ),
             label: l.clone(),
