@@ -330,7 +330,7 @@ impl std::fmt::Debug for Renderer {
 impl Renderer {
     /// Builds the pipelines for `color_format` (depth [`DEPTH_FORMAT`]) and uploads the meshes
     /// of every shape of `h`, then a unit box (the layout of [`Meshes::of`]), and `h`'s
-    /// mannequin (built here; about 0.3 s).
+    /// mannequin (built here on the coarser [`sim::mannequin::VIEW_CELL`] grid).
     pub fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat, h: &Humanoid) -> Self {
         let mut meshes = Vec::new();
         let mut verts: Vec<Vertex> = Vec::new();
@@ -495,7 +495,7 @@ impl Renderer {
             color_format,
             depth_format: DEPTH_FORMAT,
         };
-        let skinned = sim::mannequin::Mannequin::build(h)
+        let skinned = sim::mannequin::Mannequin::build_with_cell(h, sim::mannequin::VIEW_CELL)
             .ok()
             .map(|m| SkinnedMesh::new(device, &m, &parts));
         Self {

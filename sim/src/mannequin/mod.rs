@@ -29,6 +29,9 @@ pub use weights::INFLUENCES;
 
 /// The surface nets' grid cell (m); it gives the bundled humanoid about 17 k triangles.
 pub const CELL: f32 = 0.015;
+/// The viewer's coarser grid (m): about 6 k triangles, which a CPU renderer draws several
+/// times a frame (a body per view, and its ghost).
+pub const VIEW_CELL: f32 = 0.025;
 /// The most triangles a mannequin may have.
 pub const MAX_TRIANGLES: usize = 20_000;
 
@@ -51,6 +54,12 @@ impl Mannequin {
     /// mesh, bit for bit. Fails for a humanoid without shapes or one whose surface needs more
     /// than [`MAX_TRIANGLES`].
     pub fn build(h: &Humanoid) -> Result<Self> {
+        Self::build_with_cell(h, CELL)
+    }
+
+    /// [`Mannequin::build`] on a grid of `cell` metres (coarser: fewer triangles, for a renderer
+    /// that pays per triangle, [`VIEW_CELL`]).
+    pub fn build_with_cell(h: &Humanoid, cell: f32) -> Result<Self> {
         let bind = forward_kinematics(h, &bind_pose::bind_pose(h));
         let vols = volumes::volumes(h, &bind);
         if vols.is_empty() {
@@ -63,7 +72,7 @@ impl Mannequin {
             |(lo, hi), (a, b)| (lo.min(a), hi.max(b)),
         );
         let d = |p: Vec3| volumes::skin_distance(&vols, p);
-        let mesh = surface_nets::surface_nets(&d, lo, hi, CELL);
+        let mesh = surface_nets::surface_nets(&d, lo, hi, cell.max(0.002));
         let triangles = mesh.indices.len() / 3;
         if triangles > MAX_TRIANGLES {
             return Err(SimError::Invalid(format!(

@@ -36,6 +36,10 @@ fn the_mannequin_is_closed_small_normalised_and_deterministic() {
         "{blended}"
     );
     assert_eq!(Mannequin::build(&h).ok().as_ref(), Some(&m));
+    // The viewer's coarser one is closed too, with fewer triangles.
+    let coarse = Mannequin::build_with_cell(&h, VIEW_CELL).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(super::surface_nets::open_edges(&coarse.mesh), 0);
+    assert!(coarse.mesh.indices.len() * 2 < m.mesh.indices.len());
     // The skin wraps the head, the hands and the feet: the mesh spans the body.
     let (lo, hi) = m.mesh.bounds();
     assert!(hi[1] - lo[1] > 1.5 && hi[2] - lo[2] > 0.45, "{lo:?} {hi:?}");
