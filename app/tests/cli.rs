@@ -1046,37 +1046,29 @@ fn a_video_carries_the_ghost_and_the_forces_when_asked() {
         arrows > 50 && none < arrows / 10,
         "yellow pixels {arrows} with, {none} without"
     );
+    // Pixels (column `x` where `columns(x)`) that differ by more than the GIF's palettes do.
+    let changed = |columns: &dyn Fn(usize) -> bool, skip: &dyn Fn(&[u8]) -> bool| -> usize {
+        plain
+            .iter()
+            .zip(&shown)
+            .map(|(a, b)| {
+                a.chunks(4)
+                    .zip(b.chunks(4))
+                    .enumerate()
+                    .filter(|(i, (p, q))| {
+                        columns(i % 640)
+                            && !skip(q)
+                            && p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > 24)
+                    })
+                    .count()
+            })
+            .sum()
+    };
     // The ghost: the physics view differs beyond the arrows' pixels.
-    let differ: usize = plain
-        .iter()
-        .zip(&shown)
-        .map(|(a, b)| {
-            a.chunks(4)
-                .zip(b.chunks(4))
-                .enumerate()
-                .filter(|(i, (p, q))| {
-                    i % 640 >= 320
-                        && !yellow(q)
-                        && p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > 24)
-                })
-                .count()
-        })
-        .sum();
+    let differ = changed(&|x| x >= 320, &yellow);
     assert!(differ > 200 * plain.len(), "ghost pixels {differ}");
-    // The input view (left half) is the same with and without (up to the GIF's palettes).
-    let left_differ: usize = plain
-        .iter()
-        .zip(&shown)
-        .map(|(a, b)| {
-            a.chunks(4)
-                .zip(b.chunks(4))
-                .enumerate()
-                .filter(|(i, (p, q))| {
-                    i % 640 < 300 && p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > 24)
-                })
-                .count()
-        })
-        .sum();
+    // The input view (left half) is the same with and without.
+    let left_differ = changed(&|x| x < 300, &|_| false);
     assert!(
         left_differ < differ / 20,
         "input view pixels {left_differ} changed"

@@ -135,6 +135,26 @@ pub fn shared(distances: impl IntoIterator<Item = f32>) -> f32 {
     distances.into_iter().fold(MIN_DISTANCE, f32::max)
 }
 
+/// The first joint of `pose` that the camera does not show within `margin` of its view's
+/// edges (clip-space `|x|, |y| < margin`, in front of the eye): its position and clip `(x, y)`
+/// (the tests' measure of "in view").
+#[cfg(test)]
+pub(crate) fn outside(
+    h: &Humanoid,
+    cam: &Camera,
+    aspect: f32,
+    pose: &Pose,
+    margin: f32,
+) -> Option<(Vec3, f32, f32)> {
+    let clip_from_world = cam.clip_from_world(aspect);
+    joint_positions(h, pose).into_iter().find_map(|j| {
+        let c = clip_from_world * j.extend(1.0);
+        let (x, y) = (c.x / c.w, c.y / c.w);
+        let shown = c.w > 0.0 && x.abs() < margin && y.abs() < margin;
+        (!shown).then_some((j, x, y))
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -146,17 +166,10 @@ mod tests {
     }
 
     /// Every joint of `m` at `frame` projects inside the view, with room for the shapes.
-    pub(crate) fn inside(h: &Humanoid, cam: &Camera, aspect: f32, m: &Motion, frame: usize) {
-        let clip_from_world = cam.clip_from_world(aspect);
+    fn inside(h: &Humanoid, cam: &Camera, aspect: f32, m: &Motion, frame: usize) {
         let Some(p) = pose_at(m, frame) else { return };
-        for j in joint_positions(h, p) {
-            let c = clip_from_world * j.extend(1.0);
-            let (x, y) = (c.x / c.w, c.y / c.w);
-            assert!(
-                c.w > 0.0 && x.abs() < 0.95 && y.abs() < 0.95,
-                "frame {frame}: joint {j} at ({x}, {y}) in clip space"
-            );
-        }
+        let out = outside(h, cam, aspect, p, 0.95);
+        assert_eq!(out, None, "frame {frame}: a joint outside the view");
     }
 
     #[test]

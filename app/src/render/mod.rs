@@ -6,11 +6,13 @@
 pub mod film;
 pub mod framing;
 pub mod offscreen;
+mod pipeline;
 pub mod scene;
 mod skinned;
 
+use pipeline::{Drawing, PipelineParts, body_pipeline};
 pub use skinned::SkinDraw;
-use skinned::{PipelineParts, SkinnedMesh, SkinnedView};
+use skinned::{SkinnedMesh, SkinnedView};
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
@@ -398,57 +400,31 @@ impl Renderer {
         let instance_attrs = wgpu::vertex_attr_array![
             2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4
         ];
+        let parts = PipelineParts {
+            shader: &shader,
+            layout: &pipeline_layout,
+            color_format,
+            depth_format: DEPTH_FORMAT,
+        };
+        let buffers = [
+            Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &vertex_attrs,
+            }),
+            Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Instance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &instance_attrs,
+            }),
+        ];
         let make = |blend: bool, overlay: bool| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("physdiff pipeline"),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[
-                        Some(wgpu::VertexBufferLayout {
-                            array_stride: std::mem::size_of::<Vertex>() as u64,
-                            step_mode: wgpu::VertexStepMode::Vertex,
-                            attributes: &vertex_attrs,
-                        }),
-                        Some(wgpu::VertexBufferLayout {
-                            array_stride: std::mem::size_of::<Instance>() as u64,
-                            step_mode: wgpu::VertexStepMode::Instance,
-                            attributes: &instance_attrs,
-                        }),
-                    ],
-                },
-                // The meshes face outward, counter-clockwise (`TriMesh`): back faces are culled.
-                primitive: wgpu::PrimitiveState {
-                    cull_mode: Some(wgpu::Face::Back),
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(!overlay),
-                    depth_compare: Some(if overlay {
-                        wgpu::CompareFunction::Always
-                    } else {
-                        wgpu::CompareFunction::Less
-                    }),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: wgpu::MultisampleState::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &shader,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: color_format,
-                        blend: blend.then_some(wgpu::BlendState::ALPHA_BLENDING),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+            let d = Drawing {
+                blend,
+                depth_write: !overlay,
+                on_top: overlay,
+            };
+            body_pipeline(device, &parts, "vs_main", &buffers, d)
         };
         let pipeline = make(false, false);
         let ghost_pipeline = make(true, false);
@@ -489,15 +465,9 @@ impl Renderer {
             multiview_mask: None,
             cache: None,
         });
-        let parts = PipelineParts {
-            shader: &shader,
-            uniforms: &layout,
-            color_format,
-            depth_format: DEPTH_FORMAT,
-        };
         let skinned = sim::mannequin::Mannequin::build_with_cell(h, sim::mannequin::VIEW_CELL)
             .ok()
-            .map(|m| SkinnedMesh::new(device, &m, &parts));
+            .map(|m| SkinnedMesh::new(device, &m, &shader, &layout, &parts));
         Self {
             pipeline,
             ghost_pipeline,

@@ -29,16 +29,20 @@ struct VertexOut {
     @location(2) color: vec4<f32>,
 };
 
-@vertex
-fn vs_main(v: VertexIn) -> VertexOut {
-    let model = mat4x4<f32>(v.m0, v.m1, v.m2, v.m3);
-    let world = model * vec4<f32>(v.pos, 1.0);
+// A vertex at `pos` with `normal` placed by `model`, in `color`.
+fn placed(model: mat4x4<f32>, pos: vec3<f32>, normal: vec3<f32>, color: vec4<f32>) -> VertexOut {
+    let world = model * vec4<f32>(pos, 1.0);
     var out: VertexOut;
     out.clip = u.view_proj * world;
     out.world = world.xyz;
-    out.normal = (model * vec4<f32>(v.normal, 0.0)).xyz;
-    out.color = v.color;
+    out.normal = (model * vec4<f32>(normal, 0.0)).xyz;
+    out.color = color;
     return out;
+}
+
+@vertex
+fn vs_main(v: VertexIn) -> VertexOut {
+    return placed(mat4x4<f32>(v.m0, v.m1, v.m2, v.m3), v.pos, v.normal, v.color);
 }
 
 // The mannequin (render/skinned.rs): linear blend skinning, v' = sum_i w_i J[base + j_i] v, with
@@ -62,13 +66,7 @@ fn vs_skinned(v: SkinIn) -> VertexOut {
     let j = vec4<u32>(v.base) + v.joint;
     let model = joints.m[j.x] * v.weight.x + joints.m[j.y] * v.weight.y
         + joints.m[j.z] * v.weight.z + joints.m[j.w] * v.weight.w;
-    let world = model * vec4<f32>(v.pos, 1.0);
-    var out: VertexOut;
-    out.clip = u.view_proj * world;
-    out.world = world.xyz;
-    out.normal = (model * vec4<f32>(v.normal, 0.0)).xyz;
-    out.color = v.color;
-    return out;
+    return placed(model, v.pos, v.normal, v.color);
 }
 
 @fragment

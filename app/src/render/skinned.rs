@@ -8,6 +8,8 @@ use glam::Mat4;
 use sim::mannequin::Mannequin;
 use wgpu::util::DeviceExt;
 
+use super::pipeline::{Drawing, PipelineParts, body_pipeline};
+
 /// Joint matrices per view (the uniform array's length in `shader.wgsl`): 16 KiB, within every
 /// backend's uniform binding, enough for 17 bodies of 15 joints.
 pub const MAX_MATRICES: usize = 256;
@@ -55,17 +57,16 @@ pub(super) struct SkinnedView {
     opaque: u32,
 }
 
-/// What the pipelines need from the renderer.
-pub(super) struct PipelineParts<'a> {
-    pub shader: &'a wgpu::ShaderModule,
-    pub uniforms: &'a wgpu::BindGroupLayout,
-    pub color_format: wgpu::TextureFormat,
-    pub depth_format: wgpu::TextureFormat,
-}
-
 impl SkinnedMesh {
-    /// Uploads `m` and builds its two pipelines (opaque, blended).
-    pub(super) fn new(device: &wgpu::Device, m: &Mannequin, parts: &PipelineParts<'_>) -> Self {
+    /// Uploads `m` and builds its two pipelines (opaque, blended) from the renderer's `shader`,
+    /// its view uniforms' `uniforms` layout and its formats (`shapes`).
+    pub(super) fn new(
+        device: &wgpu::Device,
+        m: &Mannequin,
+        shader: &wgpu::ShaderModule,
+        uniforms: &wgpu::BindGroupLayout,
+        shapes: &PipelineParts<'_>,
+    ) -> Self {
         let verts: Vec<SkinVertex> = (0..m.mesh.positions.len())
             .map(|i| SkinVertex {
                 pos: m.mesh.positions[i],
@@ -99,10 +100,15 @@ impl SkinnedMesh {
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("mannequin pipeline layout"),
-            bind_group_layouts: &[Some(parts.uniforms), Some(&layout)],
+            bind_group_layouts: &[Some(uniforms), Some(&layout)],
             immediate_size: 0,
         });
-        let make = |blend: bool| pipeline(device, &pipeline_layout, parts, blend);
+        let parts = PipelineParts {
+            shader,
+            layout: &pipeline_layout,
+            ..*shapes
+        };
+        let make = |blend: bool| pipeline(device, &parts, blend);
         Self {
             vertices,
             indices,
@@ -205,12 +211,7 @@ fn skin_instances(device: &wgpu::Device, n: usize) -> wgpu::Buffer {
     })
 }
 
-fn pipeline(
-    device: &wgpu::Device,
-    layout: &wgpu::PipelineLayout,
-    parts: &PipelineParts<'_>,
-    blend: bool,
-) -> wgpu::RenderPipeline {
+fn pipeline(device: &wgpu::Device, parts: &PipelineParts<'_>, blend: bool) -> wgpu::RenderPipeline {
     let vertex_attrs = wgpu::vertex_attr_array![
         0 => Float32x3, 1 => Float32x3, 2 => Uint16x4, 3 => Float32x4
     ];
@@ -222,49 +223,23 @@ fn pipeline(
             ..instance_attrs[1]
         },
     ];
-    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("mannequin pipeline"),
-        layout: Some(layout),
-        vertex: wgpu::VertexState {
-            module: parts.shader,
-            entry_point: Some("vs_skinned"),
-            compilation_options: Default::default(),
-            buffers: &[
-                Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<SkinVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &vertex_attrs,
-                }),
-                Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<SkinInstance>() as u64,
-                    step_mode: wgpu::VertexStepMode::Instance,
-                    attributes: &instance_attrs,
-                }),
-            ],
-        },
-        primitive: wgpu::PrimitiveState {
-            cull_mode: Some(wgpu::Face::Back),
-            ..Default::default()
-        },
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: parts.depth_format,
-            depth_write_enabled: Some(!blend),
-            depth_compare: Some(wgpu::CompareFunction::Less),
-            stencil: Default::default(),
-            bias: Default::default(),
+    let buffers = [
+        Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<SkinVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &vertex_attrs,
         }),
-        multisample: wgpu::MultisampleState::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: parts.shader,
-            entry_point: Some("fs_main"),
-            compilation_options: Default::default(),
-            targets: &[Some(wgpu::ColorTargetState {
-                format: parts.color_format,
-                blend: blend.then_some(wgpu::BlendState::ALPHA_BLENDING),
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
+        Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<SkinInstance>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &instance_attrs,
         }),
-        multiview_mask: None,
-        cache: None,
-    })
+    ];
+    // Translucent over the shapes (both): it does not hide what is behind it from itself.
+    let d = Drawing {
+        blend,
+        depth_write: !blend,
+        on_top: false,
+    };
+    body_pipeline(device, parts, "vs_skinned", &buffers, d)
 }

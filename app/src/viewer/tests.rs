@@ -18,6 +18,19 @@ fn builder() -> egui_kittest::HarnessBuilder<ViewerApp> {
     Harness::builder().with_size(egui::vec2(1280.0, 720.0))
 }
 
+/// Polls a headless app until its physics view has a motion (at most two minutes).
+fn wait_physics(app: &mut ViewerApp, projection: &physdiff::session::ProjectionSettings) {
+    let start = Instant::now();
+    while app.run.views.physics.is_none() {
+        assert!(
+            start.elapsed().as_secs() < 120,
+            "the projection did not come"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        app.run.poll(projection);
+    }
+}
+
 fn wait_idle(h: &mut Harness<'_, ViewerApp>) {
     let start = Instant::now();
     loop {
@@ -162,15 +175,7 @@ fn an_opened_clip_is_projected_off_the_ui_thread() {
         app.run.take_rewind() && !app.run.take_rewind(),
         "playback rewinds once"
     );
-    let start = Instant::now();
-    while app.run.views.physics.is_none() {
-        assert!(
-            start.elapsed().as_secs() < 120,
-            "the projection did not come"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        app.run.poll(projection);
-    }
+    wait_physics(&mut app, projection);
     assert!(!app.run.projecting());
     let shown = app.run.views.phys_shown;
     assert!(shown.metrics.penetrate_mm < 1.0, "{shown:?}");
@@ -643,6 +648,7 @@ fn assert_all_named(h: &Harness<'_, ViewerApp>, when: &str) {
 fn assert_bodies_in_view(app: &ViewerApp, when: &str) {
     use super::camera::view_camera;
     use super::panels::view3d::View;
+    use crate::render::framing;
     let hu = &app.run.assets.as_ref().expect("assets").humanoid;
     let v = &app.run.views;
     let drawn: [(View, Vec<&sim::Motion>); 3] = [
@@ -662,19 +668,15 @@ fn assert_bodies_in_view(app: &ViewerApp, when: &str) {
             for f in 0..len + 5 {
                 let frame = f % len;
                 let cam = view_camera(hu, v, &app.settings, *view, frame, aspect);
-                let clip_from_world = cam.clip_from_world(aspect);
                 for m in motions {
-                    let Some(p) = crate::render::framing::pose_at(m, frame) else {
+                    let Some(p) = framing::pose_at(m, frame) else {
                         continue;
                     };
-                    for j in sim::fk::joint_positions(hu, p) {
-                        let c = clip_from_world * j.extend(1.0);
-                        let (x, y) = (c.x / c.w, c.y / c.w);
-                        assert!(
-                            c.w > 0.0 && x.abs() < 0.95 && y.abs() < 0.95,
-                            "{when}: {view:?} view, frame {frame}, aspect {aspect}: a joint at ({x:.2}, {y:.2})"
-                        );
-                    }
+                    let out = framing::outside(hu, &cam, aspect, p, 0.95);
+                    assert_eq!(
+                        out, None,
+                        "{when}: {view:?} view, frame {frame}, aspect {aspect}: a joint outside"
+                    );
                 }
             }
         }
@@ -736,15 +738,7 @@ fn exports_are_named_for_what_they_hold_in_the_output_folder() {
     let mut app = ViewerApp::headless(settings.clone());
     let projection = &settings.session.projection;
     app.run.show_clip("walk", projection);
-    let start = Instant::now();
-    while app.run.views.physics.is_none() {
-        assert!(
-            start.elapsed().as_secs() < 120,
-            "the projection did not come"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        app.run.poll(projection);
-    }
+    wait_physics(&mut app, projection);
     let folder = settings.output_folder();
     assert_eq!(folder, dir);
     for (ext, held, what) in [
