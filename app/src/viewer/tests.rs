@@ -794,3 +794,41 @@ fn presentation_mode_hides_the_panel_and_enlarges() {
     h.run_steps(3);
     assert!(h.state().settings.present);
 }
+
+/// At a projector's 1024x700 every button of the bottom bar and of the fixed top of the side
+/// panel lies inside the window (the scrolled settings scroll), in both the normal and the
+/// presentation layout.
+#[test]
+fn every_button_is_inside_a_small_window() {
+    use egui_kittest::kittest::{By, NodeT};
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1024.0, 700.0))
+        .build_eframe(|cc| ViewerApp::new(cc));
+    wait_idle(&mut h);
+    for present in [false, true] {
+        h.state_mut().settings.present = present;
+        h.run_steps(3);
+        let window = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(1024.0, 700.0));
+        let buttons: Vec<(String, egui::Rect)> = h
+            .query_all(By::new().role(egui::accesskit::Role::Button))
+            .map(|n| (n.accesskit_node().label().unwrap_or_default(), n.rect()))
+            .collect();
+        assert!(buttons.len() > 10, "{buttons:?}");
+        for (label, rect) in &buttons {
+            for needed in ["Screenshot", "Export .bvh", "Present", "Frame all", "end"] {
+                if label == needed {
+                    assert!(
+                        window.contains_rect(*rect),
+                        "{needed} at {rect:?} (present {present})"
+                    );
+                }
+            }
+        }
+        for needed in ["Screenshot", "Export .bvh", "Present", "Frame all"] {
+            assert!(
+                buttons.iter().any(|(l, _)| l == needed),
+                "no {needed} button"
+            );
+        }
+    }
+}
