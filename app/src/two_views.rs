@@ -25,6 +25,32 @@ pub struct LookArgs {
     /// inside the physics view, as the viewer's "ghost of x~".
     #[arg(long)]
     pub ghost: bool,
+    /// A caption line at the bottom: what is shown (the file, or action, style, seed and
+    /// schedule) and both views' phys-err.
+    #[arg(long)]
+    pub caption: bool,
+}
+
+/// The caption of `src`'s two views: what they show and their phys-err (PhysDiff's metric, mm),
+/// e.g. "walk (any style), seed 0: phys-err none 15.9 mm, end4space1 7.7 mm".
+pub fn caption(src: &Source, hu: &sim::Humanoid, left: &Motion, right: &Motion) -> String {
+    let err = |m: &Motion| sim::physics::physics_metrics(hu, m).phys_err_mm;
+    let (l, r) = (err(left), err(right));
+    match (&src.input, &src.action) {
+        (Some(p), _) => format!(
+            "{}: phys-err input {l:.1} mm, projected {r:.1} mm",
+            p.file_name()
+                .map(|f| f.to_string_lossy())
+                .unwrap_or_default()
+        ),
+        (None, action) => format!(
+            "{} ({}), seed {}: phys-err none {l:.1} mm, {} {r:.1} mm",
+            action.as_deref().unwrap_or(""),
+            src.style.as_deref().unwrap_or("any style"),
+            src.seed,
+            src.schedule
+        ),
+    }
 }
 
 /// What the views show: a motion file beside its projection, or a sample without and with

@@ -1088,6 +1088,51 @@ fn a_video_carries_the_ghost_and_the_forces_when_asked() {
     );
 }
 
+/// `screenshot --caption`: a line of text at the bottom (what is shown, the frame, phys-err).
+#[test]
+fn a_screenshot_has_a_caption_when_asked() {
+    let dir = common::temp_dir("cli-caption");
+    let walk = common::repo()
+        .join("assets/clips/walk.json")
+        .display()
+        .to_string();
+    let dark_bottom = |name: &str, caption: bool| {
+        let out = dir.join(name).display().to_string();
+        let mut args = vec![
+            "screenshot",
+            "--in",
+            &walk,
+            "--frame",
+            "12",
+            "--size",
+            "640x320",
+        ];
+        if caption {
+            args.push("--caption");
+        }
+        args.extend(["--out", &out]);
+        let r = physdiff(&args);
+        if no_graphics_adapter(&r) {
+            return None;
+        }
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let (w, h, px) = png_pixels(&out);
+        let dark = (h - 28..h)
+            .flat_map(|y| (0..w).map(move |x| ((y * w + x) * 4) as usize))
+            .filter(|&i| px[i] < 90 && px[i + 1] < 90 && px[i + 2] < 90)
+            .count();
+        Some(dark)
+    };
+    let Some(without) = dark_bottom("plain.png", false) else {
+        return;
+    };
+    let with = dark_bottom("caption.png", true).unwrap_or_default();
+    assert!(
+        with > without + 100,
+        "dark pixels at the bottom: {with} with, {without} without"
+    );
+}
+
 /// `screenshot --forces`: the ground's force (yellow) and the residual (magenta) are drawn as
 /// arrows in the physics view only, and only when asked; the view's label gives both in body
 /// weights. A schedule whose result is not a projection's output is refused in one line.

@@ -11,7 +11,7 @@ use crate::render::offscreen::{ShotView, headless_device, render_views, save_png
 use crate::render::scene::ViewBodies;
 use crate::render::scene::{ForceArrows, Look, scene};
 use crate::render::{Camera, Meshes};
-use crate::two_views::{LookArgs, Source, parse_size, two_motions};
+use crate::two_views::{LookArgs, Source, caption, parse_size, two_motions};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -105,7 +105,19 @@ pub fn run(a: Args) -> Result<()> {
         .collect();
     let rgba = render_views(&device, &queue, hu, &views, w, h)?;
     let font = std::fs::read(assets.dir.join("fonts/DejaVuSans.ttf"))?;
-    save_png(rgba, w, h, &labels, &font, &a.out)?;
+    let caption: Vec<String> = a
+        .look
+        .caption
+        .then(|| {
+            format!(
+                "{}   frame {}",
+                caption(&a.source, hu, &left, &right),
+                frame + 1
+            )
+        })
+        .into_iter()
+        .collect();
+    save_png(rgba, (w, h), &labels, &caption, &font, &a.out)?;
     println!("wrote {} ({w}x{h}, frame {frame})", a.out.display());
     Ok(())
 }

@@ -15,7 +15,7 @@ use crate::render::film::{
 };
 use crate::render::offscreen::headless_device;
 use crate::render::scene::ViewBodies;
-use crate::two_views::{LookArgs, Source, parse_size, session_settings, two_motions};
+use crate::two_views::{LookArgs, Source, caption, parse_size, session_settings, two_motions};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -76,10 +76,20 @@ pub fn run(a: Args) -> Result<()> {
             forces: report.filter(|_| a.forces),
             ..FilmView::new(Some(right), r, true)
         };
+        let text = if a.look.caption {
+            caption(
+                &a.source,
+                hu,
+                &left,
+                physics.motion.as_ref().unwrap_or(&left),
+            )
+        } else {
+            String::new()
+        };
         vec![side_by_side(
             FilmView::new(Some(left), l, false),
             physics,
-            "",
+            &text,
         )]
     };
     let total = frame_count(&segments, a.fps);

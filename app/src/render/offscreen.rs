@@ -273,13 +273,13 @@ pub fn draw_labels(
 /// Writes `rgba` as PNG with each view's label drawn in its corner, atomically.
 pub fn save_png(
     rgba: Vec<u8>,
-    width: u32,
-    height: u32,
+    (width, height): (u32, u32),
     labels: &[String],
+    caption: &[String],
     font: &[u8],
     path: &Path,
 ) -> Result<()> {
-    let pixmap = draw_labels(rgba, width, height, labels, &[], font)?;
+    let pixmap = draw_labels(rgba, width, height, labels, caption, font)?;
     let bytes = pixmap
         .encode_png()
         .map_err(|e| anyhow!("PNG encoding: {e}"))?;

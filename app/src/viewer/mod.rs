@@ -245,6 +245,7 @@ impl eframe::App for ViewerApp {
                         &mut self.settings.body,
                         &mut self.settings.camera,
                         &mut self.settings.output_dir,
+                        &mut self.settings.caption,
                     );
                     ui.separator();
                     panels::metrics::metrics_ui(ui, &run.views);

@@ -331,7 +331,7 @@ impl RunState {
             let follow = usize::from(views.len() == 3);
             Ok(vec![Segment {
                 follow,
-                ..played(views, &v.title)
+                ..played(views, if settings.caption { &v.title } else { "" })
             }])
         };
         let segments = match segments {

@@ -36,6 +36,8 @@ pub struct Settings {
     pub present: bool,
     /// The side panel is open (it collapses by dragging or double-clicking its edge).
     pub side_open: bool,
+    /// Screenshots and videos carry a caption line (what is shown, the frame, phys-err).
+    pub caption: bool,
 }
 
 /// The storage key of [`Settings`].
@@ -57,6 +59,7 @@ impl Default for Settings {
             output_dir: String::new(),
             present: false,
             side_open: true,
+            caption: true,
         }
     }
 }

@@ -72,6 +72,25 @@ pub fn save_screenshot(
     let rgba = render_views(&rs.device, &rs.queue, &a.humanoid, &shots, w, h)?;
     let font = std::fs::read(a.dir.join("fonts/DejaVuSans.ttf"))?;
     let labels: Vec<String> = shots.iter().map(|v| v.label.clone()).collect();
-    save_png(rgba, w, h, &labels, &font, &path)?;
+    let caption: Vec<String> = settings
+        .caption
+        .then(|| caption_line(views, frame))
+        .into_iter()
+        .collect();
+    save_png(rgba, (w, h), &labels, &caption, &font, &path)?;
     Ok(path)
+}
+
+/// The caption of a picture of the viewer: what the views show (their title: the run's action,
+/// style, schedule and step, or the file), the frame, and the phys-err of x~ and x^.
+pub fn caption_line(views: &super::views::Views, frame: usize) -> String {
+    let (k, p) = (
+        views.kin_shown.metrics.phys_err_mm,
+        views.phys_shown.metrics.phys_err_mm,
+    );
+    format!(
+        "{}   frame {}   phys-err x~ {k:.1} mm, x^ {p:.1} mm",
+        views.title,
+        frame + 1
+    )
 }

@@ -7,17 +7,23 @@ use crate::render::framing::Angle;
 use crate::render::scene::{BodyStyle, ViewBodies};
 
 /// The body rows, the camera angles and the output folder (all persisted with the settings).
-pub fn look_ui(ui: &mut egui::Ui, bodies: &mut ViewBodies, camera: &mut Camera, dir: &mut String) {
+pub fn look_ui(
+    ui: &mut egui::Ui,
+    bodies: &mut ViewBodies,
+    camera: &mut Camera,
+    dir: &mut String,
+    caption: &mut bool,
+) {
     egui::Grid::new("look").num_columns(2).show(ui, |ui| {
-        style_row_ui(
-            ui,
-            "body (x~, x_t)",
-            "body-kinematic",
-            &mut bodies.kinematic,
-        );
+        style_row_ui(ui, "body (x~, x_t)", "body-kinematic", &mut bodies.kinematic);
         style_row_ui(ui, "body (physics)", "body-physics", &mut bodies.physics);
         angle_row_ui(ui, camera);
         output_row_ui(ui, dir);
+        ui.label("pictures");
+        ui.checkbox(caption, "caption").on_hover_text(
+            "screenshots and videos get a line at the bottom: what is shown, the frame, the phys-err of x~ and x^",
+        );
+        ui.end_row();
     });
 }
 
