@@ -920,6 +920,33 @@ fn videos_decode_with_an_independent_decoder_and_bad_requests_are_refused() {
     assert!(!Path::new(&bad).exists(), "nothing half-written");
 }
 
+/// A 640x320 screenshot of the walk clip at frame 12 with `extra` flags, written to `dir/name`:
+/// its size and RGBA pixels, or `None` on a machine without a graphics adapter.
+fn walk_shot(dir: &std::path::Path, name: &str, extra: &[&str]) -> Option<(u32, u32, Vec<u8>)> {
+    let walk = common::repo()
+        .join("assets/clips/walk.json")
+        .display()
+        .to_string();
+    let out = dir.join(name).display().to_string();
+    let mut args = vec![
+        "screenshot",
+        "--in",
+        &walk,
+        "--frame",
+        "12",
+        "--size",
+        "640x320",
+    ];
+    args.extend_from_slice(extra);
+    args.extend(["--out", &out]);
+    let r = physdiff(&args);
+    if no_graphics_adapter(&r) {
+        return None;
+    }
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    Some(png_pixels(&out))
+}
+
 /// `screenshot --body`: by default the mannequin in the input view and the simulated bodies
 /// (blue on the left side) with the mannequin over them in the physics view; `mannequin` draws no
 /// shape in either, `bodies` the shapes in both; another name is a usage error.
@@ -931,29 +958,9 @@ fn screenshot_draws_the_body_it_is_asked_for() {
         .display()
         .to_string();
     let blue_pixels = |body: Option<&str>| {
-        let out = dir
-            .join(format!("{}.png", body.unwrap_or("default")))
-            .display()
-            .to_string();
-        let mut args = vec![
-            "screenshot",
-            "--in",
-            &walk,
-            "--frame",
-            "12",
-            "--size",
-            "640x320",
-        ];
-        if let Some(b) = body {
-            args.extend(["--body", b]);
-        }
-        args.extend(["--out", &out]);
-        let r = physdiff(&args);
-        if no_graphics_adapter(&r) {
-            return None;
-        }
-        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-        let (w, hgt, px) = png_pixels(&out);
+        let name = format!("{}.png", body.unwrap_or("default"));
+        let flags: Vec<&str> = body.map(|b| vec!["--body", b]).unwrap_or_default();
+        let (w, hgt, px) = walk_shot(&dir, &name, &flags)?;
         let blue = |i: usize| {
             let (r, g, b) = (px[i], px[i + 1], px[i + 2]);
             b > 120 && u16::from(b) > u16::from(r) + 40 && u16::from(b) > u16::from(g) + 20
@@ -1092,31 +1099,9 @@ fn a_video_carries_the_ghost_and_the_forces_when_asked() {
 #[test]
 fn a_screenshot_has_a_caption_when_asked() {
     let dir = common::temp_dir("cli-caption");
-    let walk = common::repo()
-        .join("assets/clips/walk.json")
-        .display()
-        .to_string();
     let dark_bottom = |name: &str, caption: bool| {
-        let out = dir.join(name).display().to_string();
-        let mut args = vec![
-            "screenshot",
-            "--in",
-            &walk,
-            "--frame",
-            "12",
-            "--size",
-            "640x320",
-        ];
-        if caption {
-            args.push("--caption");
-        }
-        args.extend(["--out", &out]);
-        let r = physdiff(&args);
-        if no_graphics_adapter(&r) {
-            return None;
-        }
-        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-        let (w, h, px) = png_pixels(&out);
+        let flags: &[&str] = if caption { &["--caption"] } else { &[] };
+        let (w, h, px) = walk_shot(&dir, name, flags)?;
         let dark = (h - 28..h)
             .flat_map(|y| (0..w).map(move |x| ((y * w + x) * 4) as usize))
             .filter(|&i| px[i] < 90 && px[i + 1] < 90 && px[i + 2] < 90)
