@@ -165,10 +165,8 @@ fn character(list: &mut DrawList, h: &Humanoid, pose: &sim::Pose, body: BodyStyl
     let [r, g, b, _] = sim::formats::MANNEQUIN_RGBA;
     match (body, ghost) {
         (BodyStyle::Mannequin, false) => list.mannequin(h, pose, [r, g, b, 1.0]),
-        (BodyStyle::Mannequin, true) => {
-            let [r, g, b] = GHOST_RGB;
-            list.mannequin(h, pose, [r, g, b, GHOST_ALPHA]);
-        }
+        // A ghost is the translucent shapes in every style: inside an opaque body it shows only
+        // where it parts from it, and it costs a CPU renderer a third of a mannequin.
         (_, true) => list.character(h, pose, GHOST_ALPHA, Some(GHOST_RGB)),
         (BodyStyle::Bodies, false) => list.character(h, pose, 1.0, None),
         (BodyStyle::Both, false) => {
@@ -306,8 +304,8 @@ mod tests {
         let shapes = meshes.unit_box;
         assert_eq!(drawn(BodyStyle::Bodies, false), (0, marks + shapes));
         assert_eq!(drawn(BodyStyle::Both, false), (1, marks + shapes));
-        // The ghost is drawn in the same style: a second mannequin, or the shapes again.
-        assert_eq!(drawn(BodyStyle::Mannequin, true), (2, marks));
+        // The ghost is the translucent shapes in every style.
+        assert_eq!(drawn(BodyStyle::Mannequin, true), (1, marks + shapes));
         assert_eq!(drawn(BodyStyle::Both, true), (1, marks + 2 * shapes));
         assert_eq!(ViewBodies::default().of(false), BodyStyle::Mannequin);
         assert_eq!(ViewBodies::default().of(true), BodyStyle::Both);
