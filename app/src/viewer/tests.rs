@@ -832,3 +832,33 @@ fn every_button_is_inside_a_small_window() {
         }
     }
 }
+
+/// A length typed outside the model's range is brought into it and the message line says so
+/// (the slider no longer clamps it silently).
+#[test]
+fn a_typed_length_out_of_range_is_said() {
+    let mut h = builder().build_eframe(|cc| ViewerApp::new(cc));
+    wait_idle(&mut h);
+    let [_, longest] = h.state().run.length_range();
+    h.state_mut().settings.session.sampling.frames = 999_999;
+    h.run_steps(2);
+    assert_eq!(h.state().settings.session.sampling.frames, longest);
+    let text = h
+        .state()
+        .run
+        .message
+        .as_ref()
+        .map(|m| m.text.clone())
+        .unwrap_or_default();
+    assert!(
+        text.contains("frames 999999 is outside the model's")
+            && text.ends_with(&format!("set to {longest}")),
+        "{text}"
+    );
+    assert!(
+        h.query_by_label_contains("frames 999999 is outside")
+            .is_some(),
+        "in the window"
+    );
+    wait_idle(&mut h);
+}

@@ -22,6 +22,10 @@ pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
         rerun |= sampling_rows_ui(ui, s, run.length_range());
         rerun |= physics_rows_ui(ui, s);
     });
+    if let Some(m) = clamp_frames(s, run.length_range()) {
+        run.warn(m);
+        rerun = true;
+    }
     let busy = run.busy();
     if rerun && !busy {
         run.history = None;
@@ -85,7 +89,8 @@ fn sampling_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings, range: [usize; 2
         ui,
         "frames",
         &format!("length at 30 fps (the model's range: {shortest}-{longest})"),
-        egui::Slider::new(&mut p.frames, shortest..=longest),
+        // Typed lengths are not clamped by the slider but by `clamp_frames`, which says so.
+        egui::Slider::new(&mut p.frames, shortest..=longest).clamping(egui::SliderClamping::Never),
     );
     rerun |= slider_row_ui(
         ui,
@@ -106,6 +111,16 @@ fn sampling_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings, range: [usize; 2
         egui::Slider::new(&mut p.eta, 0.0..=1.0),
     );
     rerun
+}
+
+/// A typed length outside the model's range, brought into it: the message that says so.
+pub fn clamp_frames(s: &mut SessionSettings, [shortest, longest]: [usize; 2]) -> Option<String> {
+    let typed = s.sampling.frames;
+    let kept = typed.clamp(shortest, longest.max(shortest));
+    (kept != typed).then(|| {
+        s.sampling.frames = kept;
+        format!("frames {typed} is outside the model's {shortest}-{longest}: set to {kept}")
+    })
 }
 
 /// The settings grid's rows of the projection: residual budget, substeps, foot planting, root
