@@ -8,8 +8,8 @@
 use sim::Humanoid;
 use sim::motion::Motion;
 
-use super::panels::view3d::View;
 use super::settings::Settings;
+use super::views::View;
 use super::views::Views;
 use crate::render::Camera;
 use crate::render::framing::{distance, framed, pose_at, reach, shared, target};

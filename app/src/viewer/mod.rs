@@ -31,10 +31,10 @@ use eframe::egui;
 
 use crate::render::{Meshes, Renderer};
 use bench::Bench;
-use panels::view3d::View;
 use playback::Playback;
 use run_state::RunState;
 use settings::{SETTINGS_KEY, Settings, settings_or_default};
+use views::View;
 
 /// The viewer window's state.
 #[derive(Debug)]

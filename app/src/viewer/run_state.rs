@@ -17,7 +17,7 @@ use sim::Motion;
 use sim::physics::{ProjectionReport, physics_metrics};
 
 use super::task::{Task, poll};
-use super::views::{Shown, StepInfo, Views, lows_of};
+use super::views::{Shown, StepInfo, View, Views, lows_of};
 
 /// A projection computed off the UI thread: the projected motion (none when the view already
 /// shows it: a fed-back step's report is computed again) and its report.
@@ -321,11 +321,14 @@ impl RunState {
             let views: Vec<FilmView> = v
                 .shown(three_views && v.noisy.is_some())
                 .into_iter()
-                .map(|(m, label, physics)| FilmView {
-                    // As shown: the ghost of x~ and the forces in the physics view when on.
-                    ghost: v.kinematic.clone().filter(|_| physics && settings.ghost),
-                    forces: v.report.clone().filter(|_| physics && settings.forces),
-                    ..FilmView::new(m.cloned(), label.into(), physics)
+                .map(|(m, label, kind)| {
+                    let physics = kind == View::Physics;
+                    FilmView {
+                        // As shown: the ghost of x~ and the forces in the physics view when on.
+                        ghost: v.kinematic.clone().filter(|_| physics && settings.ghost),
+                        forces: v.report.clone().filter(|_| physics && settings.forces),
+                        ..FilmView::new(m.cloned(), label.into(), physics)
+                    }
                 })
                 .collect();
             let follow = usize::from(views.len() == 3);

@@ -7,9 +7,9 @@ use anyhow::{Result, anyhow};
 use eframe::egui_wgpu::RenderState;
 
 use super::camera::view_camera;
-use super::panels::view3d::View;
 use super::run_state::RunState;
 use super::settings::Settings;
+use super::views::View;
 use crate::render::Meshes;
 use crate::render::offscreen::{ShotView, render_views, save_png};
 use crate::render::scene::{ForceArrows, Look, scene};
@@ -31,16 +31,11 @@ pub fn save_screenshot(
     let [w, h] = settings.shot_size;
     // No empty x_t panel: at the final motion (no step shown) the picture has two views.
     let shown = views.shown(settings.three_views && views.noisy.is_some());
-    let kinds: &[View] = if shown.len() == 3 {
-        &[View::Noisy, View::Kinematic, View::Physics]
-    } else {
-        &[View::Kinematic, View::Physics]
-    };
     let aspect = w as f32 / shown.len() as f32 / h.max(1) as f32;
     let shots: Vec<ShotView> = shown
         .into_iter()
-        .zip(kinds)
-        .map(|((m, label, physics), &kind)| {
+        .map(|(m, label, kind)| {
+            let physics = kind == View::Physics;
             let ghost = (physics && settings.ghost)
                 .then_some(views.kinematic.as_ref())
                 .flatten();

@@ -647,7 +647,7 @@ fn assert_all_named(h: &Harness<'_, ViewerApp>, when: &str) {
 /// every frame and one loop on, for two aspects (a wide and a narrow view).
 fn assert_bodies_in_view(app: &ViewerApp, when: &str) {
     use super::camera::view_camera;
-    use super::panels::view3d::View;
+    use super::views::View;
     use crate::render::framing;
     let hu = &app.run.assets.as_ref().expect("assets").humanoid;
     let v = &app.run.views;

@@ -85,20 +85,20 @@ pub struct StepInfo {
 }
 
 impl Views {
-    /// The views as laid out, left to right, for a screenshot or a video: (motion, label, whether
-    /// it is the physics view); x_t first when `three`.
-    pub fn shown(&self, three: bool) -> Vec<(Option<&Motion>, &'static str, bool)> {
+    /// The views as laid out, left to right, for a screenshot or a video: (motion, label, which
+    /// view); x_t first when `three`.
+    pub fn shown(&self, three: bool) -> Vec<(Option<&Motion>, &'static str, View)> {
         let physics = if self.preview {
             "physics x^ (preview)"
         } else {
             "physics x^"
         };
         let mut shown = vec![
-            (self.kinematic.as_ref(), "kinematic x~", false),
-            (self.physics.as_ref(), physics, true),
+            (self.kinematic.as_ref(), "kinematic x~", View::Kinematic),
+            (self.physics.as_ref(), physics, View::Physics),
         ];
         if three {
-            shown.insert(0, (self.noisy.as_ref(), "noisy input x_t", false));
+            shown.insert(0, (self.noisy.as_ref(), "noisy input x_t", View::Noisy));
         }
         shown
     }
@@ -114,6 +114,17 @@ impl Views {
         self.lows[1] = lows_of(h, Some(&p));
         self.physics = Some(p);
     }
+}
+
+/// Which view.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum View {
+    /// The noisy input x_t of the selected step.
+    Noisy,
+    /// The kinematic motion x~ (or a motion file).
+    Kinematic,
+    /// Its physics projection x^.
+    Physics,
 }
 
 /// Per frame of `r`: the residual force's and the ground force's magnitude in body weights

@@ -10,16 +10,7 @@ use crate::viewer::camera::view_camera;
 use crate::viewer::run_state::RunState;
 use crate::viewer::settings::Settings;
 
-/// Which view.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum View {
-    /// The noisy input x_t of the selected step.
-    Noisy,
-    /// The kinematic motion x~ (or a motion file).
-    Kinematic,
-    /// Its physics projection x^.
-    Physics,
-}
+use crate::viewer::views::View;
 
 /// View `view` in `rect`; `meshes` is `None` without a renderer.
 pub fn view_ui(
