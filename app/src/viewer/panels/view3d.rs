@@ -29,12 +29,14 @@ pub fn view_ui(
         egui::Sense::click_and_drag(),
     );
     let views = &run.views;
-    if let Some(a) = run.assets.as_ref() {
-        // Panning stops following: it starts from where this view's framing looks.
-        let aspect = rect.width() / rect.height().max(1.0);
-        let framed = view_camera(&a.humanoid, views, settings, view, frame, aspect);
-        camera_controls(ui, &response, settings, framed.target);
-    }
+    let aspect = rect.width() / rect.height().max(1.0);
+    // Panning stops following: it starts from where this view's framing looks.
+    let framed_target = |s: &Settings| {
+        run.assets
+            .as_ref()
+            .map(|a| view_camera(&a.humanoid, views, s, view, frame, aspect).target)
+    };
+    camera_controls(ui, &response, settings, framed_target);
     let physics = view == View::Physics;
     let motion = match view {
         View::Noisy => &views.noisy,
@@ -68,7 +70,6 @@ pub fn view_ui(
         };
         scene(&a.humanoid, meshes, m, frame, &look)
     });
-    let aspect = rect.width() / rect.height().max(1.0);
     let camera = view_camera(&a.humanoid, views, settings, view, frame, aspect);
     let cb = ViewCallback::new(id, camera, rect, list);
     ui.painter()
@@ -150,19 +151,20 @@ fn present_overlay_ui(ui: &egui::Ui, rect: egui::Rect, view: View, run: &RunStat
     );
 }
 
-/// Drag: orbit; right or middle drag: pan (stops following, from `framed`, where the view looked);
-/// scroll: zoom.
+/// Drag: orbit; right or middle drag: pan (stops following, from `framed`, where the view
+/// looked; asked only when a pan starts); scroll: zoom.
 fn camera_controls(
     ui: &egui::Ui,
     response: &egui::Response,
     settings: &mut Settings,
-    framed: glam::Vec3,
+    framed: impl Fn(&Settings) -> Option<glam::Vec3>,
 ) {
     if settings.follow
         && (response.drag_started_by(egui::PointerButton::Secondary)
             || response.drag_started_by(egui::PointerButton::Middle))
+        && let Some(target) = framed(settings)
     {
-        settings.camera.target = framed;
+        settings.camera.target = target;
     }
     let cam = &mut settings.camera;
     if response.dragged_by(egui::PointerButton::Primary) {
