@@ -7,6 +7,7 @@ use anyhow::{Result, bail};
 use physdiff::assets::Assets;
 use sim::Motion;
 
+use crate::render::framing::pose_at;
 use crate::render::offscreen::{ShotView, headless_device, render_views, save_png};
 use crate::render::scene::ViewBodies;
 use crate::render::scene::{ForceArrows, Look, scene};
@@ -37,11 +38,7 @@ pub struct Args {
 /// The camera that frames the roots of `motions` at `frame` from the viewer's default angle
 /// ([`Camera::framing`]): the views share it, so a body that lags behind the other stays in sight.
 fn camera_for(motions: &[&Motion], frame: usize) -> Camera {
-    Camera::framing(
-        motions
-            .iter()
-            .filter_map(|m| m.frames.get(frame.min(m.frames.len().saturating_sub(1)))),
-    )
+    Camera::framing(motions.iter().filter_map(|m| pose_at(m, frame)))
 }
 
 pub fn run(a: Args) -> Result<()> {

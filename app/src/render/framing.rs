@@ -2,7 +2,7 @@
 //!
 //! A view's bodies (its motion, and the ghost drawn inside it) are framed from the camera's yaw
 //! and pitch: the target is the mean of their roots at the frame, horizontally, at
-//! [`TARGET_HEIGHT`]; the reach `r` is the largest distance from that target of any of their
+//! [`super::camera::TARGET_HEIGHT`]; the reach `r` is the largest distance from that target of any of their
 //! joints plus [`BODY_MARGIN`] (the shapes around the joints), over **every frame** of the motion,
 //! so that the distance does not breathe as the limbs swing and a loop back to frame 0 only moves
 //! the target. The sphere of radius `r` fits a perspective view of half-angle `a` (the narrower of
@@ -16,9 +16,8 @@ use sim::fk::joint_positions;
 use sim::motion::{Motion, Pose};
 
 use super::Camera;
+use super::camera::root_target;
 
-/// The height the camera looks at (m).
-pub const TARGET_HEIGHT: f32 = 0.8;
 /// What the shapes reach beyond the joints (m): the head's sphere, the feet's boxes.
 pub const BODY_MARGIN: f32 = 0.15;
 /// The sphere's distance over the least that fits it: some room around the bodies.
@@ -79,15 +78,10 @@ fn half_angle(aspect: f32) -> f32 {
     HALF_FOV.min((HALF_FOV.tan() * aspect.max(0.1)).atan())
 }
 
-/// Where a view's bodies at one frame are framed from: the mean of their roots, horizontally, at
-/// [`TARGET_HEIGHT`]; `None` without poses or with a non-finite root.
+/// Where a view's bodies at one frame are framed from: [`root_target`] of their roots.
 pub fn target(poses: &[&Pose]) -> Option<Vec3> {
-    if poses.is_empty() {
-        return None;
-    }
-    let mean = poses.iter().map(|p| p.root_pos).sum::<Vec3>() / poses.len() as f32;
-    mean.is_finite()
-        .then(|| Vec3::new(mean.x, TARGET_HEIGHT, mean.z))
+    let roots: Vec<Vec3> = poses.iter().map(|p| p.root_pos).collect();
+    root_target(&roots)
 }
 
 /// The pose of `m` at `frame` (its last past the end).

@@ -15,6 +15,7 @@ use sim::motion::Motion;
 use sim::physics::FrameForces;
 use sim::physics::metrics::GROUND_TOLERANCE;
 
+use super::framing::pose_at;
 use super::{DrawList, Meshes};
 
 /// Arrow length per body weight: a force of `m g` is drawn 0.8 m long.
@@ -185,15 +186,12 @@ pub fn scene(
     look: &Look<'_>,
 ) -> DrawList {
     let mut list = DrawList::default();
-    let Some(pose) = motion
-        .frames
-        .get(frame.min(motion.frames.len().saturating_sub(1)))
-    else {
+    let Some(pose) = pose_at(motion, frame) else {
         return list;
     };
     character(&mut list, h, pose, look.body, false);
     if let Some(g) = look.ghost
-        && let Some(p) = g.frames.get(frame.min(g.frames.len().saturating_sub(1)))
+        && let Some(p) = pose_at(g, frame)
     {
         character(&mut list, h, p, look.body, true);
     }
