@@ -12,7 +12,7 @@ pub mod scene;
 mod skinned;
 
 pub use camera::Camera;
-use pipeline::{Drawing, PipelineParts, body_pipeline};
+use pipeline::{Drawing, PipelineParts, body_pipeline, uniform_layout};
 pub use skinned::SkinDraw;
 use skinned::{SkinnedMesh, SkinnedView};
 
@@ -296,19 +296,11 @@ impl Renderer {
             label: Some("physdiff shader"),
             source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
         });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("physdiff uniforms"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
+        let layout = uniform_layout(
+            device,
+            "physdiff uniforms",
+            wgpu::ShaderStages::VERTEX_FRAGMENT,
+        );
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("physdiff pipeline layout"),
             bind_group_layouts: &[Some(&layout)],

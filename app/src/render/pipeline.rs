@@ -1,6 +1,7 @@
 //! The render pipelines of the bodies (shapes and mannequin alike): one vertex entry point with
 //! a vertex and an instance buffer, back faces culled (the meshes face outward,
-//! counter-clockwise), lit by `fs_main`, in one of three ways ([`Drawing`]).
+//! counter-clockwise), lit by `fs_main`, in one of three ways ([`Drawing`]); and the layout of
+//! their uniform buffers ([`uniform_layout`]).
 
 /// What a pipeline's draws do with depth and colour.
 #[derive(Debug, Clone, Copy)]
@@ -66,5 +67,26 @@ pub(super) fn body_pipeline(
         }),
         multiview_mask: None,
         cache: None,
+    })
+}
+
+/// A bind group layout of one uniform buffer at binding 0, seen by `visibility`.
+pub(super) fn uniform_layout(
+    device: &wgpu::Device,
+    label: &str,
+    visibility: wgpu::ShaderStages,
+) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
     })
 }

@@ -8,7 +8,7 @@ use glam::Mat4;
 use sim::mannequin::Mannequin;
 use wgpu::util::DeviceExt;
 
-use super::pipeline::{Drawing, PipelineParts, body_pipeline};
+use super::pipeline::{Drawing, PipelineParts, body_pipeline, uniform_layout};
 
 /// Joint matrices per view (the uniform array's length in `shader.wgsl`): 16 KiB, within every
 /// backend's uniform binding, enough for 17 bodies of 15 joints.
@@ -85,19 +85,7 @@ impl SkinnedMesh {
             contents: bytemuck::cast_slice(&m.mesh.indices),
             usage: wgpu::BufferUsages::INDEX,
         });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("mannequin joints"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
+        let layout = uniform_layout(device, "mannequin joints", wgpu::ShaderStages::VERTEX);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("mannequin pipeline layout"),
             bind_group_layouts: &[Some(uniforms), Some(&layout)],
