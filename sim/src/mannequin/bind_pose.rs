@@ -100,9 +100,7 @@ mod tests {
 
     #[test]
     fn the_arms_are_turned_out_and_the_legs_kept() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        let h = crate::formats::asset::load_humanoid(&root.join("assets/humanoid.glb"))
-            .unwrap_or_else(|e| panic!("{e}"));
+        let h = crate::physics::test_support::humanoid();
         let pose = bind_pose(&h);
         let turned = |name: &str| {
             let j = h.joint_index(name).unwrap_or(usize::MAX);

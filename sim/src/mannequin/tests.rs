@@ -5,17 +5,10 @@ use glam::{Mat4, Quat, Vec3};
 use super::bind_pose::bind_pose;
 use super::volumes::{Volume, volumes};
 use super::*;
-use crate::formats::{asset::load_humanoid, read_motion};
+use crate::formats::read_motion;
 use crate::humanoid::JointKind;
 use crate::motion::JointValue;
-
-fn root() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn humanoid() -> Humanoid {
-    load_humanoid(&root().join("assets/humanoid.glb")).unwrap_or_else(|e| panic!("{e}"))
-}
+use crate::physics::test_support::{humanoid, root};
 
 #[test]
 fn the_mannequin_is_closed_small_normalised_and_deterministic() {

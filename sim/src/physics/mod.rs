@@ -20,7 +20,7 @@ pub mod policy;
 pub mod projection;
 pub mod stance;
 #[cfg(test)]
-mod test_support;
+pub(crate) mod test_support;
 
 pub use character::{GroundForce, MAX_SUBSTEPS, SimCharacter, SimSettings};
 pub use glide::{Glide, glide};

@@ -1,4 +1,5 @@
-//! What the physics unit tests share: the humanoid asset and the walk clip of the repository.
+//! What the physics (and mannequin) unit tests share: the humanoid asset and the walk clip of
+//! the repository.
 
 use crate::formats::asset::load_humanoid;
 use crate::formats::deepmimic::read_deepmimic;
