@@ -3,6 +3,9 @@
 use glam::{Mat4, Vec3};
 use sim::motion::Pose;
 
+/// The vertical field of view (rad, 45 degrees).
+pub const FOV_Y: f32 = std::f32::consts::FRAC_PI_4;
+
 /// The height the camera looks at (m).
 pub const TARGET_HEIGHT: f32 = 0.8;
 
@@ -73,14 +76,10 @@ impl Camera {
         self.target + dir * self.distance
     }
 
-    /// `clip_from_world = perspective(45 deg, aspect) * look_at(eye, target, +Y)`.
+    /// `clip_from_world = perspective(FOV_Y, aspect) * look_at(eye, target, +Y)`.
     pub fn clip_from_world(&self, aspect: f32) -> Mat4 {
-        glam::camera::rh::proj::directx::perspective(
-            45f32.to_radians(),
-            aspect.max(0.1),
-            0.05,
-            200.0,
-        ) * glam::camera::rh::view::look_at_mat4(self.eye(), self.target, Vec3::Y)
+        glam::camera::rh::proj::directx::perspective(FOV_Y, aspect.max(0.1), 0.05, 200.0)
+            * glam::camera::rh::view::look_at_mat4(self.eye(), self.target, Vec3::Y)
     }
 }
 

@@ -16,7 +16,7 @@ use sim::fk::joint_positions;
 use sim::motion::{Motion, Pose};
 
 use super::Camera;
-use super::camera::root_target;
+use super::camera::{FOV_Y, root_target};
 
 /// What the shapes reach beyond the joints (m): the head's sphere, the feet's boxes.
 pub const BODY_MARGIN: f32 = 0.15;
@@ -25,24 +25,12 @@ pub const FIT_SLACK: f32 = 1.15;
 /// The closest a framing camera comes (m).
 pub const MIN_DISTANCE: f32 = 1.5;
 /// Half the vertical field of view of [`Camera::clip_from_world`] (rad).
-pub const HALF_FOV: f32 = 22.5 * std::f32::consts::PI / 180.0;
+pub const HALF_FOV: f32 = FOV_Y / 2.0;
 
 /// Fixed camera angles: world-fixed, so they never drift (the character faces +X at rest).
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    Default,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Angle {
-    /// From the front right, a little above (the default).
-    #[default]
+    /// From the front right, a little above (the default camera's angle).
     ThreeQuarter,
     /// From the character's right (+Z), level.
     Side,
@@ -57,7 +45,10 @@ impl Angle {
     /// `(yaw, pitch)` (rad).
     pub fn yaw_pitch(self) -> (f32, f32) {
         match self {
-            Angle::ThreeQuarter => (0.9, 0.25),
+            Angle::ThreeQuarter => {
+                let c = Camera::default();
+                (c.yaw, c.pitch)
+            }
             Angle::Side => (0.0, 0.08),
             Angle::Front => (std::f32::consts::FRAC_PI_2, 0.08),
         }
