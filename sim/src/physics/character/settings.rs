@@ -1,0 +1,122 @@
+//! The character's physics settings and its joints' PD gains.
+
+use crate::error::{Result, SimError};
+use crate::humanoid::Humanoid;
+
+/// Physics settings of the simulated character.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSettings {
+    /// Physics steps per control step (one control step per motion frame). 6 by measurement: the
+    /// walk family's mean tracking error was 40 mm at 4, 23 mm at 6, 21 mm at 8, and cost grows
+    /// linearly with it.
+    pub substeps: usize,
+    /// Solver iterations per physics step.
+    pub solver_iterations: usize,
+    /// Ground and body friction coefficient.
+    pub friction: f32,
+    /// Scale applied to every joint's PD gains.
+    pub gain_scale: f32,
+    /// Solve each step's free accelerations with rapier's semi-implicit gyroscopic and Coriolis
+    /// terms in the mass matrix (`true`) or with the plain augmented mass matrix
+    /// `J^T M J + dt D + dt^2 K` and those forces explicit (`false`, the default; vendored
+    /// rapier's `Multibody::set_implicit_coriolis`). rapier's energy guard threw the
+    /// semi-implicit solve away and re-solved with the plain matrix in about 552 of the 714
+    /// steps of a 4 s walk, so its second matrix and factorization were mostly wasted: `false`
+    /// measured -24.5 % of a projection's instructions (docs/model.md, the sampler's speed).
+    pub implicit_coriolis: bool,
+}
+
+/// The most physics substeps per frame, and the most solver iterations per substep.
+pub const MAX_SUBSTEPS: usize = 64;
+
+impl SimSettings {
+    /// An error (one line) unless the substeps and solver iterations are 1 to [`MAX_SUBSTEPS`],
+    /// the friction 0 to 10 and the gain scale more than 0 and at most 100.
+    pub fn validate(&self) -> Result<()> {
+        let steps = 1..=MAX_SUBSTEPS;
+        if !steps.contains(&self.substeps) || !steps.contains(&self.solver_iterations) {
+            return Err(SimError::Invalid(format!(
+                "substeps and solver iterations must be 1 to {MAX_SUBSTEPS}, got {} and {}",
+                self.substeps, self.solver_iterations
+            )));
+        }
+        if !(0.0..=10.0).contains(&self.friction) {
+            return Err(SimError::Invalid(format!(
+                "friction must be 0 to 10, got {}",
+                self.friction
+            )));
+        }
+        if !(self.gain_scale > 0.0 && self.gain_scale <= 100.0) {
+            return Err(SimError::Invalid(format!(
+                "the gain scale must be more than 0 and at most 100, got {}",
+                self.gain_scale
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        Self {
+            substeps: 6,
+            solver_iterations: 1,
+            friction: 0.9,
+            gain_scale: 1.0,
+            implicit_coriolis: false,
+        }
+    }
+}
+
+/// Proportional and derivative gain of one joint (N m / rad, N m s / rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PdGains {
+    /// Stiffness `k_p`.
+    pub kp: f32,
+    /// Damping `k_d`.
+    pub kd: f32,
+}
+
+/// The PD gains of a joint, scaled to what it moves and carries: ten times DeepMimic's gains for
+/// this character (chest 1000/100, neck 100/10, hip 500/50, knee 500/50, ankle 400/40, shoulder
+/// 400/40, elbow 300/30, `k_p`/`k_d`; its `humanoid3d` character file), which grow with the mass a
+/// joint moves or supports. Joints of other names get `k_p = 100 m_subtree`, `k_d = k_p / 10`
+/// (before the factor). The factor 10 is measured (`physdiff project-clips`, walk family, 6
+/// substeps): x5 gave 29 mm mean tracking error, x10 23 mm, x20 25 mm; the springs are implicit, so
+/// stiffness costs no stability.
+pub(crate) fn default_gains(h: &Humanoid, joint: usize) -> PdGains {
+    let name = h.joints()[joint].name.as_str();
+    let base = name
+        .trim_start_matches("left_")
+        .trim_start_matches("right_");
+    let kp = match base {
+        "chest" => 1000.0,
+        "neck" => 100.0,
+        "hip" => 500.0,
+        "knee" => 500.0,
+        "ankle" => 400.0,
+        "shoulder" => 400.0,
+        "elbow" => 300.0,
+        _ => 100.0 * subtree_mass(h, joint),
+    };
+    PdGains {
+        kp: 10.0 * kp,
+        kd: kp,
+    }
+}
+
+/// Mass (kg) of a joint's body and everything below it.
+pub(crate) fn subtree_mass(h: &Humanoid, joint: usize) -> f32 {
+    let mut total = 0.0;
+    for (i, j) in h.joints().iter().enumerate() {
+        let mut k = Some(i);
+        while let Some(x) = k {
+            if x == joint {
+                total += j.body.mass;
+                break;
+            }
+            k = h.joints()[x].parent;
+        }
+    }
+    total
+}
