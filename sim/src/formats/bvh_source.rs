@@ -80,182 +80,18 @@ impl SourceMotion {
     /// that does not match the numbers, a non-numeric or non-finite value, zero frames, a frame
     /// time outside 1-1000 fps, more than [`MAX_SOURCE_SECONDS`] of motion...).
     pub fn parse(text: &str) -> Result<SourceMotion, String> {
-        let mut tokens = text.split_whitespace();
-        let mut next = |what: &str| {
-            tokens
-                .next()
-                .ok_or_else(|| format!("the file ends where {what} should be"))
-        };
-        let t = next("HIERARCHY")?;
+        let mut tokens = Tokens(text.split_whitespace());
+        let t = tokens.next("HIERARCHY")?;
         if t != "HIERARCHY" {
             return Err(format!("expected \"HIERARCHY\", found {t:?}"));
         }
-        let mut joints: Vec<SourceJoint> = Vec::new();
-        let mut stack: Vec<usize> = Vec::new();
-        let mut roots = 0;
-        loop {
-            let t = next("a joint or MOTION")?;
-            match t {
-                "ROOT" | "JOINT" | "End" => {
-                    let end_site = t == "End";
-                    if t == "ROOT" {
-                        roots += 1;
-                        if roots > 1 || !stack.is_empty() {
-                            return Err("more than one ROOT (only one skeleton per file)".into());
-                        }
-                    } else if stack.is_empty() {
-                        return Err(format!("{t} outside the ROOT joint"));
-                    }
-                    let name = if end_site {
-                        let s = next("Site")?;
-                        if s != "Site" {
-                            return Err(format!("expected \"Site\", found {s:?}"));
-                        }
-                        if next("{")? != "{" {
-                            return Err("expected \"{\" after End Site".into());
-                        }
-                        let p = stack.last().copied().unwrap_or(0);
-                        format!("{} End Site", joints[p].name)
-                    } else {
-                        // A name is every word up to the "{" (3ds Max writes "Bip01 L Thigh").
-                        let mut words: Vec<&str> = Vec::new();
-                        loop {
-                            let w = next("a joint name and \"{\"")?;
-                            if w == "{" {
-                                break;
-                            }
-                            if matches!(w, "}" | "OFFSET" | "CHANNELS" | "JOINT" | "End" | "MOTION")
-                            {
-                                return Err(format!(
-                                    "expected \"{{\" after joint {:?}, found {w:?}",
-                                    words.join(" ")
-                                ));
-                            }
-                            if words.len() == MAX_NAME_WORDS {
-                                return Err(format!(
-                                    "a joint name of more than {MAX_NAME_WORDS} words, or no \"{{\" after {:?}",
-                                    words.join(" ")
-                                ));
-                            }
-                            words.push(w);
-                        }
-                        if words.is_empty() {
-                            return Err(format!("{t} without a name"));
-                        }
-                        let n = words.join(" ");
-                        if joints.iter().any(|j| j.name == n) {
-                            return Err(format!("joint {n:?} is listed twice"));
-                        }
-                        n
-                    };
-                    if next("OFFSET")? != "OFFSET" {
-                        return Err(format!("expected OFFSET in joint {name:?}"));
-                    }
-                    let mut o = [0.0f64; 3];
-                    for v in &mut o {
-                        let s = next("an OFFSET number")?;
-                        *v = finite(s)?;
-                    }
-                    let mut channels = Vec::new();
-                    if !end_site {
-                        if next("CHANNELS")? != "CHANNELS" {
-                            return Err(format!("expected CHANNELS in joint {name:?}"));
-                        }
-                        let n: usize = next("a channel count")?
-                            .parse()
-                            .ok()
-                            .filter(|n| *n <= 6)
-                            .ok_or_else(|| format!("bad CHANNELS count in joint {name:?} (0-6)"))?;
-                        for _ in 0..n {
-                            let s = next("a channel name")?;
-                            let c = Channel::parse(s).ok_or_else(|| {
-                                format!("unknown channel {s:?} in joint {name:?}")
-                            })?;
-                            if channels.contains(&c) {
-                                return Err(format!("channel {s} twice in joint {name:?}"));
-                            }
-                            channels.push(c);
-                        }
-                    }
-                    if joints.len() == MAX_SOURCE_JOINTS {
-                        return Err(format!(
-                            "more than {MAX_SOURCE_JOINTS} joints and end sites"
-                        ));
-                    }
-                    if stack.len() == MAX_SOURCE_DEPTH {
-                        return Err(format!("joints nested deeper than {MAX_SOURCE_DEPTH}"));
-                    }
-                    joints.push(SourceJoint {
-                        name,
-                        parent: stack.last().copied(),
-                        offset: DVec3::from_array(o),
-                        channels,
-                        end_site,
-                    });
-                    stack.push(joints.len() - 1);
-                }
-                "}" => {
-                    stack.pop().ok_or("unbalanced \"}\" in HIERARCHY")?;
-                }
-                "MOTION" => break,
-                other => return Err(format!("unexpected {other:?} in HIERARCHY")),
-            }
-        }
-        if !stack.is_empty() {
-            return Err("unbalanced \"{\" in HIERARCHY".into());
-        }
-        if joints.is_empty() {
-            return Err("no ROOT joint".into());
-        }
-        if next("Frames:")? != "Frames:" {
-            return Err("expected \"Frames:\" after MOTION".into());
-        }
-        let frames: usize = next("the frame count")?
-            .parse()
-            .map_err(|_| "bad Frames count".to_string())?;
-        if frames == 0 {
-            return Err("zero frames".into());
-        }
-        if next("Frame")? != "Frame" || next("Time:")? != "Time:" {
-            return Err("expected \"Frame Time:\" after the frame count".into());
-        }
-        let dt: f64 = next("the frame time")?
-            .parse()
-            .map_err(|_| "bad Frame Time".to_string())?;
-        check_frame_time(dt)?;
-        if (frames - 1) as f64 * dt > MAX_SOURCE_SECONDS {
-            return Err(format!(
-                "{frames} frames of {dt} s, longer than the {MAX_SOURCE_SECONDS:.0} s a motion may last"
-            ));
-        }
+        let joints = hierarchy(&mut tokens)?;
+        let (frames, dt) = motion_header(&mut tokens)?;
         let per_frame: usize = joints.iter().map(|j| j.channels.len()).sum();
         if per_frame == 0 {
             return Err("no joint has channels".into());
         }
-        let expected = frames
-            .checked_mul(per_frame)
-            .ok_or("too many frames for the channels")?;
-        // Every number takes at least two bytes of text: more than that cannot be there.
-        if expected > text.len() / 2 + 1 {
-            return Err(format!(
-                "the file is too short for {frames} frames of {per_frame} channels"
-            ));
-        }
-        let mut values: Vec<f32> = Vec::with_capacity(expected);
-        for t in tokens {
-            if values.len() == expected {
-                return Err(format!(
-                    "more numbers than {frames} frames of {per_frame} channels"
-                ));
-            }
-            values.push(finite(t)? as f32);
-        }
-        if values.len() != expected {
-            return Err(format!(
-                "{} numbers for {frames} frames of {per_frame} channels (truncated?)",
-                values.len()
-            ));
-        }
+        let values = channel_values(tokens, text.len(), frames, per_frame)?;
         Ok(SourceMotion {
             joints,
             frame_time: dt,
@@ -315,6 +151,225 @@ impl SourceMotion {
         }
         world.into_iter().map(|w| w.1).collect()
     }
+}
+
+/// The file's words, one at a time.
+struct Tokens<'a>(std::str::SplitWhitespace<'a>);
+
+impl<'a> Tokens<'a> {
+    /// The next word; an error naming `what` should be there at the end of the file.
+    fn next(&mut self, what: &str) -> Result<&'a str, String> {
+        self.0
+            .next()
+            .ok_or_else(|| format!("the file ends where {what} should be"))
+    }
+}
+
+/// The joints of the `HIERARCHY` section, up to and with its `MOTION` keyword.
+fn hierarchy(tokens: &mut Tokens) -> Result<Vec<SourceJoint>, String> {
+    let mut joints: Vec<SourceJoint> = Vec::new();
+    let mut stack: Vec<usize> = Vec::new();
+    let mut roots = 0;
+    loop {
+        let t = tokens.next("a joint or MOTION")?;
+        match t {
+            "ROOT" | "JOINT" | "End" => {
+                if t == "ROOT" {
+                    roots += 1;
+                    if roots > 1 || !stack.is_empty() {
+                        return Err("more than one ROOT (only one skeleton per file)".into());
+                    }
+                } else if stack.is_empty() {
+                    return Err(format!("{t} outside the ROOT joint"));
+                }
+                let joint = joint(tokens, t, &joints, stack.last().copied())?;
+                if joints.len() == MAX_SOURCE_JOINTS {
+                    return Err(format!(
+                        "more than {MAX_SOURCE_JOINTS} joints and end sites"
+                    ));
+                }
+                if stack.len() == MAX_SOURCE_DEPTH {
+                    return Err(format!("joints nested deeper than {MAX_SOURCE_DEPTH}"));
+                }
+                joints.push(joint);
+                stack.push(joints.len() - 1);
+            }
+            "}" => {
+                stack.pop().ok_or("unbalanced \"}\" in HIERARCHY")?;
+            }
+            "MOTION" => break,
+            other => return Err(format!("unexpected {other:?} in HIERARCHY")),
+        }
+    }
+    if !stack.is_empty() {
+        return Err("unbalanced \"{\" in HIERARCHY".into());
+    }
+    if joints.is_empty() {
+        return Err("no ROOT joint".into());
+    }
+    Ok(joints)
+}
+
+/// One joint (`t` is `ROOT`, `JOINT` or `End`) below `parent`, read from its name to its
+/// channels: the `{` and the children that follow are the hierarchy's.
+fn joint(
+    tokens: &mut Tokens,
+    t: &str,
+    joints: &[SourceJoint],
+    parent: Option<usize>,
+) -> Result<SourceJoint, String> {
+    let end_site = t == "End";
+    let name = if end_site {
+        let s = tokens.next("Site")?;
+        if s != "Site" {
+            return Err(format!("expected \"Site\", found {s:?}"));
+        }
+        if tokens.next("{")? != "{" {
+            return Err("expected \"{\" after End Site".into());
+        }
+        format!("{} End Site", joints[parent.unwrap_or(0)].name)
+    } else {
+        joint_name(tokens, t, joints)?
+    };
+    if tokens.next("OFFSET")? != "OFFSET" {
+        return Err(format!("expected OFFSET in joint {name:?}"));
+    }
+    let mut o = [0.0f64; 3];
+    for v in &mut o {
+        *v = finite(tokens.next("an OFFSET number")?)?;
+    }
+    let channels = if end_site {
+        Vec::new()
+    } else {
+        channels(tokens, &name)?
+    };
+    Ok(SourceJoint {
+        name,
+        parent,
+        offset: DVec3::from_array(o),
+        channels,
+        end_site,
+    })
+}
+
+/// A joint's name: every word up to the `{` (3ds Max writes "Bip01 L Thigh"), new in the file.
+fn joint_name(tokens: &mut Tokens, t: &str, joints: &[SourceJoint]) -> Result<String, String> {
+    let mut words: Vec<&str> = Vec::new();
+    loop {
+        let w = tokens.next("a joint name and \"{\"")?;
+        if w == "{" {
+            break;
+        }
+        if matches!(w, "}" | "OFFSET" | "CHANNELS" | "JOINT" | "End" | "MOTION") {
+            return Err(format!(
+                "expected \"{{\" after joint {:?}, found {w:?}",
+                words.join(" ")
+            ));
+        }
+        if words.len() == MAX_NAME_WORDS {
+            return Err(format!(
+                "a joint name of more than {MAX_NAME_WORDS} words, or no \"{{\" after {:?}",
+                words.join(" ")
+            ));
+        }
+        words.push(w);
+    }
+    if words.is_empty() {
+        return Err(format!("{t} without a name"));
+    }
+    let n = words.join(" ");
+    if joints.iter().any(|j| j.name == n) {
+        return Err(format!("joint {n:?} is listed twice"));
+    }
+    Ok(n)
+}
+
+/// A joint's `CHANNELS` line: 0 to 6 channels, each at most once.
+fn channels(tokens: &mut Tokens, name: &str) -> Result<Vec<Channel>, String> {
+    if tokens.next("CHANNELS")? != "CHANNELS" {
+        return Err(format!("expected CHANNELS in joint {name:?}"));
+    }
+    let n: usize = tokens
+        .next("a channel count")?
+        .parse()
+        .ok()
+        .filter(|n| *n <= 6)
+        .ok_or_else(|| format!("bad CHANNELS count in joint {name:?} (0-6)"))?;
+    let mut channels = Vec::new();
+    for _ in 0..n {
+        let s = tokens.next("a channel name")?;
+        let c =
+            Channel::parse(s).ok_or_else(|| format!("unknown channel {s:?} in joint {name:?}"))?;
+        if channels.contains(&c) {
+            return Err(format!("channel {s} twice in joint {name:?}"));
+        }
+        channels.push(c);
+    }
+    Ok(channels)
+}
+
+/// The `Frames:` and `Frame Time:` lines after `MOTION`: the frame count and the frame time,
+/// within the frame rates and the length a motion may have.
+fn motion_header(tokens: &mut Tokens) -> Result<(usize, f64), String> {
+    if tokens.next("Frames:")? != "Frames:" {
+        return Err("expected \"Frames:\" after MOTION".into());
+    }
+    let frames: usize = tokens
+        .next("the frame count")?
+        .parse()
+        .map_err(|_| "bad Frames count".to_string())?;
+    if frames == 0 {
+        return Err("zero frames".into());
+    }
+    if tokens.next("Frame")? != "Frame" || tokens.next("Time:")? != "Time:" {
+        return Err("expected \"Frame Time:\" after the frame count".into());
+    }
+    let dt: f64 = tokens
+        .next("the frame time")?
+        .parse()
+        .map_err(|_| "bad Frame Time".to_string())?;
+    check_frame_time(dt)?;
+    if (frames - 1) as f64 * dt > MAX_SOURCE_SECONDS {
+        return Err(format!(
+            "{frames} frames of {dt} s, longer than the {MAX_SOURCE_SECONDS:.0} s a motion may last"
+        ));
+    }
+    Ok((frames, dt))
+}
+
+/// The channel values: exactly `frames` x `per_frame` finite numbers, the rest of a text of
+/// `text_len` bytes.
+fn channel_values(
+    tokens: Tokens,
+    text_len: usize,
+    frames: usize,
+    per_frame: usize,
+) -> Result<Vec<f32>, String> {
+    let expected = frames
+        .checked_mul(per_frame)
+        .ok_or("too many frames for the channels")?;
+    // Every number takes at least two bytes of text: more than that cannot be there.
+    if expected > text_len / 2 + 1 {
+        return Err(format!(
+            "the file is too short for {frames} frames of {per_frame} channels"
+        ));
+    }
+    let mut values: Vec<f32> = Vec::with_capacity(expected);
+    for t in tokens.0 {
+        if values.len() == expected {
+            return Err(format!(
+                "more numbers than {frames} frames of {per_frame} channels"
+            ));
+        }
+        values.push(finite(t)? as f32);
+    }
+    if values.len() != expected {
+        return Err(format!(
+            "{} numbers for {frames} frames of {per_frame} channels (truncated?)",
+            values.len()
+        ));
+    }
+    Ok(values)
 }
 
 /// A BVH Frame Time (s) within [`MIN_FPS`]-[`MAX_FPS`] frames per second.
