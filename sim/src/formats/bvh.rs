@@ -134,95 +134,10 @@ pub fn save_bvh(h: &Humanoid, m: &Motion, path: &Path) -> Result<()> {
 /// Reads a BVH file of this humanoid's skeleton (as [`motion_to_bvh`] writes it, or any BVH whose
 /// joints carry the humanoid's names with 3 rotation channels each and 6 on the root).
 pub fn motion_from_bvh(text: &str, h: &Humanoid) -> std::result::Result<Motion, String> {
-    let mut tokens = text.split_whitespace().peekable();
-    let expect =
-        |want: &str, tokens: &mut std::iter::Peekable<std::str::SplitWhitespace>| match tokens
-            .next()
-        {
-            Some(t) if t == want => Ok(()),
-            Some(t) => Err(format!("expected {want:?}, found {t:?}")),
-            None => Err(format!("expected {want:?}, found the end of the file")),
-        };
+    let mut tokens: Words = text.split_whitespace().peekable();
     expect("HIERARCHY", &mut tokens)?;
-    // Joint order and channel layout.
-    let mut order: Vec<(usize, Vec<String>)> = Vec::new();
-    let mut stack: Vec<Option<usize>> = Vec::new();
-    loop {
-        let Some(t) = tokens.next() else {
-            return Err("no MOTION section".into());
-        };
-        match t {
-            "ROOT" | "JOINT" => {
-                let name = tokens.next().ok_or("joint without a name")?;
-                let j = h
-                    .joint_index(name)
-                    .ok_or_else(|| format!("joint {name:?} is not in the humanoid"))?;
-                let parent = stack.last().copied().flatten();
-                if h.joints()[j].parent != parent {
-                    return Err(format!(
-                        "joint {name:?} has another parent than the humanoid's"
-                    ));
-                }
-                expect("{", &mut tokens)?;
-                expect("OFFSET", &mut tokens)?;
-                for _ in 0..3 {
-                    tokens.next().ok_or("short OFFSET")?;
-                }
-                expect("CHANNELS", &mut tokens)?;
-                let n: usize = tokens
-                    .next()
-                    .and_then(|n| n.parse().ok())
-                    .filter(|n| *n == 3 || *n == 6)
-                    .ok_or("bad CHANNELS count (3 or 6 per joint)")?;
-                if order.iter().any(|o| o.0 == j) {
-                    return Err(format!("joint {name:?} is listed twice"));
-                }
-                let chans: Vec<String> = (0..n)
-                    .map(|_| tokens.next().map(str::to_string).ok_or("short CHANNELS"))
-                    .collect::<std::result::Result<_, _>>()?;
-                order.push((j, chans));
-                stack.push(Some(j));
-            }
-            "End" => {
-                expect("Site", &mut tokens)?;
-                expect("{", &mut tokens)?;
-                expect("OFFSET", &mut tokens)?;
-                for _ in 0..3 {
-                    tokens.next().ok_or("short OFFSET")?;
-                }
-                expect("}", &mut tokens)?;
-            }
-            "}" => {
-                stack.pop().ok_or("unbalanced }")?;
-            }
-            "MOTION" => break,
-            other => return Err(format!("unexpected {other:?} in HIERARCHY")),
-        }
-    }
-    if !stack.is_empty() {
-        return Err("unbalanced { in HIERARCHY".into());
-    }
-    if order.first().map(|o| o.0) != Some(0) {
-        return Err("the root joint must come first".into());
-    }
-    expect("Frames:", &mut tokens)?;
-    let frames: usize = tokens
-        .next()
-        .and_then(|n| n.parse().ok())
-        .ok_or("bad Frames count")?;
-    if frames > MAX_FRAMES {
-        return Err(format!(
-            "{frames} frames, more than the {MAX_FRAMES} a motion may have"
-        ));
-    }
-    expect("Frame", &mut tokens)?;
-    expect("Time:", &mut tokens)?;
-    let dt: f64 = tokens
-        .next()
-        .and_then(|n| n.parse().ok())
-        .filter(|d: &f64| d.is_finite() && *d > 0.0)
-        .ok_or("bad Frame Time")?;
-    check_frame_time(dt)?;
+    let order = own_hierarchy(&mut tokens, h)?;
+    let (frames, dt) = own_motion_header(&mut tokens)?;
     let per_frame: usize = order.iter().map(|o| o.1.len()).sum();
     let expected = frames * per_frame;
     let mut values: Vec<f64> = Vec::with_capacity(expected);
@@ -241,46 +156,10 @@ pub fn motion_from_bvh(text: &str, h: &Humanoid) -> std::result::Result<Motion, 
             values.len()
         ));
     }
-    let mut poses = Vec::with_capacity(frames);
-    for row in values.chunks(per_frame) {
-        let mut local = vec![Quat::IDENTITY; h.joints().len()];
-        let mut root_pos = Vec3::ZERO;
-        let mut k = 0;
-        for (j, chans) in &order {
-            let mut q = Quat::IDENTITY;
-            for c in chans {
-                let v = row[k];
-                k += 1;
-                match c.as_str() {
-                    "Xposition" => root_pos.x = v as f32,
-                    "Yposition" => root_pos.y = v as f32,
-                    "Zposition" => root_pos.z = v as f32,
-                    "Xrotation" => q *= Quat::from_rotation_x(v.to_radians() as f32),
-                    "Yrotation" => q *= Quat::from_rotation_y(v.to_radians() as f32),
-                    "Zrotation" => q *= Quat::from_rotation_z(v.to_radians() as f32),
-                    other => return Err(format!("unknown channel {other:?}")),
-                }
-            }
-            local[*j] = q.normalize();
-        }
-        let joints = h
-            .motion_joints()
-            .iter()
-            .map(|&j| match h.joints()[j].kind {
-                JointKind::Revolute { axis, .. } => {
-                    // Twist about the axis: theta = 2 atan2(q_v . axis, q_w).
-                    let q = local[j];
-                    JointValue::Angle(2.0 * q.xyz().dot(axis).atan2(q.w))
-                }
-                _ => JointValue::Rot(local[j]),
-            })
-            .collect();
-        poses.push(Pose {
-            root_pos,
-            root_rot: local[0],
-            joints,
-        });
-    }
+    let mut poses = values
+        .chunks(per_frame)
+        .map(|row| own_pose(h, &order, row))
+        .collect::<std::result::Result<Vec<_>, _>>()?;
     make_sign_continuous(&mut poses);
     for p in &mut poses {
         for v in &mut p.joints {
@@ -304,6 +183,165 @@ pub fn motion_from_bvh(text: &str, h: &Humanoid) -> std::result::Result<Motion, 
     };
     m.validate(h).map_err(|e| e.to_string())?;
     Ok(m)
+}
+
+/// The words of a BVH text.
+type Words<'a> = std::iter::Peekable<std::str::SplitWhitespace<'a>>;
+
+/// Each animated joint in file order, with its channel names.
+type Layout = Vec<(usize, Vec<String>)>;
+
+/// The next word, which must be `want`.
+fn expect(want: &str, tokens: &mut Words) -> std::result::Result<(), String> {
+    match tokens.next() {
+        Some(t) if t == want => Ok(()),
+        Some(t) => Err(format!("expected {want:?}, found {t:?}")),
+        None => Err(format!("expected {want:?}, found the end of the file")),
+    }
+}
+
+/// The `HIERARCHY` of a file of the humanoid's own skeleton, up to and with `MOTION`: the joint
+/// order and channel layout; the root first, every joint the humanoid's under its own parent.
+fn own_hierarchy(tokens: &mut Words, h: &Humanoid) -> std::result::Result<Layout, String> {
+    let mut order: Layout = Vec::new();
+    let mut stack: Vec<Option<usize>> = Vec::new();
+    loop {
+        let Some(t) = tokens.next() else {
+            return Err("no MOTION section".into());
+        };
+        match t {
+            "ROOT" | "JOINT" => {
+                let parent = stack.last().copied().flatten();
+                let (j, chans) = own_joint(tokens, h, parent, &order)?;
+                order.push((j, chans));
+                stack.push(Some(j));
+            }
+            "End" => {
+                expect("Site", tokens)?;
+                expect("{", tokens)?;
+                expect("OFFSET", tokens)?;
+                for _ in 0..3 {
+                    tokens.next().ok_or("short OFFSET")?;
+                }
+                expect("}", tokens)?;
+            }
+            "}" => {
+                stack.pop().ok_or("unbalanced }")?;
+            }
+            "MOTION" => break,
+            other => return Err(format!("unexpected {other:?} in HIERARCHY")),
+        }
+    }
+    if !stack.is_empty() {
+        return Err("unbalanced { in HIERARCHY".into());
+    }
+    if order.first().map(|o| o.0) != Some(0) {
+        return Err("the root joint must come first".into());
+    }
+    Ok(order)
+}
+
+/// One `ROOT` or `JOINT` below `parent`: the humanoid's joint of its name and its channels (3, or
+/// 6 on the root), listed once.
+fn own_joint(
+    tokens: &mut Words,
+    h: &Humanoid,
+    parent: Option<usize>,
+    order: &Layout,
+) -> std::result::Result<(usize, Vec<String>), String> {
+    let name = tokens.next().ok_or("joint without a name")?;
+    let j = h
+        .joint_index(name)
+        .ok_or_else(|| format!("joint {name:?} is not in the humanoid"))?;
+    if h.joints()[j].parent != parent {
+        return Err(format!(
+            "joint {name:?} has another parent than the humanoid's"
+        ));
+    }
+    expect("{", tokens)?;
+    expect("OFFSET", tokens)?;
+    for _ in 0..3 {
+        tokens.next().ok_or("short OFFSET")?;
+    }
+    expect("CHANNELS", tokens)?;
+    let n: usize = tokens
+        .next()
+        .and_then(|n| n.parse().ok())
+        .filter(|n| *n == 3 || *n == 6)
+        .ok_or("bad CHANNELS count (3 or 6 per joint)")?;
+    if order.iter().any(|o| o.0 == j) {
+        return Err(format!("joint {name:?} is listed twice"));
+    }
+    let chans: Vec<String> = (0..n)
+        .map(|_| tokens.next().map(str::to_string).ok_or("short CHANNELS"))
+        .collect::<std::result::Result<_, _>>()?;
+    Ok((j, chans))
+}
+
+/// The `Frames:` and `Frame Time:` lines: at most [`MAX_FRAMES`] frames, a frame rate a motion
+/// may have.
+fn own_motion_header(tokens: &mut Words) -> std::result::Result<(usize, f64), String> {
+    expect("Frames:", tokens)?;
+    let frames: usize = tokens
+        .next()
+        .and_then(|n| n.parse().ok())
+        .ok_or("bad Frames count")?;
+    if frames > MAX_FRAMES {
+        return Err(format!(
+            "{frames} frames, more than the {MAX_FRAMES} a motion may have"
+        ));
+    }
+    expect("Frame", tokens)?;
+    expect("Time:", tokens)?;
+    let dt: f64 = tokens
+        .next()
+        .and_then(|n| n.parse().ok())
+        .filter(|d: &f64| d.is_finite() && *d > 0.0)
+        .ok_or("bad Frame Time")?;
+    check_frame_time(dt)?;
+    Ok((frames, dt))
+}
+
+/// One frame's pose from its channel values `row` in the layout's order: the root's position,
+/// each joint's rotation as the product of its rotation channels, a hinge's angle its twist
+/// about the axis, `theta = 2 atan2(q_v . axis, q_w)`.
+fn own_pose(h: &Humanoid, order: &Layout, row: &[f64]) -> std::result::Result<Pose, String> {
+    let mut local = vec![Quat::IDENTITY; h.joints().len()];
+    let mut root_pos = Vec3::ZERO;
+    let mut k = 0;
+    for (j, chans) in order {
+        let mut q = Quat::IDENTITY;
+        for c in chans {
+            let v = row[k];
+            k += 1;
+            match c.as_str() {
+                "Xposition" => root_pos.x = v as f32,
+                "Yposition" => root_pos.y = v as f32,
+                "Zposition" => root_pos.z = v as f32,
+                "Xrotation" => q *= Quat::from_rotation_x(v.to_radians() as f32),
+                "Yrotation" => q *= Quat::from_rotation_y(v.to_radians() as f32),
+                "Zrotation" => q *= Quat::from_rotation_z(v.to_radians() as f32),
+                other => return Err(format!("unknown channel {other:?}")),
+            }
+        }
+        local[*j] = q.normalize();
+    }
+    let joints = h
+        .motion_joints()
+        .iter()
+        .map(|&j| match h.joints()[j].kind {
+            JointKind::Revolute { axis, .. } => {
+                let q = local[j];
+                JointValue::Angle(2.0 * q.xyz().dot(axis).atan2(q.w))
+            }
+            _ => JointValue::Rot(local[j]),
+        })
+        .collect();
+    Ok(Pose {
+        root_pos,
+        root_rot: local[0],
+        joints,
+    })
 }
 
 #[cfg(test)]
