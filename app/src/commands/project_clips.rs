@@ -47,9 +47,8 @@ pub struct Args {
     /// (`sim::physics::stance`).
     #[arg(long)]
     no_stance_legs: bool,
-    /// Solve with rapier's semi-implicit gyroscopic and Coriolis terms and its energy guard, as
-    /// before the night of 2026-12-16 (by default the plain mass matrix:
-    /// `SimSettings::implicit_coriolis`).
+    /// Solve with rapier's semi-implicit gyroscopic and Coriolis terms and its energy guard (by
+    /// default the plain mass matrix: `SimSettings::implicit_coriolis`).
     #[arg(long)]
     implicit_coriolis: bool,
     /// Only clips whose name contains this.

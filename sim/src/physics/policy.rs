@@ -124,10 +124,8 @@ pub trait Policy {
 /// By default ([`TrackingPolicy::new`]) the targets' legs are first re-solved by
 /// [`FootPlanter`] so that the reference's stance feet do not slide: a reference whose planted
 /// feet slide would otherwise drag the character's feet along the ground (the residual wrench is
-/// stronger than friction). [`TrackingPolicy::raw`] imitates the reference as it is. Over the 20
-/// clips (`physdiff project-clips [--no-foot-planting]`, 2026-12-14) planting took the mean skate
-/// after projection from 4.9 to 3.7 mm per frame (walk family 3.0 -> 0.9), phys-err from 18.2 to
-/// 17.3 mm and the mean tracking error from 42.5 to 40.1 mm.
+/// stronger than friction). [`TrackingPolicy::raw`] imitates the reference as it is
+/// (docs/decisions.md, "Foot planting on").
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackingPolicy {
     plant: Option<PlantSettings>,

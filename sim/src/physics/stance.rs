@@ -62,9 +62,7 @@ pub struct StanceShare {
     /// The moments `m` the feet pass to the ground, summed (N m, world): what the legs take of
     /// the wanted torque. The moment `(p_c - c) x f` of their forces is not counted: it is the
     /// physics of pushing through a foot, which the body feels and the tracker's feedback
-    /// answers, not something the residual should cancel (cancelling it raised the walk
-    /// family's skate from 1.1 to 4.8 mm per frame and its tracking error from 31 to 69 mm at
-    /// budget 0.1).
+    /// answers, not something the residual should cancel (docs/decisions.md, "Stance moment").
     pub torque: Vec3,
     /// Per stance foot: its ankle joint and the force asked of the ground there.
     pub feet: Vec<(usize, Vec3)>,

@@ -6,9 +6,9 @@ use crate::humanoid::Humanoid;
 /// Physics settings of the simulated character.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimSettings {
-    /// Physics steps per control step (one control step per motion frame). 6 by measurement: the
-    /// walk family's mean tracking error was 40 mm at 4, 23 mm at 6, 21 mm at 8, and cost grows
-    /// linearly with it.
+    /// Physics steps per control step (one control step per motion frame): 6, where the
+    /// tracking error stops falling much while the cost grows linearly (docs/decisions.md,
+    /// "Substeps").
     pub substeps: usize,
     /// Solver iterations per physics step.
     pub solver_iterations: usize,
@@ -19,10 +19,9 @@ pub struct SimSettings {
     /// Solve each step's free accelerations with rapier's semi-implicit gyroscopic and Coriolis
     /// terms in the mass matrix (`true`) or with the plain augmented mass matrix
     /// `J^T M J + dt D + dt^2 K` and those forces explicit (`false`, the default; vendored
-    /// rapier's `Multibody::set_implicit_coriolis`). rapier's energy guard threw the
-    /// semi-implicit solve away and re-solved with the plain matrix in about 552 of the 714
-    /// steps of a 4 s walk, so its second matrix and factorization were mostly wasted: `false`
-    /// measured -24.5 % of a projection's instructions (docs/model.md, the sampler's speed).
+    /// rapier's `Multibody::set_implicit_coriolis`). rapier's energy guard throws the
+    /// semi-implicit solve away in most steps, so `false` saves its second factorization
+    /// (docs/decisions.md, "Plain mass matrix").
     pub implicit_coriolis: bool,
 }
 
@@ -81,9 +80,8 @@ pub struct PdGains {
 /// this character (chest 1000/100, neck 100/10, hip 500/50, knee 500/50, ankle 400/40, shoulder
 /// 400/40, elbow 300/30, `k_p`/`k_d`; its `humanoid3d` character file), which grow with the mass a
 /// joint moves or supports. Joints of other names get `k_p = 100 m_subtree`, `k_d = k_p / 10`
-/// (before the factor). The factor 10 is measured (`physdiff project-clips`, walk family, 6
-/// substeps): x5 gave 29 mm mean tracking error, x10 23 mm, x20 25 mm; the springs are implicit, so
-/// stiffness costs no stability.
+/// (before the factor). The springs are implicit, so stiffness costs no stability; the factor
+/// 10 is measured (docs/decisions.md, "PD gains").
 pub(crate) fn default_gains(h: &Humanoid, joint: usize) -> PdGains {
     let name = h.joints()[joint].name.as_str();
     let base = name

@@ -13,12 +13,8 @@ pub const MAX_VERTICAL_FRACTION: f32 = 0.9;
 /// The root tracker's gains for a body of `mass` kg (the wrench it wants, which the stance legs
 /// and then the residual carry, [`SimCharacter::root_wrench_wanted`]): horizontal `k_p = m w^2`,
 /// `k_d = 2 m w` at `w = 20 rad/s`; vertical `k_p = m w_y^2`, `k_d = m w_y` at `w_y = 30 rad/s`;
-/// rotation 6000 N m/rad and 600 N m s/rad, the gains the implicit root springs had before the
-/// residual became an explicit, clipped force. Explicit PD at these gains oscillated (the torque
-/// sat at its cap, 800 N m mean on the walk family); the stable-PD solve of
-/// `root_wrench_wanted` keeps them (walk family at the defaults: 4.2-5.7 % residual share,
-/// 26-32 mm tracking; rotation 3000/300 gave 29 mm mean, 6000/150 28 mm with more skate).
-/// Linear `w` 30 and 40 gave the legs more to carry than they could and raised the residual.
+/// rotation 6000 N m/rad and 600 N m s/rad. The stable-PD solve of `root_wrench_wanted` keeps
+/// such stiff gains stable (docs/decisions.md, "Root gains").
 pub(super) fn root_gains(mass: f32) -> RootGains {
     let (w, wy) = (20.0, 30.0);
     RootGains {
@@ -42,16 +38,11 @@ pub struct ProjectionConfig {
     /// Lever arm (m) that turns the force budget into the torque budget.
     pub torque_arm: f32,
     /// Cap of the upward residual force, as a fraction of `m g` (itself capped at
-    /// [`MAX_VERTICAL_FRACTION`]). 0.3 by measurement, with foot planting: at 0.7 the upward
-    /// push unloaded the feet so much that friction could not hold them (the four walk clips of
-    /// `sim/tests/projection.rs`, one segment: skate after projection 1.18 mm per frame clean and 2.33
-    /// swaying at 0.7, 0.59 and 0.84 at 0.3, 0.51 and 0.90 at 0.15; tracking error 19, 22, 23 mm).
-    /// Without planting, 0.7 was the best (at 0.9 a reference raised by 10 cm still floated 13 mm,
-    /// at 0.5 the walk tracked 20 -> 26 mm).
+    /// [`MAX_VERTICAL_FRACTION`]): 0.3, so that the upward push does not unload the planted
+    /// feet beyond what friction holds (docs/decisions.md, "Upward cap").
     pub up_fraction: f32,
-    /// Cap of the horizontal residual force, as a fraction of `m g` (1.0: the budget alone decides;
-    /// 0.5 raised the walk family's tracking error from 17 to 20 mm and did not stop a sliding
-    /// reference from dragging the feet).
+    /// Cap of the horizontal residual force, as a fraction of `m g` (1.0: the budget alone
+    /// decides; docs/decisions.md, "Horizontal cap").
     pub horizontal_fraction: f32,
     /// Cap of the horizontal residual force while a foot stands on the ground (carries at least
     /// [`StanceSettings::min_load`] of the weight), as a fraction of `m g`, whatever the scale of
