@@ -154,7 +154,7 @@ mod tests {
         assert_eq!(back, s, "{text}");
     }
 
-    /// What the viewer of d084f6b stored (the session's fields flat, `budget` for the residual
+    /// What an older viewer stored (the session's fields flat, `budget` for the residual
     /// budget) still reads: the view settings are kept and the session falls back to its
     /// defaults (its old flat fields are ignored).
     #[test]

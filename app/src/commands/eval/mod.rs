@@ -23,26 +23,8 @@ use sim::physics::{PhysicsMetrics, ProjectionReport};
 
 use crate::args::{ProjectionArgs, SamplingArgs};
 
-/// Bumped when what a cached outcome means changes.
-/// 2: the projection plants feet and caps the upward residual at 0.3 mg (2026-12-14).
-/// 3: entries carry the SHA-256 of their outcome (`physdiff::evaluation::read_cache_entry`).
-/// 4: samples ask for a style; outcomes carry the requested and the judged style.
-/// 5: the stance legs carry the root tracker's wrench, the residual is a hard bound (2026-12-15).
-/// 6: a reset restarts where the reference is, in the air during a flight (2026-12-15).
-/// 7: outcomes carry the projections' residual force and its share of the impulse.
-/// 8: a fall is judged by the posture (head above the body's lowest point), an upright body may
-///    lag 2 m before it is reset, the horizontal residual is capped at 0.5 mg on the feet
-///    (2026-12-16).
-/// 9: the root follows the planted feet in generated motions, a fall is a head 0.5 m low, a reset
-///    starts with half the reference's velocity (2026-12-16).
-/// 10: a segment starts where the shifted targets are, stance is decided on the foot as the
-///     shifted body carries it, a following body's swing feet clear 6.5 cm (2026-12-16).
-/// 11: a generated motion's stance correction is capped at 2 cm when its root follows the feet
-///     (`sim::physics::planting::FOLLOWED_CORRECTION`; 2026-12-16).
-/// 12: the physics solves with the plain mass matrix (`SimSettings::implicit_coriolis` off;
-///     2026-12-16). The guiding projections' substeps are a setting, so in the key already.
-/// 13: the PD and root targets move within a frame, a third of a frame ahead
-///     (`sim::physics::ProjectionConfig::target_lead`; late 2026-12-16).
+/// Bumped when what a cached outcome means changes (docs/eval.md, "Cache versions", says what
+/// each version changed).
 const EVAL_VERSION: u32 = 13;
 
 /// The report's row of the held-out real windows after one projection each.
