@@ -25,7 +25,8 @@ use sim::physics::{PhysicsMetrics, physics_metrics};
 
 pub use crate::model::Split;
 use crate::pipeline::FeatureSpace;
-use crate::session::{ProjectionSettings, SamplingSettings};
+use crate::model::ModelInfo;
+use crate::session::{ProjectionSettings, SamplingSettings, Session, SessionSettings};
 use crate::stats::{diversity, fid, multimodality};
 
 /// Why an evaluation failed.
@@ -334,17 +335,13 @@ pub struct EvalContext<'a> {
     pub library: PathBuf,
     /// denoiser.onnx.
     pub denoiser: PathBuf,
-    /// The denoiser's null class.
-    pub null_class: usize,
-    /// The denoiser's null style (`None` for a model without styles).
-    pub null_style: Option<usize>,
+    /// The denoiser's description (denoiser.json): its classes, styles, features.
+    pub model: &'a ModelInfo,
     /// evaluator.onnx.
     pub evaluator: PathBuf,
-    /// The feature space.
+    /// The model's feature space ([`ModelInfo::feature_space`], made once).
     pub space: FeatureSpace,
-    /// Feature count.
-    pub dim: usize,
-    /// The evaluator's feature count: `dim`, or the prefix of the features that an evaluator of
+    /// The evaluator's feature count: the model's, or the prefix of the features that an evaluator of
     /// an earlier codec reads ([`sim::codec::feature_dim_v1`]).
     pub evaluator_dim: usize,
 }
@@ -512,6 +509,26 @@ struct Sessions {
     evaluator: OnnxEvaluator,
 }
 
+/// The session of one job (its content, style and seed) with no projection: the methods resume
+/// from its plain run.
+fn job_session(ctx: &EvalContext, settings: &EvalSettings, job: Job) -> Result<Session, EvalError> {
+    let model = ctx.model;
+    let name = |names: &[String], i: usize| {
+        names.get(i).cloned().ok_or_else(|| {
+            EvalError::Settings(format!("job {job:?} names a content or style the model lacks"))
+        })
+    };
+    let session = SessionSettings {
+        action: name(&model.classes, job.class)?,
+        style: job.style.map(|s| name(&model.styles, s)).transpose()?,
+        seed: job.seed,
+        schedule: ProjectionSchedule::None,
+        sampling: settings.sampling.clone(),
+        projection: settings.projection.clone(),
+    };
+    Session::new(model, ctx.humanoid, session).map_err(|e| EvalError::Settings(e.to_string()))
+}
+
 /// Runs every method for one job, skipping outcomes already in the cache.
 fn run_job(
     ctx: &EvalContext,
@@ -543,45 +560,25 @@ fn run_job(
         return Ok((out.into_iter().flatten().collect(), 0));
     }
     let Job { class, style, seed } = job;
-    let cond = sampler::Condition {
-        content: Some(class),
-        style,
-    };
-    let sampler = settings.sampling.sampler(seed)?;
-    let mut projection = settings.projection.projection(ctx.humanoid, &ctx.space);
-    let base = sampler.run(
-        denoiser,
-        &mut projection,
-        cond,
-        settings.sampling.frames,
-        ctx.dim,
-        &ProjectionSchedule::None,
-        &mut |_| true,
-    )?;
+    let mut session = job_session(ctx, settings, job)?;
+    let base = session.run(denoiser, &mut |_| true)?;
     for (i, m) in methods.iter().enumerate() {
         if out[i].is_some() {
             continue;
         }
-        projection.reports.clear();
+        session.projection.reports.clear();
         let history = if m.schedule == ProjectionSchedule::None {
             base.clone()
         } else {
-            sampler.resume_from(
-                &base,
-                first_projected(&m.schedule, settings.sampling.steps),
-                denoiser,
-                &mut projection,
-                cond,
-                &m.schedule,
-                &mut |_| true,
-            )?
+            let k = first_projected(&m.schedule, settings.sampling.steps);
+            session.resume(&base, k, denoiser, &m.schedule)?
         };
         let judged = evaluator.judge(std::slice::from_ref(&history.result))?;
         let j = judged
             .into_iter()
             .next()
             .ok_or_else(|| EvalError::Settings("the evaluator returned nothing".into()))?;
-        let reports = &projection.reports;
+        let reports = &session.projection.reports;
         let tracking = if reports.is_empty() {
             0.0
         } else {
@@ -658,14 +655,14 @@ pub fn run_eval(
                 let loaded = OnnxDenoiser::load(
                     &ctx.library,
                     &ctx.denoiser,
-                    ctx.dim,
-                    ctx.null_class,
-                    ctx.null_style,
+                    ctx.model.feature_dim,
+                    ctx.model.null_class_id,
+                    ctx.model.null_style_id,
                     1,
                 )
                 .and_then(|d| {
                     // The model's class count is its null class id (ModelInfo::load).
-                    let n = ctx.null_class;
+                    let n = ctx.model.null_class_id;
                     OnnxEvaluator::load(&ctx.library, &ctx.evaluator, ctx.evaluator_dim, n, 1)
                         .map(|e| (d, e))
                 });

@@ -21,11 +21,9 @@ fn outcomes_do_not_depend_on_workers_or_the_cache() {
         humanoid: &h,
         library: sampler::onnx::find_onnxruntime(&library_dirs(&assets)).unwrap(),
         denoiser: models.join("denoiser.onnx"),
-        null_class: info.null_class_id,
-        null_style: info.null_style_id,
+        model: &info,
         evaluator: models.join("evaluator.onnx"),
         space: info.feature_space(),
-        dim: info.feature_dim,
         evaluator_dim: physdiff::model::EvaluatorInfo::load(&models.join("evaluator.json"))
             .unwrap()
             .feature_dim,

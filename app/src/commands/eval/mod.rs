@@ -101,11 +101,9 @@ pub fn run(a: Args) -> Result<()> {
         humanoid: h,
         library: library.clone(),
         denoiser: models.join("denoiser.onnx"),
-        null_class: model.null_class_id,
-        null_style: model.null_style_id,
+        model: &model,
         evaluator: models.join("evaluator.onnx"),
         space: model.feature_space(),
-        dim: model.feature_dim,
         evaluator_dim: info.feature_dim,
     };
     let cache = a.cache.join(cache_key(&ctx, &settings)?);
