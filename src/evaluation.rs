@@ -23,9 +23,9 @@ use sim::codec::Features;
 use sim::dataset::Dataset;
 use sim::physics::{PhysicsMetrics, physics_metrics};
 
+use crate::model::ModelInfo;
 pub use crate::model::Split;
 use crate::pipeline::FeatureSpace;
-use crate::model::ModelInfo;
 use crate::session::{ProjectionSettings, SamplingSettings, Session, SessionSettings};
 use crate::stats::{diversity, fid, multimodality};
 
@@ -515,7 +515,9 @@ fn job_session(ctx: &EvalContext, settings: &EvalSettings, job: Job) -> Result<S
     let model = ctx.model;
     let name = |names: &[String], i: usize| {
         names.get(i).cloned().ok_or_else(|| {
-            EvalError::Settings(format!("job {job:?} names a content or style the model lacks"))
+            EvalError::Settings(format!(
+                "job {job:?} names a content or style the model lacks"
+            ))
         })
     };
     let session = SessionSettings {

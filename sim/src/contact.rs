@@ -22,9 +22,9 @@ use crate::legs::legs;
 use crate::motion::{Motion, Pose};
 
 /// A sole point in contact is lower than this above the ground (m).
-pub const CONTACT_HEIGHT: f32 = 0.05;
+pub(crate) const CONTACT_HEIGHT: f32 = 0.05;
 /// ... and slides slower than this horizontally (m/s).
-pub const CONTACT_SPEED: f32 = 0.5;
+pub(crate) const CONTACT_SPEED: f32 = 0.5;
 
 /// A sole point of a foot: the ankle joint whose body carries it and where it is in that body.
 #[derive(Debug, Clone, Copy, PartialEq)]

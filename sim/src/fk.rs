@@ -49,7 +49,7 @@ pub fn forward_kinematics(h: &Humanoid, pose: &Pose) -> Vec<Iso3> {
 ///   height `c_y - sum_i |u_i,y| e_i`; the point is `c - sum_i s_i e_i u_i` where `s_i` is the sign
 ///   of `u_i,y`, softened to `u_i,y / 0.02` near zero so that a face lying level gives its centre
 ///   rather than an arbitrary corner (the height stays exact).
-pub fn lowest_point(geometry: &Geometry, world_from_shape: &Iso3) -> Vec3 {
+pub(crate) fn lowest_point(geometry: &Geometry, world_from_shape: &Iso3) -> Vec3 {
     let c = world_from_shape.translation;
     match *geometry {
         Geometry::Sphere { radius } => c - Vec3::Y * radius,

@@ -22,11 +22,4 @@ impl FootContacts {
             .get(t * self.points..(t + 1) * self.points)
             .unwrap_or(&[])
     }
-
-    /// Whether leg `leg` (in [`crate::legs`] order) stands in frame `t`: its heel or its toe.
-    pub fn foot_stands(&self, t: usize, leg: usize) -> Option<bool> {
-        let f = self.frame(t);
-        let parts = f.get(leg * POINTS_PER_FOOT..(leg + 1) * POINTS_PER_FOOT)?;
-        Some(parts.iter().any(|&c| c))
-    }
 }

@@ -120,7 +120,7 @@ pub enum Geometry {
 
 impl Geometry {
     /// Volume (m^3): sphere `4/3 pi r^3`; capsule `pi r^2 2h + 4/3 pi r^3`; box `8 hx hy hz`.
-    pub fn volume(&self) -> f32 {
+    pub(crate) fn volume(&self) -> f32 {
         use std::f32::consts::PI;
         match *self {
             Geometry::Sphere { radius: r } => 4.0 / 3.0 * PI * r * r * r,
@@ -139,7 +139,7 @@ impl Geometry {
     /// - capsule (axis Y), with the mass split by volume into a cylinder `m_c` and two hemispheres
     ///   `m_s`: `I_yy = m_c r^2/2 + 2/5 m_s r^2`,
     ///   `I_xx = I_zz = m_c (h^2/3 + r^2/4) + m_s (2/5 r^2 + h^2 + 3/4 h r)`.
-    pub fn inertia(&self, m: f32) -> Vec3 {
+    pub(crate) fn inertia(&self, m: f32) -> Vec3 {
         use std::f32::consts::PI;
         match *self {
             Geometry::Sphere { radius: r } => Vec3::splat(0.4 * m * r * r),

@@ -9,9 +9,9 @@ use crate::error::{Result, SimError};
 use crate::humanoid::{Humanoid, JointKind};
 
 /// The lowest frame rate a motion may have (frames per second).
-pub const MIN_FPS: f32 = 1.0;
+pub(crate) const MIN_FPS: f32 = 1.0;
 /// The highest frame rate a motion may have.
-pub const MAX_FPS: f32 = 1000.0;
+pub(crate) const MAX_FPS: f32 = 1000.0;
 /// The most frames a motion may have: 20 minutes at 30 fps (a file of it is about 25 MB of
 /// JSON; the motion about 15 MB in memory).
 pub const MAX_FRAMES: usize = 36_000;
@@ -234,7 +234,7 @@ impl Motion {
 
     /// Negates quaternions where needed so that every channel is sign-continuous from frame to
     /// frame (`q` and `-q` are the same rotation; interpolation and the codec need continuity).
-    pub fn make_sign_continuous(&mut self) {
+    pub(crate) fn make_sign_continuous(&mut self) {
         make_sign_continuous(&mut self.frames);
     }
 

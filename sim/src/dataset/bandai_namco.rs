@@ -79,7 +79,7 @@ fn set_folders(root: &Path, out: &mut Vec<PathBuf>, depth: usize) -> Result<()> 
 /// Every take under `root` (a set folder or a folder above the sets), labelled, split by
 /// [`split_takes`], in a fixed order (set, then file name). One line naming the file for a label
 /// that is missing, unreadable or out of range.
-pub fn find_takes(root: &Path) -> Result<Vec<Take>> {
+pub(crate) fn find_takes(root: &Path) -> Result<Vec<Take>> {
     let mut sets = Vec::new();
     set_folders(root, &mut sets, 3)?;
     if sets.is_empty() {
@@ -145,7 +145,7 @@ pub fn find_takes(root: &Path) -> Result<Vec<Take>> {
 /// The split by take: within every (set, content, style) group, takes in file-name order, the
 /// last take of a group of at least two is held out, and so is every tenth (the 10th, 20th, ...);
 /// all other takes train. Deterministic, and a take's mirrored copy goes where the take goes.
-pub fn split_takes(takes: &mut [Take]) {
+pub(crate) fn split_takes(takes: &mut [Take]) {
     let mut groups: BTreeMap<(String, String, String), Vec<usize>> = BTreeMap::new();
     for (i, t) in takes.iter().enumerate() {
         groups

@@ -34,9 +34,9 @@ use crate::mannequin::Mannequin;
 use crate::mesh::TriMesh;
 
 /// The `format` string of the scene extras.
-pub const HUMANOID_FORMAT: &str = "physdiff-humanoid";
+pub(crate) const HUMANOID_FORMAT: &str = "physdiff-humanoid";
 /// The layout version written and understood.
-pub const HUMANOID_VERSION: u64 = 1;
+pub(crate) const HUMANOID_VERSION: u64 = 1;
 
 fn limit_json(v: f32) -> Value {
     if v.is_finite() { j!(v) } else { Value::Null }
@@ -167,7 +167,7 @@ pub fn save_humanoid(h: &Humanoid, path: &Path) -> Result<()> {
 }
 
 /// A humanoid asset is refused unread above this size (today's is 0.3 MB).
-pub const MAX_ASSET_BYTES: u64 = 64 << 20;
+pub(crate) const MAX_ASSET_BYTES: u64 = 64 << 20;
 
 /// Loads a humanoid from a `.glb` or `.gltf` file in the layout of the module docs (at most
 /// [`MAX_ASSET_BYTES`]).
@@ -209,7 +209,7 @@ fn vec3_of(v: &Value, key: &str) -> std::result::Result<Vec3, String> {
 }
 
 /// The most joints an asset may have (the humanoid has 15).
-pub const MAX_JOINTS: usize = 256;
+pub(crate) const MAX_JOINTS: usize = 256;
 
 /// An error if a mesh primitive names an accessor that does not exist: gltf-json 1.4.1's
 /// validation indexes the POSITION accessor before checking it (a panic, found by the fuzzer).

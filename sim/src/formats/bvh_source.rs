@@ -14,13 +14,13 @@ use glam::{DQuat, DVec3};
 use crate::motion::{MAX_FPS, MAX_FRAMES, MIN_FPS};
 
 /// Most joints (end sites included) a source skeleton may have.
-pub const MAX_SOURCE_JOINTS: usize = 2048;
+pub(crate) const MAX_SOURCE_JOINTS: usize = 2048;
 /// Deepest nesting of joints.
-pub const MAX_SOURCE_DEPTH: usize = 256;
+pub(crate) const MAX_SOURCE_DEPTH: usize = 256;
 /// Most words in a joint name (names may hold spaces: `Bip01 L Thigh`).
-pub const MAX_NAME_WORDS: usize = 16;
+pub(crate) const MAX_NAME_WORDS: usize = 16;
 /// Longest source motion (s): what [`MAX_FRAMES`] frames last at 30 fps.
-pub const MAX_SOURCE_SECONDS: f64 = (MAX_FRAMES - 1) as f64 / 30.0;
+pub(crate) const MAX_SOURCE_SECONDS: f64 = (MAX_FRAMES - 1) as f64 / 30.0;
 
 /// One channel of a joint: a position or rotation about an axis (0 = X, 1 = Y, 2 = Z).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -122,7 +122,7 @@ impl SourceMotion {
 
     /// Every joint's world position in frame `f` (file units and axes), by the forward kinematics
     /// of the module docs.
-    pub fn world_positions(&self, f: usize) -> Vec<DVec3> {
+    pub(crate) fn world_positions(&self, f: usize) -> Vec<DVec3> {
         let row = &self.values[f * self.per_frame..(f + 1) * self.per_frame];
         let mut k = 0;
         let mut world: Vec<(DQuat, DVec3)> = Vec::with_capacity(self.joints.len());

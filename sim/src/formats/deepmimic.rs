@@ -24,7 +24,7 @@ use crate::motion::{
 pub const MAX_DURATION_S: f64 = (MAX_FRAMES - 1) as f64 / 30.0;
 
 /// DeepMimic's joint order after the root, each with its number of values.
-pub const DEEPMIMIC_JOINTS: [(&str, usize); 12] = [
+pub(crate) const DEEPMIMIC_JOINTS: [(&str, usize); 12] = [
     ("chest", 4),
     ("neck", 4),
     ("right_hip", 4),
@@ -40,7 +40,7 @@ pub const DEEPMIMIC_JOINTS: [(&str, usize); 12] = [
 ];
 
 /// Numbers in one DeepMimic frame: dt, root position, root rotation, the joints.
-pub const DEEPMIMIC_COLUMNS: usize = 1 + 3 + 4 + 4 * 8 + 4;
+pub(crate) const DEEPMIMIC_COLUMNS: usize = 1 + 3 + 4 + 4 * 8 + 4;
 
 /// A clip as keyframes at their own times.
 #[derive(Debug, Clone, PartialEq)]
@@ -62,7 +62,10 @@ pub fn read_deepmimic(path: &Path, h: &Humanoid) -> Result<DeepMimicClip> {
 }
 
 /// Parses the text of a DeepMimic clip; errors are one line without the file name.
-pub fn parse_deepmimic(text: &str, h: &Humanoid) -> std::result::Result<DeepMimicClip, String> {
+pub(crate) fn parse_deepmimic(
+    text: &str,
+    h: &Humanoid,
+) -> std::result::Result<DeepMimicClip, String> {
     let root: Value = serde_json::from_str(text)
         .map_err(|e| format!("not a DeepMimic clip (invalid JSON: {e})"))?;
     let looping = match root.get("Loop").map(|v| v.as_str()) {

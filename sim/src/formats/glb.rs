@@ -12,7 +12,7 @@ use crate::mesh::TriMesh;
 
 /// Collects the JSON document and the binary chunk of one `.glb` file.
 #[derive(Debug, Default)]
-pub struct GlbBuilder {
+pub(crate) struct GlbBuilder {
     /// The document; push nodes, meshes, materials, scenes and animations into it.
     pub root: json::Root,
     bin: Vec<u8>,
@@ -36,7 +36,7 @@ impl GlbBuilder {
     }
 
     /// Appends raw bytes as a buffer view (padded to 4 bytes).
-    pub fn push_view(
+    pub(crate) fn push_view(
         &mut self,
         bytes: &[u8],
         target: Option<json::buffer::Target>,
@@ -60,7 +60,7 @@ impl GlbBuilder {
 
     /// An accessor over tightly packed `f32` elements of `type_` (`n` components each), with its
     /// component-wise min and max when `bounds` is set (required for positions and animation input).
-    pub fn push_f32(
+    pub(crate) fn push_f32(
         &mut self,
         data: &[f32],
         type_: json::accessor::Type,
@@ -102,7 +102,7 @@ impl GlbBuilder {
     }
 
     /// A mesh of one triangle primitive with positions, normals, `u32` indices and `material`.
-    pub fn push_mesh(
+    pub(crate) fn push_mesh(
         &mut self,
         mesh: &TriMesh,
         material: Option<json::Index<json::Material>>,
@@ -162,7 +162,11 @@ impl GlbBuilder {
     }
 
     /// A plain PBR material of one colour (linear RGBA).
-    pub fn push_material(&mut self, name: &str, rgba: [f32; 4]) -> json::Index<json::Material> {
+    pub(crate) fn push_material(
+        &mut self,
+        name: &str,
+        rgba: [f32; 4],
+    ) -> json::Index<json::Material> {
         self.root.push(json::Material {
             name: Some(name.to_string()),
             pbr_metallic_roughness: json::material::PbrMetallicRoughness {

@@ -171,7 +171,7 @@ fn tracks(
 }
 
 /// Writes the motions as `.glb` to `path` (atomically).
-pub fn save_glb(
+pub(crate) fn save_glb(
     h: &Humanoid,
     motions: &[(&str, &Motion)],
     spacing: f32,

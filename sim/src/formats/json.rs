@@ -12,9 +12,9 @@ use crate::error::{Result, SimError};
 use crate::humanoid::{Humanoid, JointKind};
 use crate::motion::{JointValue, Motion, MotionMeta, Pose};
 /// The `format` string of motion files.
-pub const MOTION_FORMAT: &str = "physdiff-motion";
+pub(crate) const MOTION_FORMAT: &str = "physdiff-motion";
 /// The version written and read.
-pub const MOTION_VERSION: u32 = 1;
+pub(crate) const MOTION_VERSION: u32 = 1;
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

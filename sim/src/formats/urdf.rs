@@ -26,7 +26,7 @@ struct UrdfJoint {
 }
 
 /// The largest URDF read (DeepMimic's is 16 KB).
-pub const MAX_URDF_BYTES: u64 = 4 << 20;
+pub(crate) const MAX_URDF_BYTES: u64 = 4 << 20;
 
 /// Parses a URDF file; see the module docs for what is supported.
 pub fn load_urdf(path: &Path, scale: f32) -> Result<Humanoid> {
@@ -37,7 +37,7 @@ pub fn load_urdf(path: &Path, scale: f32) -> Result<Humanoid> {
 }
 
 /// The deepest element nesting read (a URDF nests 4 deep; the XML parser recurses per level).
-pub const MAX_XML_DEPTH: usize = 64;
+pub(crate) const MAX_XML_DEPTH: usize = 64;
 
 /// An error if elements nest deeper than `max` (`<x` opens, `</` and `/>` close; a conservative
 /// count that ignores comments and CDATA, so it may refuse before the parser would).

@@ -25,7 +25,7 @@ pub(crate) const STEP: f32 = 0.0873;
 pub(crate) const MAX_ABDUCTION: f32 = 1.05;
 
 /// The rest pose: root at the origin, every joint at zero.
-pub fn rest_pose(h: &Humanoid) -> Pose {
+pub(crate) fn rest_pose(h: &Humanoid) -> Pose {
     let joints = h
         .motion_joints()
         .iter()
@@ -67,7 +67,7 @@ fn touches(h: &Humanoid, pose: &Pose, j: usize) -> bool {
 }
 
 /// The bind pose (module docs).
-pub fn bind_pose(h: &Humanoid) -> Pose {
+pub(crate) fn bind_pose(h: &Humanoid) -> Pose {
     let mut pose = rest_pose(h);
     let joints = h.joints();
     for (k, &j) in h.motion_joints().iter().enumerate() {

@@ -28,12 +28,12 @@ use crate::motion::Pose;
 pub use weights::INFLUENCES;
 
 /// The surface nets' grid cell (m); it gives the bundled humanoid about 17 k triangles.
-pub const CELL: f32 = 0.015;
+pub(crate) const CELL: f32 = 0.015;
 /// The viewer's coarser grid (m): about 6 k triangles, which a CPU renderer draws several
 /// times a frame (a body per view, and its ghost).
 pub const VIEW_CELL: f32 = 0.025;
 /// The most triangles a mannequin may have.
-pub const MAX_TRIANGLES: usize = 20_000;
+pub(crate) const MAX_TRIANGLES: usize = 20_000;
 
 /// A skinned mesh in its bind pose (positions and normals in that pose's world frame, the root
 /// at the origin) with, per vertex, [`INFLUENCES`] joints and weights summing to 1.

@@ -20,7 +20,7 @@ use crate::motion::Motion;
 use super::metrics::{METRICS_FPS, at_metrics_fps};
 
 /// The root speed above which a frame pair counts (m/s).
-pub const GLIDE_ROOT_SPEED: f32 = 0.3;
+pub(crate) const GLIDE_ROOT_SPEED: f32 = 0.3;
 
 /// The glide of a motion (see the module docs).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]

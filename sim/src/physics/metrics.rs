@@ -25,7 +25,7 @@ use crate::motion::Motion;
 /// Tolerance band around the ground (m): 5 mm.
 pub const GROUND_TOLERANCE: f32 = 0.005;
 /// Frame rate the metrics are defined at.
-pub const METRICS_FPS: f32 = 30.0;
+pub(crate) const METRICS_FPS: f32 = 30.0;
 
 /// PhysDiff's physics metrics of one motion (mm; see the module docs).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]

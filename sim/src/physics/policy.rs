@@ -65,7 +65,7 @@ impl Action {
     /// clamped to `[0, 1]`; a joint whose kind differs between the two keeps this action's target
     /// ([`JointValue::lerp`]).
     /// See [`super::ProjectionConfig::target_lead`].
-    pub fn blended_from(mut self, previous: &Action, alpha: f32) -> Action {
+    pub(crate) fn blended_from(mut self, previous: &Action, alpha: f32) -> Action {
         let alpha = if alpha.is_finite() {
             alpha.clamp(0.0, 1.0)
         } else {
@@ -158,11 +158,6 @@ impl TrackingPolicy {
     /// The tracking controller without foot planting: the targets are the reference itself.
     pub fn raw() -> Self {
         Self::with_planting(None)
-    }
-
-    /// With foot planting ([`TrackingPolicy::new`]) or without ([`TrackingPolicy::raw`]).
-    pub fn with_foot_planting(on: bool) -> Self {
-        if on { Self::new() } else { Self::raw() }
     }
 
     /// With the given foot-planting settings (`None`: none).

@@ -56,7 +56,7 @@ impl Default for StanceSettings {
 
 /// What the legs took of a wanted wrench, and how.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct StanceShare {
+pub(crate) struct StanceShare {
     /// The force the legs deliver to the pelvis (N, world).
     pub force: Vec3,
     /// The moments `m` the feet pass to the ground, summed (N m, world): what the legs take of

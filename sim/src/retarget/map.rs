@@ -18,12 +18,12 @@ use crate::formats::bvh_source::SourceMotion;
 use crate::formats::read_text_limited;
 
 /// The `format` field of a skeleton map file.
-pub const MAP_FORMAT: &str = "physdiff-skeleton-map";
+pub(crate) const MAP_FORMAT: &str = "physdiff-skeleton-map";
 /// The largest skeleton map file read (1 MiB).
-pub const MAX_MAP_FILE_BYTES: u64 = 1 << 20;
+pub(crate) const MAX_MAP_FILE_BYTES: u64 = 1 << 20;
 
 /// The humanoid joints every map names (`root` plus the humanoid's animated joints).
-pub const REQUIRED_KEYS: [&str; 13] = [
+pub(crate) const REQUIRED_KEYS: [&str; 13] = [
     "root",
     "chest",
     "neck",
@@ -39,7 +39,7 @@ pub const REQUIRED_KEYS: [&str; 13] = [
     "left_elbow",
 ];
 /// Joints a map may name besides: the wrists (else the elbow's child gives the forearm).
-pub const OPTIONAL_KEYS: [&str; 2] = ["right_wrist", "left_wrist"];
+pub(crate) const OPTIONAL_KEYS: [&str; 2] = ["right_wrist", "left_wrist"];
 
 /// A skeleton map: per humanoid joint (or `root`), the chain of source joint names.
 #[derive(Debug, Clone, PartialEq)]
@@ -142,7 +142,7 @@ impl SkeletonMap {
 
     /// The map's source joints as indices into `src`; one line naming what the file lacks or
     /// where the chains do not follow the file's tree.
-    pub fn resolve(&self, src: &SourceMotion) -> std::result::Result<ResolvedMap, String> {
+    pub(crate) fn resolve(&self, src: &SourceMotion) -> std::result::Result<ResolvedMap, String> {
         let mut out = BTreeMap::new();
         for (k, chain) in &self.joints {
             if chain.is_empty() {

@@ -59,7 +59,7 @@ use source_points::{resample, slot_joints};
 use targets::Targets;
 
 /// The frame rate of a retargeted motion.
-pub const RETARGET_FPS: f64 = 30.0;
+pub(crate) const RETARGET_FPS: f64 = 30.0;
 
 /// The length unit of a source file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -10,7 +10,7 @@ use super::velocity::rotation_error;
 
 impl SimCharacter {
     /// Sets every animated joint's PD target (pose and feed-forward velocity) for the next step.
-    pub fn drive_joints(&mut self, targets: &[JointValue], target_rates: &[Vec3]) {
+    pub(crate) fn drive_joints(&mut self, targets: &[JointValue], target_rates: &[Vec3]) {
         let Some(link) = self.world.multibody_joints.rigid_body_link(self.bodies[0]) else {
             return;
         };
@@ -51,7 +51,7 @@ impl SimCharacter {
     }
 
     /// Clears every user force and torque: call once before the forces of a physics step.
-    pub fn clear_forces(&mut self) {
+    pub(crate) fn clear_forces(&mut self) {
         for b in &self.bodies {
             if let Some(rb) = self.world.bodies.get_mut(*b) {
                 rb.reset_forces(false);
@@ -64,7 +64,7 @@ impl SimCharacter {
     /// A joint torque `tau` (world frame) for the next step: `+tau` on the parent's body, `-tau`
     /// on the joint's own (an actuator between the two, adding nothing to the body's momentum).
     /// A revolute joint takes only the component along its axis; the joint carries the rest.
-    pub fn add_joint_torque(&mut self, joint: usize, tau: Vec3) {
+    pub(crate) fn add_joint_torque(&mut self, joint: usize, tau: Vec3) {
         let Some(parent) = self.humanoid.joints().get(joint).and_then(|j| j.parent) else {
             return;
         };

@@ -19,7 +19,7 @@ impl SimCharacter {
     /// What the ground did in the last step, per joint whose body touched it: the contact force
     /// on the body (world, N: normal impulses along the normal plus the friction impulses, over
     /// `dt`) and its centre of pressure (the contact points weighted by their normal impulse).
-    pub fn ground_forces(&self, dt: f32) -> Vec<GroundForce> {
+    pub(crate) fn ground_forces(&self, dt: f32) -> Vec<GroundForce> {
         let mut out: Vec<GroundForce> = Vec::new();
         if dt <= 0.0 {
             return out;
@@ -84,7 +84,7 @@ impl SimCharacter {
     }
 
     /// Number of humanoid colliders touching the ground now.
-    pub fn ground_contacts(&self) -> usize {
+    pub(crate) fn ground_contacts(&self) -> usize {
         self.world
             .narrow_phase
             .contact_pairs_with(self.ground)

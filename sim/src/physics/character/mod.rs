@@ -118,7 +118,7 @@ impl SimCharacter {
     }
 
     /// True when some body's state is not finite or absurdly fast (the simulation blew up).
-    pub fn blown_up(&self) -> bool {
+    pub(crate) fn blown_up(&self) -> bool {
         self.bodies.iter().any(|b| {
             self.world.bodies.get(*b).is_none_or(|rb| {
                 let p = rb.position().translation;

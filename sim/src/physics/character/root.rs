@@ -85,7 +85,7 @@ impl SimCharacter {
     /// matrix yet (the first step) it is the explicit `K_p e + K_d u`. This is the wrench of
     /// PhysDiff's residual force control (RFC) before anything carries it: the stance legs
     /// ([`crate::physics::stance`]) take what the ground can give, the residual the rest.
-    pub fn root_wrench_wanted(
+    pub(crate) fn root_wrench_wanted(
         &self,
         target: &RootTarget,
         gains: &RootGains,
@@ -161,7 +161,7 @@ impl SimCharacter {
     /// torque by its norm to `limits.torque`. The wrench is an
     /// explicit force, held over the step, so what is applied is exactly what this returns
     /// (the budget is a bound by construction; [`SimCharacter::applied_root_residual`]).
-    pub fn apply_residual(&mut self, force: Vec3, torque: Vec3, limits: &RootLimits) {
+    pub(crate) fn apply_residual(&mut self, force: Vec3, torque: Vec3, limits: &RootLimits) {
         let h = clip_norm(Vec3::new(force.x, 0.0, force.z), limits.horizontal);
         let fy = if force.y.is_finite() {
             force.y.clamp(-limits.down, limits.up)
@@ -179,7 +179,7 @@ impl SimCharacter {
     /// The residual force and torque (world frame) applied on the root in the last step, read
     /// back from the forces rapier holds on the pelvis body: all of its force (joint torques add
     /// none), and its torque less the stance hips' torques on it.
-    pub fn applied_root_residual(&self) -> (Vec3, Vec3) {
+    pub(crate) fn applied_root_residual(&self) -> (Vec3, Vec3) {
         self.world
             .bodies
             .get(self.bodies[0])

@@ -140,7 +140,7 @@ impl SimCharacter {
     }
 
     /// Root (pelvis centre of mass) linear and angular velocity, world frame.
-    pub fn root_velocity(&self) -> (Vec3, Vec3) {
+    pub(crate) fn root_velocity(&self) -> (Vec3, Vec3) {
         self.world
             .bodies
             .get(self.bodies[0])
@@ -148,7 +148,7 @@ impl SimCharacter {
     }
 
     /// Rotation of the pelvis (world).
-    pub fn pose_root_rot(&self) -> Quat {
+    pub(crate) fn pose_root_rot(&self) -> Quat {
         self.world
             .bodies
             .get(self.bodies[0])
@@ -156,7 +156,7 @@ impl SimCharacter {
     }
 
     /// Root position of the pelvis centre of mass (world).
-    pub fn root_com(&self) -> Vec3 {
+    pub(crate) fn root_com(&self) -> Vec3 {
         self.world
             .bodies
             .get(self.bodies[0])

@@ -74,7 +74,7 @@ impl FootPlanter {
 
     /// The horizontal shift of the root the last [`FootPlanter::plant`] added (m), and its rate
     /// (m/s, the difference to the frame before times the frame rate).
-    pub fn root_shift(&self) -> (Vec3, Vec3) {
+    pub(crate) fn root_shift(&self) -> (Vec3, Vec3) {
         (self.shift, self.shift_rate)
     }
 
@@ -113,7 +113,7 @@ impl FootPlanter {
     ///
     /// `told`: each leg's stance as the motion says it ([`FootPlanter::plant_told`]); `None`
     /// reads it off the reference.
-    pub fn plant_balanced(
+    pub(crate) fn plant_balanced(
         &mut self,
         h: &Humanoid,
         reference: &Pose,

@@ -109,7 +109,7 @@ impl ProjectionConfig {
     /// whose head stands `posture` above its lowest point and `standing` when it stands in its
     /// zero pose: [`ProjectionConfig::upright_reset_distance`] while `posture >=
     /// upright_fraction * standing`, else [`ProjectionConfig::reset_distance`].
-    pub fn reset_reach(&self, posture: f32, standing: f32) -> f32 {
+    pub(crate) fn reset_reach(&self, posture: f32, standing: f32) -> f32 {
         if posture >= self.upright_fraction * standing {
             self.upright_reset_distance
         } else {
@@ -121,7 +121,7 @@ impl ProjectionConfig {
     /// a / a_1))` for a root `d` metres and `a` radians off its target, with `f` the
     /// [`ProjectionConfig::residual_floor`] and `d_1`, `a_1` the ramps. The residual is a last
     /// resort: small while the legs track, the whole budget only as the character falls away.
-    pub fn residual_scale(&self, distance: f32, angle: f32) -> f32 {
+    pub(crate) fn residual_scale(&self, distance: f32, angle: f32) -> f32 {
         let f = self.residual_floor.clamp(0.0, 1.0);
         let s = (distance / self.residual_ramp_distance.max(1e-6))
             .max(angle / self.residual_ramp_angle.max(1e-6));
