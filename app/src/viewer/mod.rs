@@ -8,11 +8,13 @@
 //! - [`settings`]: what persists between runs (the session's settings, the camera);
 //! - [`camera`]: each view's camera (framed on its bodies while following);
 //! - [`playback`]: the frame clock; [`bench`]: the `PHYSDIFF_VIEWER_BENCH` mode;
-//! - [`panels`]: one file per panel, each with its `*_ui`; [`shot`]: the screenshot button;
+//! - [`panels`]: one file per panel, each with its `*_ui`, reading the run and pushing
+//!   [`command::Command`]s that [`RunState::apply`] carries out; [`shot`]: the screenshot button;
 //! - the renderer and its scenes in [`crate::render`].
 
 pub mod bench;
 pub mod camera;
+pub mod command;
 pub mod panels;
 pub mod playback;
 pub mod run_state;
@@ -31,6 +33,7 @@ use eframe::egui;
 
 use crate::render::{Meshes, Renderer};
 use bench::Bench;
+use command::Command;
 use playback::Playback;
 use run_state::RunState;
 use settings::{SETTINGS_KEY, Settings, settings_or_default};
@@ -113,7 +116,7 @@ impl ViewerApp {
         self.run.open_file(p, &self.settings.session.projection);
     }
 
-    fn keys(&mut self, ctx: &egui::Context) {
+    fn keys(&mut self, ctx: &egui::Context, commands: &mut Vec<Command>) {
         if ctx.egui_wants_keyboard_input() {
             return;
         }
@@ -129,33 +132,30 @@ impl ViewerApp {
             self.playback.step(-1.0, len);
         }
         if pressed(egui::Key::P) {
-            self.shot_requested = true;
+            commands.push(Command::Screenshot);
         }
         if pressed(egui::Key::F5) || (self.settings.present && pressed(egui::Key::Escape)) {
             self.settings.present = !self.settings.present;
         }
         if pressed(egui::Key::H) || pressed(egui::Key::F1) {
-            self.help = !self.help;
+            commands.push(Command::ToggleHelp);
         }
         let n = self.run.mask.len();
-        let projection = &self.settings.session.projection;
         if pressed(egui::Key::ArrowUp) {
-            self.run
-                .show_step((self.run.selected + 1).min(n), projection);
+            commands.push(Command::ShowStep((self.run.selected + 1).min(n)));
         }
         if pressed(egui::Key::ArrowDown) {
-            self.run
-                .show_step(self.run.selected.saturating_sub(1), projection);
+            commands.push(Command::ShowStep(self.run.selected.saturating_sub(1)));
         }
         let dropped = ctx.input(|i| i.raw.dropped_files.first().map(|f| f.path().to_path_buf()));
         if let Some(p) = dropped {
-            self.open_file(&p);
+            commands.push(Command::OpenFile(p));
         }
     }
 
     /// Advances playback, lets the camera follow the root, and keeps frames coming while
     /// something plays or computes (none while paused and idle).
-    fn tick(&mut self, ctx: &egui::Context) {
+    fn tick(&mut self, ctx: &egui::Context, commands: &mut Vec<Command>) {
         if self.run.take_rewind() {
             self.playback.frame = 0.0;
         }
@@ -166,8 +166,7 @@ impl ViewerApp {
         if let (Some(b), Some(dt)) = (self.bench.as_mut(), raw) {
             let ready = self.run.history.is_some();
             if b.tick(dt, self.run.busy(), ready, self.run.last_recompute) {
-                let k = self.run.mask.len().saturating_sub(8);
-                self.run.toggle_step(&mut self.settings.session, k);
+                commands.push(Command::ToggleStep(self.run.mask.len().saturating_sub(8)));
             }
         }
         let working =
@@ -184,6 +183,18 @@ impl ViewerApp {
         } else if working {
             // Progress and results, at 30 frames a second.
             ctx.request_repaint_after(std::time::Duration::from_secs_f32(1.0 / 30.0));
+        }
+    }
+
+    /// Carries out the frame's commands in order: the window's here, the run's by
+    /// [`RunState::apply`].
+    fn apply(&mut self, commands: Vec<Command>) {
+        for c in commands {
+            match c {
+                Command::Screenshot => self.shot_requested = true,
+                Command::ToggleHelp => self.help = !self.help,
+                c => self.run.apply(c, &mut self.settings),
+            }
         }
     }
 
@@ -206,13 +217,14 @@ impl eframe::App for ViewerApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.run.poll(&self.settings.session.projection);
-        self.keys(&ctx);
-        self.tick(&ctx);
+        let mut commands = Vec::new();
+        self.keys(&ctx, &mut commands);
+        self.tick(&ctx, &mut commands);
         if std::mem::take(&mut self.shot_requested) {
             self.screenshot(frame);
         }
         let frame_shown = self.playback.index();
-        let (session, run) = (&mut self.settings.session, &mut self.run);
+        let (session, run) = (&mut self.settings.session, &self.run);
         // On a CPU renderer every filled pixel costs: the panels are not filled (the window is
         // cleared to their colour, see `clear_color`) and the 3D views shade each of their pixels
         // once (sky and ground included), over no background.
@@ -235,10 +247,10 @@ impl eframe::App for ViewerApp {
                 // Above the scrolled settings, so that they never move.
                 panels::settings::title_ui(ui);
                 ui.separator();
-                panels::settings::motion_source_ui(ui, session, run, &mut self.file_path);
+                panels::settings::motion_source_ui(ui, run, &mut self.file_path, &mut commands);
                 ui.separator();
                 egui::ScrollArea::vertical().show(ui, |ui| {
-                    panels::settings::settings_ui(ui, session, run);
+                    panels::settings::settings_ui(ui, session, run, &mut commands);
                     ui.separator();
                     panels::look::look_ui(
                         ui,
@@ -270,7 +282,6 @@ impl eframe::App for ViewerApp {
         if !self.settings.present {
             self.settings.side_open = open;
         }
-        let mut requests = panels::timeline::TimelineRequests::default();
         egui::Panel::bottom("bottom").frame(panel).show(ui, |ui| {
             if let Some(e) = &self.run.error {
                 ui.colored_label(egui::Color32::RED, e);
@@ -278,17 +289,16 @@ impl eframe::App for ViewerApp {
             if let Some(n) = &self.run.notice {
                 ui.colored_label(egui::Color32::YELLOW, n);
             }
-            panels::message::message_ui(ui, &mut self.run.message);
-            panels::strip::strip_ui(ui, &mut self.settings.session, &mut self.run);
-            requests = panels::timeline::timeline_ui(
+            panels::message::message_ui(ui, self.run.message.as_ref(), &mut commands);
+            panels::strip::strip_ui(ui, &self.settings.session, &self.run, &mut commands);
+            panels::timeline::timeline_ui(
                 ui,
                 &mut self.settings,
-                &mut self.run,
+                &self.run,
                 &mut self.playback,
+                &mut commands,
             );
         });
-        self.shot_requested |= requests.screenshot;
-        self.help ^= requests.toggle_help;
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE)
             .show(ui, |ui| {
@@ -318,6 +328,7 @@ impl eframe::App for ViewerApp {
                 }
             });
         panels::help::help_ui(ui, &mut self.help);
+        self.apply(commands);
     }
 
     /// The window is cleared to the panels' colour; the panels themselves are not filled.

@@ -862,3 +862,24 @@ fn a_typed_length_out_of_range_is_said() {
     );
     wait_idle(&mut h);
 }
+
+/// The panels change nothing themselves: a click is a command, carried out once after the
+/// panels (New seed: the seed one up and a new run); the message line's dismissal too.
+#[test]
+fn a_click_is_one_command_carried_out_after_the_panels() {
+    let mut h = builder().build_eframe(|cc| ViewerApp::new(cc));
+    wait_idle(&mut h);
+    let seed = h.state().settings.session.seed;
+    h.get_by_label("New seed").click();
+    h.step();
+    assert_eq!(h.state().settings.session.seed, seed + 1, "one seed up");
+    assert!(h.state().run.busy(), "New seed starts a run");
+    wait_idle(&mut h);
+    assert_eq!(h.state().settings.session.seed, seed + 1, "and only once");
+    let app = h.state_mut();
+    app.run.warn("a message to dismiss");
+    let mut settings = app.settings.clone();
+    app.run
+        .apply(super::command::Command::Dismiss, &mut settings);
+    assert!(app.run.message.is_none());
+}

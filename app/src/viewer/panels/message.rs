@@ -3,25 +3,25 @@
 
 use eframe::egui;
 
+use crate::viewer::command::Command;
 use crate::viewer::run_state::Message;
 
 /// Red for a failure, green for a success, with a button that dismisses it.
-pub fn message_ui(ui: &mut egui::Ui, message: &mut Option<Message>) {
-    let Some(m) = message.as_ref() else { return };
+pub fn message_ui(ui: &mut egui::Ui, message: Option<&Message>, commands: &mut Vec<Command>) {
+    let Some(m) = message else { return };
     let colour = if m.error {
         egui::Color32::from_rgb(255, 110, 110)
     } else {
         egui::Color32::from_rgb(140, 220, 140)
     };
-    let mut dismiss = false;
     ui.horizontal_wrapped(|ui| {
         ui.colored_label(colour, &m.text);
-        dismiss = ui
+        if ui
             .small_button("x")
             .on_hover_text("dismiss this message")
-            .clicked();
+            .clicked()
+        {
+            commands.push(Command::Dismiss);
+        }
     });
-    if dismiss {
-        *message = None;
-    }
 }

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use eframe::egui;
 use physdiff::session::{RootFollow, SessionSettings};
 
+use crate::viewer::command::Command;
 use crate::viewer::run_state::RunState;
 
 /// The window's title and what it is, over the side panel.
@@ -15,7 +16,12 @@ pub fn title_ui(ui: &mut egui::Ui) {
 }
 
 /// The sampling settings and the run controls; a changed setting starts a new run.
-pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunState) {
+pub fn settings_ui(
+    ui: &mut egui::Ui,
+    s: &mut SessionSettings,
+    run: &RunState,
+    commands: &mut Vec<Command>,
+) {
     let mut rerun = false;
     egui::Grid::new("settings").num_columns(2).show(ui, |ui| {
         rerun |= condition_rows_ui(ui, s, run);
@@ -23,15 +29,13 @@ pub fn settings_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
         rerun |= physics_rows_ui(ui, s);
     });
     if let Some(m) = clamp_frames(s, run.length_range()) {
-        run.warn(m);
+        commands.push(Command::Warn(m));
         rerun = true;
     }
-    let busy = run.busy();
-    if rerun && !busy {
-        run.history = None;
-        run.start_run(s, None);
+    if rerun {
+        commands.push(Command::Rerun);
     }
-    run_controls_ui(ui, s, run);
+    run_controls_ui(ui, run, commands);
 }
 
 /// The settings grid's rows of what is sampled: action, style, seed; `true` when one changed.
@@ -176,25 +180,24 @@ fn physics_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings) -> bool {
 }
 
 /// Run, New seed, Pause, Step, the progress and the status.
-fn run_controls_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunState) {
+fn run_controls_ui(ui: &mut egui::Ui, run: &RunState, commands: &mut Vec<Command>) {
     let busy = run.busy();
     ui.horizontal(|ui| {
         if ui.add_enabled(!busy, egui::Button::new("Run")).clicked() {
-            run.run_fresh(s);
+            commands.push(Command::RunFresh);
         }
         if ui
             .add_enabled(!busy, egui::Button::new("New seed"))
             .clicked()
         {
-            s.seed += 1;
-            run.run_fresh(s);
+            commands.push(Command::NewSeed);
         }
         if ui
             .add_enabled(busy, egui::Button::new("Pause"))
             .on_hover_text("cancel the run in progress")
             .clicked()
         {
-            run.cancel();
+            commands.push(Command::Cancel);
         }
         if ui
             .button("Step")
@@ -202,7 +205,7 @@ fn run_controls_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
             .clicked()
         {
             let n = run.mask.len();
-            run.show_step((run.selected + 1).min(n), &s.projection);
+            commands.push(Command::ShowStep((run.selected + 1).min(n)));
         }
     });
     if let Some((done, total)) = run.progress() {
@@ -220,9 +223,9 @@ fn run_controls_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunStat
 /// A bundled clip or a file shown beside its projection, without diffusion.
 pub fn motion_source_ui(
     ui: &mut egui::Ui,
-    s: &SessionSettings,
-    run: &mut RunState,
+    run: &RunState,
     file_path: &mut String,
+    commands: &mut Vec<Command>,
 ) {
     let label = ui.label("Any motion, without diffusion:");
     let mut pick = None;
@@ -238,7 +241,7 @@ pub fn motion_source_ui(
         .response
         .labelled_by(label.id);
     if let Some(name) = pick {
-        run.show_clip(&name, &s.projection);
+        commands.push(Command::ShowClip(name));
     }
     ui.horizontal(|ui| {
         let field = ui
@@ -249,11 +252,11 @@ pub fn motion_source_ui(
             );
         let entered = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
         if ui.button("Open").clicked() || entered {
-            run.open_file(&PathBuf::from(file_path.trim()), &s.projection);
+            commands.push(Command::OpenFile(PathBuf::from(file_path.trim())));
         }
     });
     if run.clip.is_some() && ui.button("Back to diffusion").clicked() {
-        run.back_to_diffusion(&s.projection);
+        commands.push(Command::BackToDiffusion);
     }
 }
 

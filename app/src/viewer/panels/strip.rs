@@ -5,6 +5,7 @@
 use eframe::egui;
 use physdiff::session::SessionSettings;
 
+use crate::viewer::command::Command;
 use crate::viewer::run_state::RunState;
 
 /// The presets, their buttons' labels and schedules.
@@ -18,7 +19,12 @@ const PRESETS: [(&str, &str); 6] = [
 ];
 
 /// The presets, the "show" row and the "proj" row.
-pub fn strip_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunState) {
+pub fn strip_ui(
+    ui: &mut egui::Ui,
+    s: &SessionSettings,
+    run: &RunState,
+    commands: &mut Vec<Command>,
+) {
     let n = run.mask.len();
     let busy = run.busy();
     ui.horizontal(|ui| {
@@ -26,7 +32,7 @@ pub fn strip_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunState) 
         ui.label("preset");
         for (label, text) in PRESETS {
             if ui.add_enabled(!busy, egui::Button::new(label).small()).clicked() {
-                run.preset(s, text);
+                commands.push(Command::Preset(text));
             }
         }
         ui.label(format!("schedule: {}", s.schedule));
@@ -36,11 +42,10 @@ pub fn strip_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &mut RunState) 
     let select = show_row_ui(ui, n, run.selected, width);
     let toggle = projection_row_ui(ui, &run.mask, !run.busy(), width);
     if let Some(k) = select {
-        run.clip = None;
-        run.show_step(k, &s.projection);
+        commands.push(Command::SelectStep(k));
     }
     if let Some(k) = toggle {
-        run.toggle_step(s, k);
+        commands.push(Command::ToggleStep(k));
     }
 }
 

@@ -3,27 +3,19 @@
 
 use eframe::egui;
 
+use crate::viewer::command::Command;
 use crate::viewer::playback::Playback;
 use crate::viewer::run_state::RunState;
 use crate::viewer::settings::{SHOT_SIDE, Settings};
-
-/// What the timeline asks of the window.
-#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
-pub struct TimelineRequests {
-    /// Take a screenshot.
-    pub screenshot: bool,
-    /// Open or close the help.
-    pub toggle_help: bool,
-}
 
 /// The timeline row.
 pub fn timeline_ui(
     ui: &mut egui::Ui,
     settings: &mut Settings,
-    run: &mut RunState,
+    run: &RunState,
     playback: &mut Playback,
-) -> TimelineRequests {
-    let mut requests = TimelineRequests::default();
+    commands: &mut Vec<Command>,
+) {
     let len = run.frames_len();
     // Wrapped, so that everything fits in a 1280-pixel window.
     ui.horizontal_wrapped(|ui| {
@@ -69,10 +61,13 @@ pub fn timeline_ui(
         ui.toggle_value(&mut settings.present, "Present").on_hover_text(
             "F5: presentation mode, for a projector: no side panel, everything larger, phys-err over the views (F5 or Esc to leave)",
         );
-        requests.screenshot = ui
+        if ui
             .button("Screenshot")
             .on_hover_text("P: a PNG of both views, rendered offscreen")
-            .clicked();
+            .clicked()
+        {
+            commands.push(Command::Screenshot);
+        }
         if let Some((done, total)) = run.video_progress() {
             ui.label(format!("video: frame {done}/{total}"));
         } else {
@@ -81,14 +76,14 @@ pub fn timeline_ui(
                 .on_hover_text("an .mp4 (H.264) of the views as shown, played once, at the screenshot size")
                 .clicked()
             {
-                run.write_video(false, settings);
+                commands.push(Command::WriteVideo { film: false });
             }
             if ui
                 .button("Film")
                 .on_hover_text("the diffusion film (.mp4): every sampling step's x~ beside its x^ where projected, then the final motion")
                 .clicked()
             {
-                run.write_video(true, settings);
+                commands.push(Command::WriteVideo { film: true });
             }
         }
         for ext in ["glb", "bvh"] {
@@ -101,7 +96,7 @@ pub fn timeline_ui(
                 })
                 .clicked()
             {
-                run.export(ext, &settings.session, &settings.output_folder());
+                commands.push(Command::Export(ext));
             }
         }
         ui.add(egui::DragValue::new(&mut settings.shot_size[0]).range(SHOT_SIDE))
@@ -109,10 +104,11 @@ pub fn timeline_ui(
         ui.label("x");
         ui.add(egui::DragValue::new(&mut settings.shot_size[1]).range(SHOT_SIDE))
             .accessible_name("screenshot height");
-        requests.toggle_help = ui.button("?").clicked();
+        if ui.button("?").clicked() {
+            commands.push(Command::ToggleHelp);
+        }
         ui.label(format!("{:.0} fps", playback.fps_estimate));
     });
-    requests
 }
 
 /// Points the camera at the middle of the shown motion's root path, far enough to see all of it.
