@@ -1,0 +1,194 @@
+//! The jobs (content, style, seed) and one job run: its session, every method resumed from
+//! its plain run.
+
+use std::path::Path;
+use std::sync::Mutex;
+
+use sampler::ProjectionSchedule;
+use sampler::evaluator::OnnxEvaluator;
+use sampler::onnx::OnnxDenoiser;
+
+use super::cache::{cache_path, read_cached, write_cached};
+use super::methods::Method;
+use super::{EvalContext, EvalError, EvalSettings, Outcome, sample_metrics};
+use crate::session::{Session, SessionSettings};
+
+/// One sample to make: content, style, seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Job {
+    /// Content class.
+    pub class: usize,
+    /// Style (`None`: any style).
+    pub style: Option<usize>,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// The jobs of an evaluation: `seeds` per content of `plan`, seed `i` of content `c` being
+/// `base_seed + 1000 c + i`, asking for the content's `(i + seeds c) mod n`-th style of its `n`
+/// (any style where it has none): each content starts where the one before left off, so that
+/// with fewer seeds than styles the contents between them still ask for every style.
+pub fn jobs(plan: &[(usize, Vec<usize>)], seeds: usize, base_seed: u64) -> Vec<Job> {
+    plan.iter()
+        .flat_map(|(c, styles)| {
+            (0..seeds).map(move |i| Job {
+                class: *c,
+                style: (!styles.is_empty()).then(|| styles[(i + seeds * *c) % styles.len()]),
+                seed: base_seed + 1000 * *c as u64 + i as u64,
+            })
+        })
+        .collect()
+}
+
+/// The first sampling step (in sampling order) that `schedule` projects; `steps` if none.
+pub(super) fn first_projected(schedule: &ProjectionSchedule, steps: usize) -> usize {
+    schedule
+        .mask(steps)
+        .iter()
+        .position(|&p| p)
+        .unwrap_or(steps)
+}
+
+/// One worker's ONNX sessions.
+pub(super) struct Sessions {
+    pub(super) denoiser: OnnxDenoiser,
+    pub(super) evaluator: OnnxEvaluator,
+}
+
+/// The session of one job (its content, style and seed) with no projection: the methods resume
+/// from its plain run.
+pub(super) fn job_session(
+    ctx: &EvalContext,
+    settings: &EvalSettings,
+    job: Job,
+) -> Result<Session, EvalError> {
+    let model = ctx.model;
+    let name = |names: &[String], i: usize| {
+        names.get(i).cloned().ok_or_else(|| {
+            EvalError::Settings(format!(
+                "job {job:?} names a content or style the model lacks"
+            ))
+        })
+    };
+    let session = SessionSettings {
+        action: name(&model.classes, job.class)?,
+        style: job.style.map(|s| name(&model.styles, s)).transpose()?,
+        seed: job.seed,
+        schedule: ProjectionSchedule::None,
+        sampling: settings.sampling.clone(),
+        projection: settings.projection.clone(),
+    };
+    Session::new(model, ctx.humanoid, session).map_err(|e| EvalError::Settings(e.to_string()))
+}
+
+/// Runs every method for one job, skipping outcomes already in the cache.
+pub(super) fn run_job(
+    ctx: &EvalContext,
+    settings: &EvalSettings,
+    methods: &[Method],
+    cache: &Path,
+    sessions: &mut Sessions,
+    job: Job,
+    refused: &Mutex<Vec<String>>,
+) -> Result<(Vec<Outcome>, usize), EvalError> {
+    let Sessions {
+        denoiser,
+        evaluator,
+    } = sessions;
+    let mut out: Vec<Option<Outcome>> = Vec::with_capacity(methods.len());
+    for m in methods {
+        match read_cached(&cache_path(cache, &m.name, job), &m.name, job) {
+            Ok(o) => out.push(o),
+            Err(e) => {
+                if let Ok(mut r) = refused.lock() {
+                    r.push(e.to_string());
+                }
+                out.push(None);
+            }
+        }
+    }
+    let missing = out.iter().filter(|o| o.is_none()).count();
+    if missing == 0 {
+        return Ok((out.into_iter().flatten().collect(), 0));
+    }
+    let Job { class, style, seed } = job;
+    let mut session = job_session(ctx, settings, job)?;
+    let base = session.run(denoiser, &mut |_| true)?;
+    for (i, m) in methods.iter().enumerate() {
+        if out[i].is_some() {
+            continue;
+        }
+        session.projection.reports.clear();
+        let history = if m.schedule == ProjectionSchedule::None {
+            base.clone()
+        } else {
+            let k = first_projected(&m.schedule, settings.sampling.steps);
+            session.resume(&base, k, denoiser, &m.schedule)?
+        };
+        let judged = evaluator.judge(std::slice::from_ref(&history.result))?;
+        let j = judged
+            .into_iter()
+            .next()
+            .ok_or_else(|| EvalError::Settings("the evaluator returned nothing".into()))?;
+        let reports = &session.projection.reports;
+        let tracking = if reports.is_empty() {
+            0.0
+        } else {
+            reports
+                .iter()
+                .map(|r| r.mean_tracking_error_mm)
+                .sum::<f32>()
+                / reports.len() as f32
+        };
+        let o = Outcome {
+            method: m.name.clone(),
+            class,
+            style,
+            seed,
+            predicted: j.class(),
+            predicted_style: j.style(),
+            embed: j.embed,
+            metrics: sample_metrics(ctx.humanoid, &ctx.space, &history.result)?,
+            projections: reports.len(),
+            resets: reports.iter().map(|r| r.resets).sum(),
+            tracking_mm: tracking,
+            residual_mg: if reports.is_empty() {
+                0.0
+            } else {
+                reports.iter().map(|r| r.residual_force_mean).sum::<f32>() / reports.len() as f32
+            },
+            residual_share: sim::physics::projection::share_of(
+                reports.iter().map(|r| f64::from(r.residual_impulse)).sum(),
+                reports.iter().map(|r| f64::from(r.ground_impulse)).sum(),
+            ),
+        };
+        write_cached(&cache_path(cache, &m.name, job), &o)?;
+        out[i] = Some(o);
+    }
+    Ok((out.into_iter().flatten().collect(), missing))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With fewer seeds than styles the contents together still ask for every style, each seed
+    /// keeps its number, and a content without styles asks for any style.
+    #[test]
+    fn jobs_cycle_the_styles_across_the_contents() {
+        let styles: Vec<usize> = (10..15).collect();
+        let plan = vec![
+            (0, styles.clone()),
+            (1, styles.clone()),
+            (2, styles.clone()),
+            (3, Vec::new()),
+        ];
+        let js = jobs(&plan, 2, 7);
+        assert_eq!(js.len(), 8);
+        let asked: std::collections::BTreeSet<usize> = js.iter().filter_map(|j| j.style).collect();
+        assert_eq!(asked, styles.iter().copied().collect());
+        assert_eq!(js[2].seed, 7 + 1000);
+        assert_eq!(js[3].style, Some(13));
+        assert!(js[6].style.is_none() && js[7].style.is_none());
+    }
+}
