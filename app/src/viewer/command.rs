@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use super::pin::Pinned;
 use super::run_state::RunState;
 use super::settings::Settings;
 
@@ -39,6 +40,10 @@ pub enum Command {
     },
     /// Export the shown motion (`glb` or `bvh`).
     Export(&'static str),
+    /// Keep the views as they are below the next runs, for comparison.
+    Pin,
+    /// Drop the pinned run.
+    Unpin,
     /// A warning for the message line.
     Warn(String),
     /// Dismiss the message line.
@@ -79,6 +84,11 @@ impl RunState {
             Command::BackToDiffusion => self.back_to_diffusion(&s.projection),
             Command::WriteVideo { film } => self.write_video(film, settings),
             Command::Export(ext) => self.export(ext, &settings.session, &settings.output_folder()),
+            Command::Pin => {
+                let clip = self.clip.as_ref().map(|c| c.0.as_str());
+                self.pinned = Some(Pinned::of(&self.views, s, clip));
+            }
+            Command::Unpin => self.pinned = None,
             Command::Warn(text) => self.warn(text),
             Command::Dismiss => self.message = None,
             Command::Screenshot | Command::ToggleHelp => {}

@@ -16,6 +16,7 @@ pub mod bench;
 pub mod camera;
 pub mod command;
 pub mod panels;
+pub mod pin;
 pub mod playback;
 pub mod run_state;
 pub mod settings;
@@ -186,6 +187,43 @@ impl ViewerApp {
         }
     }
 
+    /// The 3D views side by side, left to right as the data flows (x_t, x~, x^); with a pinned
+    /// run, its x~ and x^ in a row below.
+    fn views_ui(&mut self, ui: &mut egui::Ui) {
+        let r = ui.available_rect_before_wrap();
+        let current: &[View] = if self.settings.three_views {
+            &[View::Noisy, View::Kinematic, View::Physics]
+        } else {
+            &[View::Kinematic, View::Physics]
+        };
+        let (run, settings) = (&self.run, &mut self.settings);
+        let pinned = run.pinned.as_ref();
+        let rows = if pinned.is_some() { 2.0 } else { 1.0 };
+        let h = (r.height() - 4.0 * (rows - 1.0)) / rows;
+        let frame = self.playback.index();
+        let row_rects = |row: usize, n: usize| {
+            let w = (r.width() - 4.0 * (n as f32 - 1.0)) / n as f32;
+            (0..n).map(move |i| {
+                egui::Rect::from_min_size(
+                    egui::pos2(
+                        r.min.x + i as f32 * (w + 4.0),
+                        r.min.y + row as f32 * (h + 4.0),
+                    ),
+                    egui::vec2(w, h),
+                )
+            })
+        };
+        for (&view, rect) in current.iter().zip(row_rects(0, current.len())) {
+            panels::view3d::view_ui(ui, view, None, rect, settings, run, self.meshes, frame);
+        }
+        if let Some(p) = pinned {
+            let below = [View::Kinematic, View::Physics];
+            for (&view, rect) in below.iter().zip(row_rects(1, below.len())) {
+                panels::view3d::view_ui(ui, view, Some(p), rect, settings, run, self.meshes, frame);
+            }
+        }
+    }
+
     /// Carries out the frame's commands in order: the window's here, the run's by
     /// [`RunState::apply`].
     fn apply(&mut self, commands: Vec<Command>) {
@@ -261,6 +299,10 @@ impl eframe::App for ViewerApp {
                     );
                     ui.separator();
                     panels::metrics::metrics_ui(ui, &run.views);
+                    if let Some(p) = &run.pinned {
+                        ui.separator();
+                        panels::compare::compare_ui(ui, p, &run.views);
+                    }
                     if let Some(r) = &run.retarget {
                         panels::settings::retarget_report_ui(ui, r);
                     }
@@ -301,32 +343,7 @@ impl eframe::App for ViewerApp {
         });
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE)
-            .show(ui, |ui| {
-                let r = ui.available_rect_before_wrap();
-                let shown: &[View] = if self.settings.three_views {
-                    &[View::Noisy, View::Kinematic, View::Physics]
-                } else {
-                    &[View::Kinematic, View::Physics]
-                };
-                let n = shown.len() as f32;
-                let w = (r.width() - 4.0 * (n - 1.0)) / n;
-                let frame = self.playback.index();
-                for (i, &view) in shown.iter().enumerate() {
-                    let rect = egui::Rect::from_min_size(
-                        egui::pos2(r.min.x + i as f32 * (w + 4.0), r.min.y),
-                        egui::vec2(w, r.height()),
-                    );
-                    panels::view3d::view_ui(
-                        ui,
-                        view,
-                        rect,
-                        &mut self.settings,
-                        &self.run,
-                        self.meshes,
-                        frame,
-                    );
-                }
-            });
+            .show(ui, |ui| self.views_ui(ui));
         panels::help::help_ui(ui, &mut self.help);
         self.apply(commands);
     }

@@ -92,6 +92,8 @@ pub struct RunState {
     pub retarget: Option<sim::retarget::RetargetReport>,
     /// Seconds of the last run or recompute.
     pub last_recompute: Option<f64>,
+    /// A run kept for comparison, drawn below the current views ([`super::pin`]).
+    pub pinned: Option<super::pin::Pinned>,
     video: Option<VideoTask>,
 }
 

@@ -646,11 +646,15 @@ fn assert_all_named(h: &Harness<'_, ViewerApp>, when: &str) {
 /// Every joint of every body a view draws projects inside that view through its camera, at
 /// every frame and one loop on, for two aspects (a wide and a narrow view).
 fn assert_bodies_in_view(app: &ViewerApp, when: &str) {
+    assert_bodies_of_views_in_view(app, &app.run.views, when);
+}
+
+/// [`assert_bodies_in_view`] for the views `v` (the current ones or a pinned run's).
+fn assert_bodies_of_views_in_view(app: &ViewerApp, v: &super::views::Views, when: &str) {
     use super::camera::view_camera;
     use super::views::View;
     use crate::render::framing;
     let hu = &app.run.assets.as_ref().expect("assets").humanoid;
-    let v = &app.run.views;
     let drawn: [(View, Vec<&sim::Motion>); 3] = [
         (View::Noisy, v.noisy.iter().collect()),
         (View::Kinematic, v.kinematic.iter().collect()),
@@ -662,7 +666,7 @@ fn assert_bodies_in_view(app: &ViewerApp, when: &str) {
                 .collect(),
         ),
     ];
-    let len = app.run.frames_len().max(1);
+    let len = v.kinematic.as_ref().map_or(1, |m| m.frames.len()).max(1);
     for (view, motions) in &drawn {
         for aspect in [0.8f32, 1.6] {
             for f in 0..len + 5 {
@@ -882,4 +886,50 @@ fn a_click_is_one_command_carried_out_after_the_panels() {
     app.run
         .apply(super::command::Command::Dismiss, &mut settings);
     assert!(app.run.message.is_none());
+}
+
+/// Pin and compare: the walk of end4space1 pinned, the same seed shown with `none` (the paper's
+/// Table 2): both runs are drawn (the pinned one's bodies inside their views too), the comparison
+/// lists pinned, now and their difference, and Unpin drops it.
+#[test]
+fn pin_and_compare_shows_two_runs_and_their_difference() {
+    let mut h = builder().build_eframe(|cc| ViewerApp::new(cc));
+    wait_idle(&mut h);
+    h.get_by_label("Pin").click();
+    h.run_steps(2);
+    let pinned = h.state().run.pinned.clone().expect("a pinned run");
+    assert!(pinned.title.contains("end4space1"), "{}", pinned.title);
+    assert!(pinned.views.physics.is_some() && pinned.views.kinematic.is_some());
+    h.get_by_label("none").click();
+    wait_idle(&mut h);
+    let start = Instant::now();
+    while h.state().run.views.physics.is_none() || h.state().run.projecting() {
+        assert!(start.elapsed().as_secs() < 120, "the preview projection");
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    h.run_steps(2);
+    let app = h.state();
+    assert_eq!(app.settings.session.schedule.to_string(), "none");
+    let d = super::pin::differences(&pinned.views, &app.run.views);
+    let (name, a, b, diff) = d[6];
+    assert_eq!(name, "x~ phys-err (mm)");
+    let (a, b, diff) = (a.unwrap(), b.unwrap(), diff.unwrap());
+    assert!((diff - (b - a)).abs() < 1e-4);
+    // The paper's point, on this seed: the projected result of end4space1 (pinned x^) is more
+    // physical than the kinematic sample of none (now x~).
+    let (projected, kinematic) = (
+        pinned.views.phys_shown.metrics.phys_err_mm,
+        app.run.views.kin_shown.metrics.phys_err_mm,
+    );
+    assert!(
+        projected < kinematic,
+        "pinned x^ {projected} mm against now's x~ {kinematic} mm"
+    );
+    h.get_by_label("now - pinned");
+    h.get_by_label(&format!("{diff:+.1}"));
+    assert_bodies_of_views_in_view(h.state(), &pinned.views, "the pinned run");
+    h.get_by_label("Unpin").click();
+    h.run_steps(2);
+    assert!(h.state().run.pinned.is_none());
 }

@@ -42,7 +42,7 @@ impl Shown {
 }
 
 /// What the views show.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone)]
 pub struct Views {
     /// The noisy input x_t of the selected step as the denoiser sees it (variance-preserving
     /// scale, `x_t / sqrt(1 + sigma_t^2)`), decoded; none for the final motion or a file.

@@ -3,6 +3,7 @@
 //!
 //! - [`settings`]: the sampling settings, run controls and status; a motion without diffusion;
 //! - [`metrics`]: the physics metrics of both views and the plots;
+//! - [`compare`]: the pinned run beside the current one, figure by figure;
 //! - [`strip`]: the step strip (show a step, toggle its projection, presets);
 //! - [`timeline`]: playback, camera, screenshot and export;
 //! - [`view3d`]: one 3D view (its camera controls and its paint callback);
@@ -11,6 +12,7 @@
 //! - [`message`]: the outcome of what the user last asked for, in the bottom bar;
 //! - [`help`]: keys and ideas.
 
+pub mod compare;
 pub mod help;
 pub mod look;
 pub mod message;

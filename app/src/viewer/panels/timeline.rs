@@ -1,5 +1,5 @@
 //! The timeline: play and pause, the frame, speed, loop, camera follow, the ghost, "frame all",
-//! the screenshot and the exports.
+//! pin and compare, presentation mode, the screenshot and the exports.
 
 use eframe::egui;
 
@@ -57,6 +57,19 @@ pub fn timeline_ui(
         );
         if ui.button("Frame all").clicked() {
             frame_all(settings, run);
+        }
+        if run.pinned.is_none() {
+            if ui
+                .button("Pin")
+                .on_hover_text(
+                    "keep these views below the next runs, with the metrics' difference: pin end4space1, then show none of the same seed (the paper's Table 2), or pin the end schedule and show post1 (its Figure 6)",
+                )
+                .clicked()
+            {
+                commands.push(Command::Pin);
+            }
+        } else if ui.button("Unpin").on_hover_text("drop the pinned run").clicked() {
+            commands.push(Command::Unpin);
         }
         ui.toggle_value(&mut settings.present, "Present").on_hover_text(
             "F5: presentation mode, for a projector: no side panel, everything larger, phys-err over the views (F5 or Esc to leave)",

@@ -7,28 +7,33 @@ use eframe::egui_wgpu;
 use crate::render::scene::{ForceArrows, Look, RESIDUAL_RGB, scene};
 use crate::render::{Camera, DrawList, Meshes, Renderer};
 use crate::viewer::camera::view_camera;
+use crate::viewer::pin::Pinned;
 use crate::viewer::run_state::RunState;
 use crate::viewer::settings::Settings;
 
-use crate::viewer::views::View;
+use crate::viewer::views::{View, Views};
 
-/// View `view` in `rect`; `meshes` is `None` without a renderer.
+/// View `view` of the current run, or of `pinned` (its row below), in `rect`; `meshes` is `None`
+/// without a renderer.
+#[allow(clippy::too_many_arguments)]
 pub fn view_ui(
     ui: &mut egui::Ui,
     view: View,
+    pinned: Option<&Pinned>,
     rect: egui::Rect,
     settings: &mut Settings,
     run: &RunState,
     meshes: Option<Meshes>,
     frame: usize,
 ) {
-    let id = view as usize;
+    // Each view its own GPU buffers: the pinned row's after the current row's three.
+    let id = view as usize + if pinned.is_some() { 3 } else { 0 };
     let response = ui.interact(
         rect,
         egui::Id::unique(("physdiff-view", id)),
         egui::Sense::click_and_drag(),
     );
-    let views = &run.views;
+    let views = pinned.map_or(&run.views, |p| &p.views);
     let aspect = rect.width() / rect.height().max(1.0);
     // Panning stops following: it starts from where this view's framing looks.
     let framed_target = |s: &Settings| {
@@ -74,12 +79,16 @@ pub fn view_ui(
     let cb = ViewCallback::new(id, camera, rect, list);
     ui.painter()
         .add(egui_wgpu::Callback::new_paint_callback(rect, cb));
-    let label = match (view, &run.clip, views.preview) {
+    let clip = match pinned {
+        Some(p) => p.clip.as_deref(),
+        None => run.clip.as_ref().map(|c| c.0.as_str()),
+    };
+    let label = match (view, clip, views.preview) {
         (View::Noisy, _, _) => match views.step {
             Some(s) => format!("noisy input x_t (sigma = {:.3})", s.sigma),
             None => "noisy input x_t".to_string(),
         },
-        (View::Kinematic, Some((name, _)), _) => format!("the motion: {name}"),
+        (View::Kinematic, Some(name), _) => format!("the motion: {name}"),
         (View::Kinematic, None, _) => "kinematic x~ (the denoiser's estimate)".to_string(),
         (View::Physics, _, true) if settings.three_views => {
             "physics x^: PREVIEW (not projected)".to_string()
@@ -88,6 +97,10 @@ pub fn view_ui(
             "physics x^: PREVIEW, not fed back (this step is not projected)".to_string()
         }
         (View::Physics, _, false) => "physics x^ (the projection)".to_string(),
+    };
+    let label = match pinned {
+        Some(_) => format!("PINNED {label}"),
+        None => label,
     };
     ui.painter().text(
         rect.left_top() + egui::vec2(8.0, 6.0),
@@ -107,7 +120,7 @@ pub fn view_ui(
         );
     }
     if settings.present && motion.is_some() {
-        present_overlay_ui(ui, rect, view, run);
+        present_overlay_ui(ui, rect, view, views);
     }
     if motion.is_none() {
         ui.painter().text(
@@ -115,7 +128,7 @@ pub fn view_ui(
             egui::Align2::CENTER_CENTER,
             if view == View::Noisy && !run.busy() {
                 "no x_t here: pick a step"
-            } else if run.busy() || run.projecting() {
+            } else if pinned.is_none() && (run.busy() || run.projecting()) {
                 "computing..."
             } else {
                 "nothing to show"
@@ -128,8 +141,7 @@ pub fn view_ui(
 
 /// Presentation mode's large line over a view: its phys-err (and, in the physics view, the share
 /// of it the projection removed).
-fn present_overlay_ui(ui: &egui::Ui, rect: egui::Rect, view: View, run: &RunState) {
-    let v = &run.views;
+fn present_overlay_ui(ui: &egui::Ui, rect: egui::Rect, view: View, v: &Views) {
     let (k, p) = (
         v.kin_shown.metrics.phys_err_mm,
         v.phys_shown.metrics.phys_err_mm,
