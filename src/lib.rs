@@ -12,11 +12,13 @@
 //!   ([`pipeline::SimProjection`]) on the denoiser's normalised features;
 //! - [`model`]: the trained denoiser's and evaluator's metadata, and loading the denoiser;
 //! - [`assets`]: finding `assets/` and loading the humanoid and the clip catalogue;
+//! - [`lecture`]: curated samples that show the paper's point, for the viewer's menu;
 //! - [`evaluation`]: the paper's experiments (Tables 2 and 4, Figures 5 and 6) with a resumable
 //!   cache, and [`stats`]: FID and diversity.
 
 pub mod assets;
 pub mod evaluation;
+pub mod lecture;
 pub mod model;
 pub mod pipeline;
 pub mod session;

@@ -40,6 +40,8 @@ pub enum Command {
     },
     /// Export the shown motion (`glb` or `bvh`).
     Export(&'static str),
+    /// Run lecture example `i` of [`physdiff::lecture::EXAMPLES`] and say what it shows.
+    Example(usize),
     /// Keep the views as they are below the next runs, for comparison.
     Pin,
     /// Drop the pinned run.
@@ -84,6 +86,18 @@ impl RunState {
             Command::BackToDiffusion => self.back_to_diffusion(&s.projection),
             Command::WriteVideo { film } => self.write_video(film, settings),
             Command::Export(ext) => self.export(ext, &settings.session, &settings.output_folder()),
+            Command::Example(i) => {
+                let Some(e) = physdiff::lecture::EXAMPLES.get(i) else {
+                    return;
+                };
+                *s = e.settings(s);
+                self.set_schedule(&s.schedule, s.sampling.steps);
+                self.run_fresh(s);
+                self.tell(format!(
+                    "{}: {}. Pin it, then press the preset none: the same seed without physics",
+                    e.title, e.point
+                ));
+            }
             Command::Pin => {
                 let clip = self.clip.as_ref().map(|c| c.0.as_str());
                 self.pinned = Some(Pinned::of(&self.views, s, clip));

@@ -933,3 +933,32 @@ fn pin_and_compare_shows_two_runs_and_their_difference() {
     h.run_steps(2);
     assert!(h.state().run.pinned.is_none());
 }
+
+/// A lecture example from the menu runs its sample with the paper's schedule and says what to
+/// look at, where the eye is (the message line).
+#[test]
+fn a_lecture_example_runs_and_says_what_it_shows() {
+    let mut h = builder().build_eframe(|cc| ViewerApp::new(cc));
+    wait_idle(&mut h);
+    h.get_by_label("lecture example").click();
+    h.run_steps(2);
+    let e = physdiff::lecture::EXAMPLES[1];
+    h.get_by_label(e.title).click();
+    h.step();
+    wait_idle(&mut h);
+    let app = h.state();
+    let s = &app.settings.session;
+    assert_eq!((s.action.as_str(), s.seed), (e.action, e.seed));
+    assert_eq!(s.schedule.to_string(), "end4space1");
+    let message = app.run.message.as_ref().expect("a message").text.clone();
+    assert!(message.contains(e.point), "{message}");
+    let history = app.run.history.as_ref().expect("the example's run");
+    assert_eq!(
+        history
+            .steps
+            .iter()
+            .filter(|s| s.projected.is_some())
+            .count(),
+        4
+    );
+}

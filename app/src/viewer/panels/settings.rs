@@ -22,6 +22,7 @@ pub fn settings_ui(
     run: &RunState,
     commands: &mut Vec<Command>,
 ) {
+    lecture_ui(ui, run.busy(), commands);
     let mut rerun = false;
     egui::Grid::new("settings").num_columns(2).show(ui, |ui| {
         rerun |= condition_rows_ui(ui, s, run);
@@ -36,6 +37,29 @@ pub fn settings_ui(
         commands.push(Command::Rerun);
     }
     run_controls_ui(ui, run, commands);
+}
+
+/// The lecture examples' menu: one runs a curated sample that shows the paper's point.
+fn lecture_ui(ui: &mut egui::Ui, busy: bool, commands: &mut Vec<Command>) {
+    ui.horizontal(|ui| {
+        let label = ui.label("lecture example");
+        ui.add_enabled_ui(!busy, |ui| {
+            egui::ComboBox::from_id_salt("lecture")
+                .selected_text("pick one")
+                .show_ui(ui, |ui| {
+                    for (i, e) in physdiff::lecture::EXAMPLES.iter().enumerate() {
+                        if ui.selectable_label(false, e.title).on_hover_text(e.point).clicked() {
+                            commands.push(Command::Example(i));
+                        }
+                    }
+                })
+                .response
+                .labelled_by(label.id)
+                .on_hover_text(
+                    "curated samples where physics inside the loop visibly helps: each runs end4space1; pin it and press the preset none to compare",
+                );
+        });
+    });
 }
 
 /// The settings grid's rows of what is sampled: action, style, seed; `true` when one changed.
