@@ -124,9 +124,8 @@ pub fn diffusion_film(
             seconds: step_seconds,
             follow: 0,
             caption: format!(
-                "step {} of {n}   t = {}   sigma = {:.3}   {}",
+                "step {} of {n}   sigma = {:.3}   {}",
                 k + 1,
-                n - 1 - k,
                 st.sigma,
                 if projected { "PROJECTED" } else { "" }
             ),

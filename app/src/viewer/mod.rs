@@ -12,6 +12,7 @@
 //!   [`command::Command`]s that [`RunState::apply`] carries out; [`shot`]: the screenshot button;
 //! - the renderer and its scenes in [`crate::render`].
 
+pub mod actions;
 pub mod bench;
 pub mod camera;
 pub mod command;
@@ -345,6 +346,11 @@ impl eframe::App for ViewerApp {
             .frame(egui::Frame::NONE)
             .show(ui, |ui| self.views_ui(ui));
         panels::help::help_ui(ui, &mut self.help);
+        if !commands.is_empty() {
+            // What a command changes is drawn at once, not at the next mouse move (an opened
+            // file, a dismissed message).
+            ctx.request_repaint();
+        }
         self.apply(commands);
     }
 

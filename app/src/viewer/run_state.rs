@@ -242,10 +242,7 @@ impl RunState {
             _ => None,
         };
         self.status = match &resume {
-            Some((_, k)) => format!(
-                "recomputing from step {k} (t = {})",
-                steps - 1 - k.min(&(steps - 1))
-            ),
+            Some((_, k)) => format!("recomputing from step {} of {steps}", k + 1),
             None => "sampling".into(),
         };
         if !(self.clip.is_some() && resume.is_none() && self.history.is_none()) {
@@ -560,12 +557,7 @@ impl RunState {
             let title = if k >= n {
                 format!("final motion ({})", h.schedule)
             } else {
-                format!(
-                    "step {} of {n}: t = {}, sigma = {:.3}",
-                    k + 1,
-                    n - 1 - k,
-                    st.sigma
-                )
+                format!("step {} of {n}: sigma = {:.3}", k + 1, st.sigma)
             };
             let phys = st.projected.as_ref().and_then(|p| self.decode(p));
             if st.projected.is_some() {

@@ -962,3 +962,25 @@ fn a_lecture_example_runs_and_says_what_it_shows() {
         4
     );
 }
+
+/// A seed typed as letters is refused, and the message line says so (no silent 0).
+#[test]
+fn a_seed_that_is_not_a_number_is_refused_and_said() {
+    let mut h = builder().build_eframe(|cc| ViewerApp::new(cc));
+    wait_idle(&mut h);
+    h.state_mut().settings.session.seed = 7;
+    h.run_steps(2);
+    h.get_by_label("seed").click();
+    h.run_steps(2);
+    h.get_by_label("seed").type_text("abc");
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+    let app = h.state();
+    assert_eq!(app.settings.session.seed, 7);
+    let message = app.run.message.as_ref().map(|m| m.text.clone());
+    assert_eq!(
+        message.as_deref(),
+        Some("seed \"abc\" is not a whole number from 0: kept 7")
+    );
+}

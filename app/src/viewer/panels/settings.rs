@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use eframe::egui;
 use physdiff::session::{RootFollow, SessionSettings};
 
+use crate::viewer::actions::{display_name, grouped};
 use crate::viewer::command::Command;
 use crate::viewer::run_state::RunState;
 
@@ -24,11 +25,13 @@ pub fn settings_ui(
 ) {
     lecture_ui(ui, run.busy(), commands);
     let mut rerun = false;
+    let mut warnings = Vec::new();
     egui::Grid::new("settings").num_columns(2).show(ui, |ui| {
-        rerun |= condition_rows_ui(ui, s, run);
+        rerun |= condition_rows_ui(ui, s, run, &mut warnings);
         rerun |= sampling_rows_ui(ui, s, run.length_range());
         rerun |= physics_rows_ui(ui, s);
     });
+    commands.extend(warnings.into_iter().map(Command::Warn));
     if let Some(m) = clamp_frames(s, run.length_range()) {
         commands.push(Command::Warn(m));
         rerun = true;
@@ -62,17 +65,28 @@ fn lecture_ui(ui: &mut egui::Ui, busy: bool, commands: &mut Vec<Command>) {
     });
 }
 
-/// The settings grid's rows of what is sampled: action, style, seed; `true` when one changed.
-fn condition_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &RunState) -> bool {
+/// The settings grid's rows of what is sampled: action, style, seed; `true` when one changed. A
+/// typed seed that is not a number is refused and said in `warnings`.
+fn condition_rows_ui(
+    ui: &mut egui::Ui,
+    s: &mut SessionSettings,
+    run: &RunState,
+    warnings: &mut Vec<String>,
+) -> bool {
     let classes = run.classes().to_vec();
     let styles = run.styles().to_vec();
     let mut rerun = false;
     let label = ui.label("action");
     egui::ComboBox::from_id_salt("action")
-        .selected_text(&s.action)
+        .selected_text(display_name(&s.action))
+        .height(420.0)
         .show_ui(ui, |ui| {
-            for c in &classes {
-                rerun |= ui.selectable_value(&mut s.action, c.clone(), c).changed();
+            for (group, members) in grouped(&classes) {
+                ui.weak(group);
+                for c in members {
+                    let name = display_name(&c);
+                    rerun |= ui.selectable_value(&mut s.action, c, name).changed();
+                }
             }
         })
         .response
@@ -100,12 +114,30 @@ fn condition_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings, run: &RunState)
         ui.end_row();
     }
     let label = ui.label("seed");
+    let refused = std::cell::RefCell::new(None);
     rerun |= ui
-        .add(egui::DragValue::new(&mut s.seed))
+        .add(egui::DragValue::new(&mut s.seed).custom_parser(|text| {
+            let seed = parse_seed(text);
+            if seed.is_none() {
+                refused.replace(Some(text.trim().to_string()));
+            }
+            seed
+        }))
         .labelled_by(label.id)
         .changed();
+    if let Some(text) = refused.into_inner() {
+        warnings.push(format!(
+            "seed {text:?} is not a whole number from 0: kept {}",
+            s.seed
+        ));
+    }
     ui.end_row();
     rerun
+}
+
+/// A typed seed: a whole number from 0 (as `f64`, DragValue's number), else `None`.
+fn parse_seed(text: &str) -> Option<f64> {
+    text.trim().parse::<u64>().ok().map(|v| v as f64)
 }
 
 /// The settings grid's rows of the sampler: frames, steps, guidance, eta; `true` when a drag ended.

@@ -74,12 +74,11 @@ fn step_line_ui(ui: &mut egui::Ui, run: &RunState) {
                 )
             };
             format!(
-                "step {} of {}: t = {} (training timestep {}), noise sigma = {:.3}; {what}",
+                "step {} of {}: noise sigma = {:.3} (the model's training timestep {}); {what}",
                 s.k + 1,
                 s.steps,
-                s.steps - 1 - s.k,
-                s.t,
-                s.sigma
+                s.sigma,
+                s.t
             )
         }
     };
@@ -134,7 +133,7 @@ fn show_row_ui(ui: &mut egui::Ui, n: usize, selected: usize, width: f32) -> Opti
                 &format!("show step {}", k + 1),
                 true,
             );
-            if r.on_hover_text(format!("step {}: t = {}", k + 1, n - 1 - k))
+            if r.on_hover_text(format!("show step {} of {n}", k + 1))
                 .clicked()
             {
                 select = Some(k);
@@ -174,8 +173,8 @@ fn projection_row_ui(ui: &mut egui::Ui, mask: &[bool], enabled: bool, width: f32
             let name = format!("projection at step {}", k + 1);
             let r = cell_ui(ui, egui::vec2(width, 12.0), fill, &name, enabled);
             if r.on_hover_text(format!(
-                "projection at t = {}: {}",
-                n - 1 - k,
+                "projection at step {} of {n}: {}",
+                k + 1,
                 if on { "on" } else { "off" }
             ))
             .clicked()
