@@ -517,8 +517,8 @@ fn the_x_t_view_shows_the_noisy_input_of_the_selected_step() {
     let last = distance_at(&mut h, 50);
     // What the view decodes: x_t at the denoiser's input scale, x_t / sqrt(1 + sigma^2), against
     // x~, in the normalised features (RMS): unit noise at the first step, much closer at the last
-    // (1.13 and 0.29 with the 2026-12-15 model: at the last step's small noise the under-trained
-    // denoiser still moves its input by 0.29 standard deviations, rather than returning it).
+    // (at the last step's small noise the under-trained denoiser still moves its input by about
+    // 0.3 standard deviations, rather than returning it).
     let rms_at = |h: &mut Harness<'_, ViewerApp>, step: usize| {
         let history = h.state().run.history.clone().expect("a history");
         let s = &history.steps[step - 1];
@@ -539,13 +539,12 @@ fn the_x_t_view_shows_the_noisy_input_of_the_selected_step() {
         "x_t is noise at the first step (RMS {rms_first:.2} from x~) and nearly x~ at the last ({rms_last:.2})"
     );
     // Decoded, the velocities' noise integrates into the root path, so the gap in mm is smaller
-    // (3153 vs 1562 mm with the 2026-12-15 model; 5x before it).
     assert!(
         first > 1.5 * last,
         "x_t is noise at the first step ({first:.0} mm from x~) and closer to x~ at the last ({last:.0} mm)"
     );
     assert!(
-        h.query_by_label_contains("step 50 of 50: t = 0 (training timestep")
+        h.query_by_label_contains("step 50 of 50: noise sigma")
             .is_some(),
         "the step line"
     );
