@@ -371,6 +371,37 @@ fn vertical_residual_never_holds_the_body_up() {
     );
 }
 
+/// The flight budget holds by construction: while no body touches the ground the residual force
+/// stays within it, and a jump has such steps to hold it in.
+#[test]
+fn the_flight_budget_bounds_the_residual_in_the_air() {
+    let h = common::humanoid();
+    let m = looped("jump", 2.0);
+    let cfg = ProjectionConfig {
+        flight_fraction: 0.1,
+        ..Default::default()
+    };
+    let (_, r) = project(&h, &m, &mut TrackingPolicy::new(), &cfg).unwrap();
+    assert!(r.flight_steps > 30, "{} steps in flight", r.flight_steps);
+    assert!(
+        r.residual_flight_max <= 0.1 + 1e-3,
+        "{} mg in flight",
+        r.residual_flight_max
+    );
+    let (_, free) = project(
+        &h,
+        &m,
+        &mut TrackingPolicy::new(),
+        &ProjectionConfig::default(),
+    )
+    .unwrap();
+    assert!(
+        free.residual_flight_max > 0.2,
+        "without the cap the residual pushes harder in flight ({} mg)",
+        free.residual_flight_max
+    );
+}
+
 /// A fall is judged by the posture: a reference floating 45 cm up (its head higher than the
 /// character's on the ground by more than the 35 cm of the head criterion) is no fall. Judged by
 /// the head's height above the ground, as before 2026-12-16, it reset the character at once and

@@ -34,6 +34,10 @@ pub struct Args {
     /// Cap of the horizontal residual force (fraction of the body weight).
     #[arg(long, default_value_t = ProjectionConfig::default().horizontal_fraction)]
     horizontal_fraction: f32,
+    /// Cap of the residual force while no body touches the ground (fraction of the body weight;
+    /// `sim::physics::ProjectionConfig::flight_fraction`).
+    #[arg(long, default_value_t = ProjectionConfig::default().flight_fraction)]
+    flight_fraction: f32,
     /// The share of the budget the residual may use while the root tracks its target (it grows
     /// to the whole budget as the root strays; 1: the whole budget always).
     #[arg(long, default_value_t = ProjectionConfig::default().residual_floor)]
@@ -68,6 +72,7 @@ pub fn run(a: Args) -> Result<()> {
     cfg.torque_arm = a.torque_arm;
     cfg.up_fraction = a.up_fraction;
     cfg.horizontal_fraction = a.horizontal_fraction;
+    cfg.flight_fraction = a.flight_fraction;
     cfg.sim.solver_iterations = a.solver_iterations;
     cfg.sim.gain_scale = a.gain_scale;
     cfg.sim.friction = a.friction;
@@ -84,6 +89,8 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     let policy = settings.policy();
+    // The unit of the residual's torque: m g times a metre (N m).
+    let weight = sim::physics::projection::weight(h);
     if !a.json {
         println!(
             "| clip | s | penetrate | float | skate | phys-err | -> penetrate | float | skate | phys-err | tracking mm | resets | residual mean / peak mg | residual torque mean / peak N m | residual share | x real time |"
@@ -92,6 +99,7 @@ pub fn run(a: Args) -> Result<()> {
     }
     let (mut err_sum, mut count, mut total_resets) = (0.0, 0, 0);
     let (mut residual_sum, mut residual_peak) = (0.0f32, 0.0f32);
+    let (mut flight_peak, mut flight_steps) = (0.0f32, 0usize);
     for c in cat
         .clips
         .iter()
@@ -118,10 +126,12 @@ pub fn run(a: Args) -> Result<()> {
         total_resets += r.resets;
         residual_sum += r.residual_force_mean;
         residual_peak = residual_peak.max(r.residual_force_max);
+        flight_peak = flight_peak.max(r.residual_flight_max);
+        flight_steps += r.flight_steps;
         if a.json {
             println!(
                 "{}",
-                serde_json::json!({"clip": c.name, "seconds": m.duration(), "before": b, "after": f, "tracking_mm": r.mean_tracking_error_mm, "resets": r.resets, "residual_mean_mg": r.residual_force_mean, "residual_max_mg": r.residual_force_max, "residual_torque_mean_nm": r.residual_torque_mean, "residual_torque_max_nm": r.residual_torque_max, "ground_impulse_ns": r.ground_impulse, "residual_impulse_ns": r.residual_impulse, "residual_share": r.residual_share, "realtime": m.duration() as f64 / secs})
+                serde_json::json!({"clip": c.name, "seconds": m.duration(), "before": b, "after": f, "tracking_mm": r.mean_tracking_error_mm, "resets": r.resets, "residual_mean_mg": r.residual_force_mean, "residual_max_mg": r.residual_force_max, "residual_torque_mean_nm": r.residual_torque_mean, "residual_torque_max_nm": r.residual_torque_max, "residual_torque_mean_mgm": r.residual_torque_mean / weight, "residual_torque_max_mgm": r.residual_torque_max / weight, "flight_steps": r.flight_steps, "residual_flight_max_mg": r.residual_flight_max, "ground_impulse_ns": r.ground_impulse, "residual_impulse_ns": r.residual_impulse, "residual_share": r.residual_share, "realtime": m.duration() as f64 / secs})
             );
         } else {
             println!(
@@ -149,12 +159,14 @@ pub fn run(a: Args) -> Result<()> {
     }
     if !a.json {
         println!(
-            "\nmean tracking error {:.1} mm over {} clips, {} resets; residual mean {:.3} mg, peak {:.3} mg",
+            "\nmean tracking error {:.1} mm over {} clips, {} resets; residual mean {:.3} mg, peak {:.3} mg; in flight (no body on the ground, {} physics steps) peak {:.3} mg",
             err_sum / count.max(1) as f32,
             count,
             total_resets,
             residual_sum / count.max(1) as f32,
-            residual_peak
+            residual_peak,
+            flight_steps,
+            flight_peak
         );
     }
     Ok(())

@@ -53,6 +53,18 @@ pub struct RootLimits {
 }
 
 impl RootLimits {
+    /// These limits with every force limit at most `cap` (N); the torque's kept.
+    pub fn with_force_cap(&self, cap: f32) -> Self {
+        let cap = cap.max(0.0);
+        Self {
+            horizontal: self.horizontal.min(cap),
+            up: self.up.min(cap),
+            down: self.down.min(cap),
+            torque: self.torque,
+            total: self.total.min(cap),
+        }
+    }
+
     /// Every limit times `k` (clamped to 0..1).
     pub fn scaled(&self, k: f32) -> Self {
         let k = if k.is_finite() {

@@ -50,6 +50,12 @@ pub struct ProjectionConfig {
     /// through friction, and a residual stronger than that drags the planted feet along. 0.5 by
     /// measurement (docs/decisions.md, "Stance horizontal cap").
     pub stance_horizontal_fraction: f32,
+    /// Cap of the residual force while no body touches the ground, as a fraction of `m g` (the
+    /// flight budget), whatever the budget; what the residual did in flight is reported
+    /// ([`crate::physics::ProjectionReport::residual_flight_max`]). 1 (no cap beyond the budget)
+    /// until the tracker stops over-propelling dynamic motion: at 0.1 a run's body flies higher
+    /// and falls behind (docs/decisions.md, "Flight budget").
+    pub flight_fraction: f32,
     /// The share of the budget the residual may use while the character tracks well: it grows
     /// linearly from this to the whole budget as the root strays from its target (see
     /// [`ProjectionConfig::residual_scale`]). 1: the whole budget always.
@@ -147,13 +153,15 @@ impl ProjectionConfig {
             || !(0.0..=1.0).contains(&self.up_fraction)
             || !(0.0..=1.0).contains(&self.horizontal_fraction)
             || !(0.0..=1.0).contains(&self.stance_horizontal_fraction)
+            || !(0.0..=1.0).contains(&self.flight_fraction)
         {
             return Err(SimError::Invalid(format!(
-                "the torque arm must be 0 to 100 m and the residual fractions 0 to 1, got {}, {}, {} and {}",
+                "the torque arm must be 0 to 100 m and the residual fractions 0 to 1, got {}, {}, {}, {} and {}",
                 self.torque_arm,
                 self.up_fraction,
                 self.horizontal_fraction,
-                self.stance_horizontal_fraction
+                self.stance_horizontal_fraction,
+                self.flight_fraction
             )));
         }
         let reaches = self.reset_distance > 0.0 && self.upright_reset_distance > 0.0;
@@ -198,6 +206,7 @@ impl Default for ProjectionConfig {
             up_fraction: 0.3,
             horizontal_fraction: 1.0,
             stance_horizontal_fraction: 0.5,
+            flight_fraction: 1.0,
             residual_floor: 0.2,
             residual_ramp_distance: 0.25,
             residual_ramp_angle: 0.6,

@@ -12,7 +12,9 @@
 //! 0.9) m g]`, defaults: budget 1.0, up_fraction 0.3) and the torque at most `b m g * torque_arm` (2
 //! m), all of it scaled by [`ProjectionConfig::residual_scale`] (a fifth of it while the root is on
 //! its target, all of it 25 cm or 0.6 rad off), and horizontally at most `min(b, 0.5) m g` while
-//! a foot stands on the ground ([`ProjectionConfig::stance_horizontal_fraction`]). The residual
+//! a foot stands on the ground ([`ProjectionConfig::stance_horizontal_fraction`]), and at most
+//! [`ProjectionConfig::flight_fraction`] `m g` while no body touches it (the flight budget; what
+//! the residual did in flight is reported either way). The residual
 //! is an explicit force held over each physics step, so the applied force is the clipped one: the
 //! budget is a hard bound by construction. The vertical push never reaches the body's weight, so
 //! a floating reference is pulled down by gravity, not held up.

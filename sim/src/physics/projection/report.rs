@@ -24,6 +24,11 @@ pub struct ProjectionReport {
     pub residual_torque_mean: f32,
     /// Largest residual torque (N m).
     pub residual_torque_max: f32,
+    /// Physics steps taken while no body touched the ground (in flight).
+    pub flight_steps: usize,
+    /// Largest residual force in flight (fraction of `m g`); at most the flight budget
+    /// ([`super::ProjectionConfig::flight_fraction`]).
+    pub residual_flight_max: f32,
     /// Impulse of the ground's contacts on the body over the motion, `sum |F_ground| dt` (N s).
     pub ground_impulse: f32,
     /// Impulse of the residual force over the motion, `sum |F_residual| dt` (N s).

@@ -99,6 +99,8 @@ struct Tracker<'a> {
     ground: Vec<GroundForce>,
     /// The policy's action for the frame before (unblended): the targets blend from it.
     previous_action: Option<Action>,
+    /// No body touched the ground at the start of this physics step (the flight budget holds).
+    in_flight: bool,
     totals: Totals,
     report: ProjectionReport,
     out: Vec<Pose>,
@@ -142,6 +144,7 @@ impl<'a> Tracker<'a> {
             standing: standing_head_height(h),
             ground: Vec::new(),
             previous_action: None,
+            in_flight: false,
             totals: Totals::default(),
             report: ProjectionReport {
                 segments: 1,
@@ -311,6 +314,10 @@ impl<'a> Tracker<'a> {
         {
             step_limits.horizontal = step_limits.horizontal.min(self.stance_horizontal);
         }
+        self.in_flight = self.ground.is_empty();
+        if self.in_flight {
+            step_limits = step_limits.with_force_cap(cfg.flight_fraction * self.mass * GRAVITY);
+        }
         self.sim.apply_residual(
             want_force - share.force,
             want_torque - share.torque,
@@ -335,6 +342,10 @@ impl<'a> Tracker<'a> {
         report.residual_force_max = report.residual_force_max.max(force.length() / mg);
         report.residual_up_max = report.residual_up_max.max(force.y / mg);
         report.residual_torque_max = report.residual_torque_max.max(torque.length());
+        if self.in_flight {
+            report.flight_steps += 1;
+            report.residual_flight_max = report.residual_flight_max.max(force.length() / mg);
+        }
         report.physics_steps += 1;
     }
 

@@ -61,6 +61,8 @@ pub(super) fn stitch(
         report.residual_force_max = report.residual_force_max.max(r.residual_force_max);
         report.residual_up_max = report.residual_up_max.max(r.residual_up_max);
         report.residual_torque_max = report.residual_torque_max.max(r.residual_torque_max);
+        report.residual_flight_max = report.residual_flight_max.max(r.residual_flight_max);
+        report.flight_steps += r.flight_steps;
         report.ground_impulse += r.ground_impulse;
         report.residual_impulse += r.residual_impulse;
     }
