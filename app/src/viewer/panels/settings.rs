@@ -32,7 +32,7 @@ pub fn settings_ui(
         rerun |= physics_rows_ui(ui, s);
     });
     commands.extend(warnings.into_iter().map(Command::Warn));
-    if let Some(m) = clamp_frames(s, run.length_range()) {
+    for m in clamp_typed(s, run.length_range()) {
         commands.push(Command::Warn(m));
         rerun = true;
     }
@@ -149,38 +149,83 @@ fn sampling_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings, range: [usize; 2
         ui,
         "frames",
         &format!("length at 30 fps (the model's range: {shortest}-{longest})"),
-        // Typed lengths are not clamped by the slider but by `clamp_frames`, which says so.
+        // Typed values are not clamped by the sliders but by `clamp_typed`, which says so.
         egui::Slider::new(&mut p.frames, shortest..=longest).clamping(egui::SliderClamping::Never),
     );
     rerun |= slider_row_ui(
         ui,
         "steps",
         "sampling steps S (the noise schedule respaced)",
-        egui::Slider::new(&mut p.steps, 5..=100),
+        egui::Slider::new(&mut p.steps, 5..=100).clamping(egui::SliderClamping::Never),
     );
     rerun |= slider_row_ui(
         ui,
         "guidance",
         "classifier-free guidance scale w",
-        egui::Slider::new(&mut p.guidance, 0.0..=5.0),
+        egui::Slider::new(&mut p.guidance, 0.0..=5.0).clamping(egui::SliderClamping::Never),
     );
     rerun |= slider_row_ui(
         ui,
         "eta",
         "the paper's eta: 0 = DDPM-like (fresh noise), 1 = deterministic DDIM",
-        egui::Slider::new(&mut p.eta, 0.0..=1.0),
+        egui::Slider::new(&mut p.eta, 0.0..=1.0).clamping(egui::SliderClamping::Never),
     );
     rerun
 }
 
-/// A typed length outside the model's range, brought into it: the message that says so.
-pub fn clamp_frames(s: &mut SessionSettings, [shortest, longest]: [usize; 2]) -> Option<String> {
-    let typed = s.sampling.frames;
-    let kept = typed.clamp(shortest, longest.max(shortest));
-    (kept != typed).then(|| {
-        s.sampling.frames = kept;
+/// Typed values outside what a run accepts, brought into it: the length into the model's range,
+/// the rest into the limits the CLI and the validation share (`physdiff::session`'s `MAX_*`; a
+/// slider's range is only how far it drags). One message per value changed.
+pub fn clamp_typed(s: &mut SessionSettings, [shortest, longest]: [usize; 2]) -> Vec<String> {
+    use physdiff::session::{MAX_GUIDANCE, MAX_RESIDUAL_BUDGET, MAX_STEPS, MAX_SUBSTEPS};
+    let p = &mut s.sampling;
+    let r = &mut s.projection;
+    let frames = clamped(&mut p.frames, shortest, longest.max(shortest)).map(|(typed, kept)| {
         format!("frames {typed} is outside the model's {shortest}-{longest}: set to {kept}")
-    })
+    });
+    [
+        frames,
+        said("steps", &mut p.steps, 1, MAX_STEPS),
+        said("guidance", &mut p.guidance, 0.0, MAX_GUIDANCE),
+        said("eta", &mut p.eta, 0.0, 1.0),
+        said(
+            "residual budget",
+            &mut r.residual_budget,
+            0.0,
+            MAX_RESIDUAL_BUDGET,
+        ),
+        said("physics substeps", &mut r.substeps, 1, MAX_SUBSTEPS),
+        said("guide substeps", &mut r.guide_substeps, 1, MAX_SUBSTEPS),
+    ]
+    .into_iter()
+    .flatten()
+    .collect()
+}
+
+/// `v` brought into `lo..=hi`, and the message that says so when it changed.
+fn said<T: PartialOrd + Copy + std::fmt::Display>(
+    name: &str,
+    v: &mut T,
+    lo: T,
+    hi: T,
+) -> Option<String> {
+    clamped(v, lo, hi)
+        .map(|(typed, kept)| format!("{name} {typed} is outside {lo}-{hi}: set to {kept}"))
+}
+
+/// `v` brought into `lo..=hi` (a NaN to `lo`): `(typed, kept)` when it changed.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+fn clamped<T: PartialOrd + Copy>(v: &mut T, lo: T, hi: T) -> Option<(T, T)> {
+    let typed = *v;
+    let kept = if !(typed >= lo) {
+        lo
+    } else if !(typed <= hi) {
+        hi
+    } else {
+        return None;
+    };
+    *v = kept;
+    Some((typed, kept))
 }
 
 /// The settings grid's rows of the projection: residual budget, substeps, foot planting, root
@@ -194,14 +239,14 @@ fn physics_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings) -> bool {
         "the residual force: a helping hand on the pelvis that no muscle makes. Its largest \
          size in body weights (upward at most 0.3). Lower it to see how much of the motion \
          the simulated body can do on its own (it falls more); 0 = pure physics",
-        egui::Slider::new(&mut r.residual_budget, 0.0..=2.0),
+        egui::Slider::new(&mut r.residual_budget, 0.0..=2.0).clamping(egui::SliderClamping::Never),
     );
     rerun |= slider_row_ui(
         ui,
         "physics substeps",
         "simulation steps per 30 fps frame: more are more accurate and stable (contacts, \
          stiff joints) and cost proportionally more time",
-        egui::Slider::new(&mut r.substeps, 1..=physdiff::session::MAX_SUBSTEPS.min(32)),
+        egui::Slider::new(&mut r.substeps, 1..=32).clamping(egui::SliderClamping::Never),
     );
     rerun |= slider_row_ui(
         ui,
@@ -209,10 +254,7 @@ fn physics_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings) -> bool {
         "simulation steps per frame of the projections before the last sampling step: \
          their motion only guides the later denoising steps, so they may be coarser and \
          cheaper than the last step's, which is the result",
-        egui::Slider::new(
-            &mut r.guide_substeps,
-            1..=physdiff::session::MAX_SUBSTEPS.min(32),
-        ),
+        egui::Slider::new(&mut r.guide_substeps, 1..=32).clamping(egui::SliderClamping::Never),
     );
     ui.label("foot planting").on_hover_text(
         "when on, the tracker pins a foot that the motion puts on the ground (the stance \
@@ -386,4 +428,37 @@ fn slider_row_ui(ui: &mut egui::Ui, label: &str, hover: &str, slider: egui::Slid
     let done = ui.add(slider).labelled_by(label.id).drag_stopped();
     ui.end_row();
     done
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Typed values beyond what a run accepts are brought into the shared limits and said, each
+    /// once; values within them are left alone and nothing is said.
+    #[test]
+    fn typed_values_are_clamped_to_the_shared_limits_and_said() {
+        let mut s = SessionSettings::default();
+        assert!(clamp_typed(&mut s, [30, 180]).is_empty());
+        let before = s.clone();
+        s.sampling.steps = 5000;
+        s.sampling.guidance = f32::NAN;
+        s.projection.residual_budget = -1.0;
+        s.sampling.frames = 999_999;
+        let said = clamp_typed(&mut s, [30, 180]);
+        assert_eq!(
+            said,
+            [
+                "frames 999999 is outside the model's 30-180: set to 180",
+                "steps 5000 is outside 1-1000: set to 1000",
+                "guidance NaN is outside 0-100: set to 0",
+                "residual budget -1 is outside 0-100: set to 0",
+            ]
+        );
+        assert_eq!(s.sampling.steps, physdiff::session::MAX_STEPS);
+        assert_eq!(s.sampling.guidance, 0.0);
+        assert_eq!(s.projection.residual_budget, 0.0);
+        assert_eq!(s.sampling.eta, before.sampling.eta);
+        assert!(clamp_typed(&mut s, [30, 180]).is_empty(), "said once");
+    }
 }
