@@ -29,9 +29,9 @@ pub use weights::INFLUENCES;
 
 /// The surface nets' grid cell (m); it gives the bundled humanoid about 17 k triangles.
 pub(crate) const CELL: f32 = 0.015;
-/// The viewer's coarser grid (m): about 6 k triangles, which a CPU renderer draws several
-/// times a frame (a body per view, and its ghost).
-pub const VIEW_CELL: f32 = 0.025;
+/// The viewer's coarser grid (m): about 3.6 k triangles, which a CPU renderer draws several
+/// times a frame (a body per view); docs/decisions.md, "The mannequin".
+pub const VIEW_CELL: f32 = 0.032;
 /// The most triangles a mannequin may have.
 pub(crate) const MAX_TRIANGLES: usize = 20_000;
 
