@@ -1053,32 +1053,35 @@ fn a_video_carries_the_ghost_and_the_forces_when_asked() {
         arrows > 50 && none < arrows / 10,
         "yellow pixels {arrows} with, {none} without"
     );
-    // Pixels (column `x` where `columns(x)`) that differ by more than the GIF's palettes do.
-    let changed = |columns: &dyn Fn(usize) -> bool, skip: &dyn Fn(&[u8]) -> bool| -> usize {
-        plain
-            .iter()
-            .zip(&shown)
-            .map(|(a, b)| {
-                a.chunks(4)
-                    .zip(b.chunks(4))
-                    .enumerate()
-                    .filter(|(i, (p, q))| {
-                        columns(i % 640)
-                            && !skip(q)
-                            && p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > 24)
-                    })
-                    .count()
-            })
-            .sum()
-    };
+    // Pixels (column `x` where `columns(x)`) that differ by more than `by` in a channel.
+    let changed =
+        |columns: &dyn Fn(usize) -> bool, skip: &dyn Fn(&[u8]) -> bool, by: u8| -> usize {
+            plain
+                .iter()
+                .zip(&shown)
+                .map(|(a, b)| {
+                    a.chunks(4)
+                        .zip(b.chunks(4))
+                        .enumerate()
+                        .filter(|(i, (p, q))| {
+                            columns(i % 640)
+                                && !skip(q)
+                                && p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > by)
+                        })
+                        .count()
+                })
+                .sum()
+        };
     // The ghost: the physics view differs beyond the arrows' pixels.
-    let differ = changed(&|x| x >= 320, &yellow);
+    let differ = changed(&|x| x >= 320, &yellow, 24);
     assert!(differ > 200 * plain.len(), "ghost pixels {differ}");
-    // The input view (left half) is the same with and without.
-    let left_differ = changed(&|x| x < 300, &|_| false);
+    // The input view (left half) is the same picture with and without: what differs there is
+    // only how each GIF frame's own palette quantised it (up to 63 in a channel), while a drawn
+    // body or arrow differs by far more.
+    let left_differ = changed(&|x| x < 300, &|_| false, 64);
     assert!(
         left_differ < differ / 20,
-        "input view pixels {left_differ} changed"
+        "input view pixels {left_differ} changed (the physics view {differ})"
     );
     fails_with(
         &[
