@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::jobs::Job;
+use super::job::Job;
 use super::{EvalError, Outcome};
 
 pub(super) fn cache_path(dir: &Path, method: &str, job: Job) -> PathBuf {

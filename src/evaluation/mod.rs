@@ -10,6 +10,7 @@
 //! ONNX sessions; every outcome is cached as one JSON file, so an interrupted run resumes.
 
 mod cache;
+mod job;
 mod jobs;
 mod methods;
 mod rows;
@@ -33,7 +34,7 @@ use crate::pipeline::FeatureSpace;
 use crate::session::{ProjectionSettings, SamplingSettings};
 
 pub use cache::{CacheError, MAX_CACHE_ENTRY_BYTES, read_cache_entry};
-pub use jobs::{Job, jobs};
+pub use job::{Job, jobs};
 use jobs::{Sessions, run_job};
 pub use methods::*;
 pub use rows::*;
