@@ -5,7 +5,8 @@
 //! normal pacing (each motion frame drawn once), which is what a user gets.
 //!
 //! `PHYSDIFF_VIEWER_BODY=mannequin|bodies|both` draws every view's body so (the bare window's
-//! too), for measuring the mannequin side by side with the capsules.
+//! too), for measuring the mannequin side by side with the capsules; `PHYSDIFF_VIEWER_PIN=1`
+//! pins the first run, so that four views are drawn (pin and compare).
 //!
 //! `PHYSDIFF_VIEWER_BENCH=bare`: the yardstick, a plain eframe window of the same size with one 3D
 //! callback (the walk clip playing, through the same renderer) and nothing else, measured and
@@ -38,6 +39,8 @@ pub struct Bench {
     recompute_secs: Vec<f64>,
     /// Repaints paced as in normal use (`PHYSDIFF_VIEWER_BENCH=paced`), not as fast as it can.
     pub paced: bool,
+    /// Pin the first run (`PHYSDIFF_VIEWER_PIN`), to measure with a pinned row drawn too.
+    pub pin: bool,
 }
 
 impl Bench {
@@ -45,6 +48,7 @@ impl Bench {
     pub fn from_env() -> Option<Self> {
         std::env::var_os("PHYSDIFF_VIEWER_BENCH").map(|v| Self {
             paced: v == "paced",
+            pin: std::env::var_os("PHYSDIFF_VIEWER_PIN").is_some(),
             ..Self::default()
         })
     }

@@ -167,6 +167,9 @@ impl ViewerApp {
             .tick(self.run.frames_len(), s.speed, s.looping);
         if let (Some(b), Some(dt)) = (self.bench.as_mut(), raw) {
             let ready = self.run.history.is_some();
+            if b.pin && ready && self.run.pinned.is_none() {
+                commands.push(Command::Pin);
+            }
             if b.tick(dt, self.run.busy(), ready, self.run.last_recompute) {
                 commands.push(Command::ToggleStep(self.run.mask.len().saturating_sub(8)));
             }
