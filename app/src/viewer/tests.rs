@@ -468,9 +468,11 @@ fn a_thousand_toggles_leak_neither_memory_nor_threads() {
     }
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let (rss0, rss1) = (mean(&rss[..w]), mean(&rss[rss.len() - w..]));
-    // Threads that just finished may still be counted for a moment: the most seen in each window.
-    let most = |v: &[u64]| v.iter().copied().max().unwrap_or(0);
-    let (threads0, threads1) = (most(&threads[..w]), most(&threads[threads.len() - w..]));
+    // A thread left behind is counted in every later sample, while one that is just finishing
+    // is counted now and then (a window's most flickered 4 -> 5 with no leak): the fewest seen
+    // in each window.
+    let least = |v: &[u64]| v.iter().copied().min().unwrap_or(0);
+    let (threads0, threads1) = (least(&threads[..w]), least(&threads[threads.len() - w..]));
     eprintln!(
         "soak: {toggles} toggles (after {warm_up}) in {:.1} s; RSS {rss0:.0} -> {rss1:.0} KiB ({:+.1} %), threads {threads0} -> {threads1}",
         started.elapsed().as_secs_f64(),
