@@ -2,7 +2,8 @@
 //! fighting, acrobatics, dance, other) and written one way (`turn_left` as `turn-left`, as the
 //! Bandai-Namco names are), so that `walk-turn-left` and `turn-left` sit in one group.
 
-/// The groups, in the menu's order, and the words of a content that put it in one.
+/// The groups, in the menu's order, and the words whose presence in a content's name puts it in
+/// one (the first group that matches: fighting before acrobatics, so `spinkick` is fighting).
 const GROUPS: [(&str, &[&str]); 5] = [
     ("locomotion", &["walk", "run", "dash", "turn", "crawl"]),
     (
@@ -22,18 +23,13 @@ pub fn display_name(class: &str) -> String {
     class.replace('_', "-")
 }
 
-/// The group of a content: the first group one of whose words starts one of the content's words
-/// (`spinkick` is fighting, by `kick` within it, before acrobatics' `spin`); "other" if none.
+/// The group of a content: the first group one of whose words its name contains; "other" if
+/// none.
 fn group_of(class: &str) -> &'static str {
     let name = display_name(class);
-    let words: Vec<&str> = name.split('-').collect();
-    let fighting = GROUPS[2];
-    if fighting.1.iter().any(|w| name.contains(w)) {
-        return fighting.0;
-    }
     GROUPS
         .iter()
-        .find(|(_, keys)| words.iter().any(|w| keys.iter().any(|k| w.starts_with(k))))
+        .find(|(_, keys)| keys.iter().any(|k| name.contains(k)))
         .map_or("other", |g| g.0)
 }
 

@@ -25,13 +25,11 @@ pub fn settings_ui(
 ) {
     lecture_ui(ui, run.busy(), commands);
     let mut rerun = false;
-    let mut warnings = Vec::new();
     egui::Grid::new("settings").num_columns(2).show(ui, |ui| {
-        rerun |= condition_rows_ui(ui, s, run, &mut warnings);
+        rerun |= condition_rows_ui(ui, s, run, commands);
         rerun |= sampling_rows_ui(ui, s, run.length_range());
         rerun |= physics_rows_ui(ui, s);
     });
-    commands.extend(warnings.into_iter().map(Command::Warn));
     for m in clamp_typed(s, run.length_range()) {
         commands.push(Command::Warn(m));
         rerun = true;
@@ -66,12 +64,12 @@ fn lecture_ui(ui: &mut egui::Ui, busy: bool, commands: &mut Vec<Command>) {
 }
 
 /// The settings grid's rows of what is sampled: action, style, seed; `true` when one changed. A
-/// typed seed that is not a number is refused and said in `warnings`.
+/// typed seed that is not a number is refused and said (a [`Command::Warn`]).
 fn condition_rows_ui(
     ui: &mut egui::Ui,
     s: &mut SessionSettings,
     run: &RunState,
-    warnings: &mut Vec<String>,
+    commands: &mut Vec<Command>,
 ) -> bool {
     let classes = run.classes().to_vec();
     let styles = run.styles().to_vec();
@@ -126,10 +124,10 @@ fn condition_rows_ui(
         .labelled_by(label.id)
         .changed();
     if let Some(text) = refused.into_inner() {
-        warnings.push(format!(
+        commands.push(Command::Warn(format!(
             "seed {text:?} is not a whole number from 0: kept {}",
             s.seed
-        ));
+        )));
     }
     ui.end_row();
     rerun
