@@ -99,8 +99,6 @@ struct Tracker<'a> {
     ground: Vec<GroundForce>,
     /// The policy's action for the frame before (unblended): the targets blend from it.
     previous_action: Option<Action>,
-    /// No body touched the ground at the start of this physics step (the flight budget holds).
-    in_flight: bool,
     totals: Totals,
     report: ProjectionReport,
     out: Vec<Pose>,
@@ -144,7 +142,6 @@ impl<'a> Tracker<'a> {
             standing: standing_head_height(h),
             ground: Vec::new(),
             previous_action: None,
-            in_flight: false,
             totals: Totals::default(),
             report: ProjectionReport {
                 segments: 1,
@@ -236,14 +233,16 @@ impl<'a> Tracker<'a> {
                 action = action.blended_from(before, alpha);
             }
         }
-        self.push(&action);
+        // In flight when no body touched the ground in the step before (the flight budget holds).
+        let in_flight = self.ground.is_empty();
+        self.push(&action, in_flight);
         steps.last_target = action.root.com;
         // The residual the body will feel over this step, read back from rapier's forces on
         // the pelvis (not from the clipping above).
         let (force, torque) = self.sim.applied_root_residual();
         self.sim.step(self.dt);
         self.ground = self.sim.ground_forces(self.dt);
-        self.account(force, torque, steps);
+        self.account(force, torque, in_flight, steps);
         Ok(())
     }
 
@@ -285,8 +284,9 @@ impl<'a> Tracker<'a> {
     }
 
     /// The action's forces on the body: PD targets on the joints, the root's wanted wrench
-    /// through the stance legs, the rest as the residual within this step's limits.
-    fn push(&mut self, action: &Action) {
+    /// through the stance legs, the rest as the residual within this step's limits (the flight
+    /// budget too when `in_flight`).
+    fn push(&mut self, action: &Action, in_flight: bool) {
         let cfg = self.cfg;
         self.sim.clear_forces();
         self.sim.drive_joints(&action.targets, &action.target_rates);
@@ -314,8 +314,7 @@ impl<'a> Tracker<'a> {
         {
             step_limits.horizontal = step_limits.horizontal.min(self.stance_horizontal);
         }
-        self.in_flight = self.ground.is_empty();
-        if self.in_flight {
+        if in_flight {
             step_limits = step_limits.with_force_cap(cfg.flight_fraction * self.mass * GRAVITY);
         }
         self.sim.apply_residual(
@@ -325,8 +324,9 @@ impl<'a> Tracker<'a> {
         );
     }
 
-    /// One physics step's residual (`force`, `torque`) and ground forces added to the sums.
-    fn account(&mut self, force: Vec3, torque: Vec3, steps: &mut FrameSteps) {
+    /// One physics step's residual (`force`, `torque`) and ground forces added to the sums
+    /// (`in_flight`: the step began with no body on the ground).
+    fn account(&mut self, force: Vec3, torque: Vec3, in_flight: bool, steps: &mut FrameSteps) {
         let dt = self.dt;
         let ground_force: Vec3 = self.ground.iter().map(|g| g.force).sum();
         let mg = self.mass * GRAVITY;
@@ -342,7 +342,7 @@ impl<'a> Tracker<'a> {
         report.residual_force_max = report.residual_force_max.max(force.length() / mg);
         report.residual_up_max = report.residual_up_max.max(force.y / mg);
         report.residual_torque_max = report.residual_torque_max.max(torque.length());
-        if self.in_flight {
+        if in_flight {
             report.flight_steps += 1;
             report.residual_flight_max = report.residual_flight_max.max(force.length() / mg);
         }
