@@ -12,6 +12,7 @@
 //! - [`retarget`]: BVH of any skeleton onto the humanoid (skeleton maps, units, up axis);
 //! - [`dataset`]: the bundled clip catalogue and the training data set that `training/` reads.
 
+pub mod carry;
 pub mod codec;
 pub mod contact;
 pub mod dataset;
