@@ -128,6 +128,13 @@ pub trait Projection {
     fn project_guide(&mut self, x: &Sample) -> Result<Sample, SampleError> {
         self.project(x)
     }
+
+    /// `x~` corrected before it is used as a motion: projected (where the schedule says) or
+    /// taken as the result (the last step's). A cheap kinematic correction, such as the root
+    /// carried by the legs; by default none. The steps between keep the denoiser's own `x~`.
+    fn correct(&mut self, x: Sample) -> Result<Sample, SampleError> {
+        Ok(x)
+    }
 }
 
 /// Whether sampling step `step` (sampling order) of `steps` only guides the later denoising steps
@@ -321,6 +328,14 @@ impl Sampler {
             let denoised = denoiser.denoise(&x, t, sigma, cond, self.guidance)?;
             check_shape(&denoised, frames, dim, "the denoiser")?;
             finite(&denoised, step, "the denoised motion")?;
+            let denoised = if mask[step] || step + 1 == n {
+                let c = projection.correct(denoised)?;
+                check_shape(&c, frames, dim, "the correction")?;
+                finite(&c, step, "the corrected motion")?;
+                c
+            } else {
+                denoised
+            };
             let projected = if mask[step] {
                 let p = if guides(step, n) {
                     projection.project_guide(&denoised)?
@@ -570,6 +585,60 @@ pub(crate) mod tests {
             self.0.push(true);
             Ok(x.clone())
         }
+    }
+
+    /// Counts corrections and projections; a correction shifts every number by 1.
+    #[derive(Default)]
+    struct Shift {
+        corrected: usize,
+        projected_shifted: Vec<bool>,
+    }
+    impl Projection for Shift {
+        fn project(&mut self, x: &Sample) -> Result<Sample, SampleError> {
+            self.projected_shifted.push(x.data.iter().all(|v| *v > 0.5));
+            Ok(x.clone())
+        }
+        fn correct(&mut self, x: Sample) -> Result<Sample, SampleError> {
+            self.corrected += 1;
+            Ok(x.map(|v| v.abs() + 1.0))
+        }
+    }
+
+    #[test]
+    fn the_motions_used_are_corrected_and_kept_so() {
+        let s = sampler(0.0, 5);
+        let run = |schedule: ProjectionSchedule| {
+            let mut p = Shift::default();
+            let h = s
+                .run(
+                    &mut GaussDenoiser,
+                    &mut p,
+                    Condition::NONE,
+                    6,
+                    4,
+                    &schedule,
+                    &mut |_| go(),
+                )
+                .expect("runs");
+            (p, h)
+        };
+        // No projection: only the result is corrected.
+        let (p, h) = run(ProjectionSchedule::None);
+        assert_eq!(p.corrected, 1);
+        let last = h.steps.last().expect("steps");
+        assert!(last.denoised.data.iter().all(|v| *v >= 1.0));
+        assert!(h.steps[0].denoised.data.iter().any(|v| *v < 1.0));
+        // end4space1: the four projected steps (the last among them), each projecting what was
+        // corrected, the history keeping the corrected x~.
+        let (p, h) = run(ProjectionSchedule::paper_default());
+        assert_eq!(p.corrected, 4);
+        assert_eq!(p.projected_shifted, [true; 4]);
+        let corrected = h
+            .steps
+            .iter()
+            .filter(|st| st.denoised.data.iter().all(|v| *v >= 1.0))
+            .count();
+        assert_eq!(corrected, 4);
     }
 
     #[test]
