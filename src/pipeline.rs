@@ -5,6 +5,7 @@
 //! humanoid imitate it ([`sim::physics::project`]), and encodes and normalises what it did.
 
 use sampler::{Projection, Sample, SampleError};
+use sim::carry::{CarryReport, CarrySettings, carry_root};
 use sim::codec::{Features, Placement, decode, encode};
 use sim::physics::planting::PlantSettings;
 use sim::physics::{ProjectionConfig, ProjectionReport, TrackingPolicy, project};
@@ -48,6 +49,23 @@ impl FeatureSpace {
         decode(h, &self.features(s), Placement::default())
     }
 
+    /// `s` with its root carried by its legs ([`sim::carry`]): its planar root velocity (features
+    /// 1 and 2) the one its standing feet imply; every other number kept bit for bit.
+    pub fn carried(
+        &self,
+        h: &Humanoid,
+        s: &Sample,
+        settings: &CarrySettings,
+    ) -> Result<(Sample, CarryReport), sim::SimError> {
+        let (carried, report) = carry_root(h, &self.features(s), settings)?;
+        let mut out = s.clone();
+        let new = self.sample(&carried);
+        for (row, new_row) in out.data.chunks_mut(s.dim).zip(new.data.chunks(new.dim)) {
+            row[1..3].copy_from_slice(&new_row[1..3]);
+        }
+        Ok((out, report))
+    }
+
     /// Features -> normalised sample: `x_n = (x - mean) / std`, of the first `mean.len()` numbers
     /// of each frame (a codec-1 model's space reads codec 2's features without their contact
     /// labels).
@@ -78,6 +96,11 @@ pub struct SimProjection {
     /// Physics steps per frame of the projections that only guide the later denoising steps
     /// ([`Projection::project_guide`]); `config.sim.substeps` for the result's.
     pub guide_substeps: usize,
+    /// Whether the legs carry the root of every motion used ([`Projection::correct`],
+    /// [`FeatureSpace::carried`]); `None`: the model's root velocity kept.
+    pub carry: Option<CarrySettings>,
+    /// What the last correction did (the result's, once a run is over).
+    pub carried: Option<CarryReport>,
 }
 
 impl SimProjection {
@@ -98,7 +121,16 @@ impl SimProjection {
             space,
             reports: Vec::new(),
             planting,
+            carry: None,
+            carried: None,
         }
+    }
+
+    /// The same projection with the root of the motions used carried by their legs (`Some`) or
+    /// not.
+    pub fn with_carry(mut self, carry: Option<CarrySettings>) -> Self {
+        self.carry = carry;
+        self
     }
 
     /// The same projection with `substeps` physics steps per frame in the guiding projections
@@ -133,6 +165,18 @@ impl SimProjection {
 }
 
 impl Projection for SimProjection {
+    fn correct(&mut self, x: Sample) -> Result<Sample, SampleError> {
+        let Some(c) = &self.carry else {
+            return Ok(x);
+        };
+        let (x, report) = self
+            .space
+            .carried(&self.humanoid, &x, c)
+            .map_err(|e| SampleError::Projection(e.to_string()))?;
+        self.carried = Some(report);
+        Ok(x)
+    }
+
     fn project(&mut self, x: &Sample) -> Result<Sample, SampleError> {
         let config = self.config.clone();
         self.project_with(x, &config)

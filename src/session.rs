@@ -13,6 +13,7 @@ use sampler::{
     Condition, Denoiser, History, NoiseSchedule, Progress, ProjectionSchedule, Sample, SampleError,
     Sampler,
 };
+use sim::carry::CarrySettings;
 use sim::physics::planting::PlantSettings;
 use sim::physics::{ProjectionConfig, SimSettings, TrackingPolicy};
 use sim::{Humanoid, Motion};
@@ -80,6 +81,11 @@ pub struct SamplingSettings {
     /// samples are truer to their content and style with less fresh noise, while the projection's
     /// resets rise with eta (docs/decisions.md, "eta").
     pub eta: f32,
+    /// Whether the legs carry the root ([`sim::carry`]): the planar root velocity of the result
+    /// and of every projected motion is the one its standing feet imply, so that the body moves
+    /// no faster than its legs step (the model's own velocity glides; docs/decisions.md, "The
+    /// legs carry the root"). `false` keeps the model's velocity.
+    pub carry_root: bool,
 }
 
 impl Default for SamplingSettings {
@@ -89,6 +95,7 @@ impl Default for SamplingSettings {
             steps: 50,
             guidance: 2.5,
             eta: 0.8,
+            carry_root: true,
         }
     }
 }
@@ -471,7 +478,8 @@ impl Session {
         let sampler = settings.sampling.sampler(settings.seed)?;
         let projection = settings
             .projection
-            .projection(humanoid, &model.feature_space());
+            .projection(humanoid, &model.feature_space())
+            .with_carry(settings.sampling.carry_root.then(CarrySettings::default));
         Ok(Self {
             settings,
             class,

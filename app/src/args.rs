@@ -20,6 +20,10 @@ pub struct SamplingArgs {
     /// The paper's eta: 0 = DDPM-like, 1 = deterministic DDIM.
     #[arg(long, default_value_t = SamplingSettings::default().eta)]
     pub eta: f32,
+    /// Keep the model's own root velocity instead of the one its standing feet imply (by default
+    /// the legs carry the root, so that the body moves no faster than it steps; `sim::carry`).
+    #[arg(long)]
+    pub model_root: bool,
 }
 
 impl SamplingArgs {
@@ -30,6 +34,7 @@ impl SamplingArgs {
             steps: self.steps,
             guidance: self.guidance,
             eta: self.eta,
+            carry_root: !self.model_root,
         };
         s.validate()?;
         Ok(s)

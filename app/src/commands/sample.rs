@@ -73,8 +73,15 @@ pub fn run(a: Args) -> Result<()> {
         }),
         class: Some(action.clone()),
         source: Some(format!(
-            "physdiff sample, schedule {schedule}, {} steps, guidance {}, eta {}",
-            s.steps, s.guidance, s.eta
+            "physdiff sample, schedule {schedule}, {} steps, guidance {}, eta {}, {}",
+            s.steps,
+            s.guidance,
+            s.eta,
+            if s.model_root {
+                "the model's root velocity"
+            } else {
+                "the root carried by the legs"
+            }
         )),
         contacts: motion.meta.contacts.take(),
     };
@@ -101,6 +108,13 @@ pub fn run(a: Args) -> Result<()> {
         metrics_line(&metrics),
         glide_line(&sim::physics::glide(h, &motion))
     );
+    if let Some(c) = &session.projection.carried {
+        println!(
+            "the legs carry the root: the model moved it {:.2} m/s, its standing feet {:.2} m/s \
+             ({} frame pairs standing, {} in flight, {} off its feet or before a stance)",
+            c.speed_before, c.speed_after, c.stance_pairs, c.flight_pairs, c.kept_pairs
+        );
+    }
     println!("wrote {}", a.out.display());
     Ok(())
 }

@@ -524,6 +524,21 @@ impl RunState {
         self.projecting = Some((Some(step), task));
     }
 
+    /// Step `k`'s `x~` as the sampler would have projected it: with its root carried by its legs
+    /// where the run carries the motions it uses ([`sampler::Projection::correct`]; the last
+    /// step's `x~` is the result, already carried). `None`: shown as it is.
+    fn carried_preview(&self, k: usize) -> Option<Motion> {
+        let (h, a, space) = (
+            self.history.as_ref()?,
+            self.assets.as_ref()?,
+            self.space.as_ref()?,
+        );
+        let carry = self.run_projection.as_ref()?.carry?;
+        let st = h.steps.get(k).filter(|_| k + 1 < h.steps.len())?;
+        let (x, _) = space.carried(&a.humanoid, &st.denoised, &carry).ok()?;
+        space.motion(&a.humanoid, &x).ok()
+    }
+
     /// Shows step `k` (sampling order; `steps` = the final result) in the two views. A step that
     /// the schedule does not project gets a preview projection (not fed back), computed off the
     /// UI thread with `projection`.
@@ -603,6 +618,7 @@ impl RunState {
         if self.views.preview
             && let Some(km) = self.views.kinematic.clone()
         {
+            let km = self.carried_preview(k).unwrap_or(km);
             self.project_in_background(Some(k), km, projection);
         } else if let (Some((x, times, guide)), true) = (fed_back, self.views.physics.is_some()) {
             self.report_in_background(k, x, times, guide);

@@ -100,7 +100,7 @@ fn intro_md(s: &EvalSettings, outcomes: &[Outcome], heldout: f64, held_windows: 
     let mut md = String::new();
     md.push_str("# physdiff eval\n\n");
     md.push_str(&format!(
-        "{} seeds per content x {} contents (each seed asks for the next of the content's styles, each content starting where the one before left off), {} frames, {} steps, guidance {}, eta {}, residual budget {}, {} physics steps per frame ({} in the projections before the last sampling step, which only guide){}.\n",
+        "{} seeds per content x {} contents (each seed asks for the next of the content's styles, each content starting where the one before left off), {} frames, {} steps, guidance {}, eta {}, residual budget {}, {} physics steps per frame ({} in the projections before the last sampling step, which only guide){}, {}.\n",
         s.seeds,
         outcomes
             .iter()
@@ -118,6 +118,11 @@ fn intro_md(s: &EvalSettings, outcomes: &[Outcome], heldout: f64, held_windows: 
             (false, _) => ", no foot planting",
             (true, true) => ", the root following the planted feet",
             (true, false) => ", the root not following the planted feet (`--root-follow never`)",
+        },
+        if s.sampling.carry_root {
+            "the root carried by the legs in the results and the projected steps (`sim::carry`)"
+        } else {
+            "the model's own root velocity (`--model-root`)"
         }
     ));
     md.push_str(&format!(

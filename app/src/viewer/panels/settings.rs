@@ -138,7 +138,8 @@ fn parse_seed(text: &str) -> Option<f64> {
     text.trim().parse::<u64>().ok().map(|v| v as f64)
 }
 
-/// The settings grid's rows of the sampler: frames, steps, guidance, eta; `true` when a drag ended.
+/// The settings grid's rows of the sampler: frames, steps, guidance, eta, whether the legs carry
+/// the root; `true` when a drag ended or the box was ticked.
 fn sampling_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings, range: [usize; 2]) -> bool {
     let [shortest, longest] = range;
     let mut rerun = false;
@@ -168,6 +169,17 @@ fn sampling_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings, range: [usize; 2
         "the paper's eta: 0 = DDPM-like (fresh noise), 1 = deterministic DDIM",
         egui::Slider::new(&mut p.eta, 0.0..=1.0).clamping(egui::SliderClamping::Never),
     );
+    let label = ui.label("legs carry root").on_hover_text(
+        "when on, the body moves only as far as its standing feet take it: the root's \
+         velocity is read off the legs in the result and in every projected step (the \
+         model's own root moves faster than its legs step, and its feet glide); off, the \
+         model's root velocity as it is",
+    );
+    rerun |= ui
+        .checkbox(&mut p.carry_root, "on")
+        .labelled_by(label.id)
+        .changed();
+    ui.end_row();
     rerun
 }
 
