@@ -2,7 +2,8 @@
 //! (the conditional and unconditional passes in one batch), ONNX Runtime on 2 threads; with no
 //! projection (the MDM baseline) and with the paper's `end4space1` physics projection, simulated
 //! in two segments (the default) and in one, and with its three guiding projections simulated as
-//! finely as the last (`ProjectionSettings::guide_substeps`). Every run is a `physdiff::session::Session` of the
+//! finely as the last (`ProjectionSettings::guide_substeps`); with and without the legs carrying the
+//! root. Every run is a `physdiff::session::Session` of the
 //! default settings (a walk, seed 0) with only the schedule and the segments changed.
 
 use std::hint::black_box;
@@ -10,7 +11,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use physdiff::assets::Assets;
 use physdiff::model::load_denoiser;
-use physdiff::session::{ProjectionSettings, Session, SessionSettings};
+use physdiff::session::{ProjectionSettings, SamplingSettings, Session, SessionSettings};
 use sampler::ProjectionSchedule;
 
 fn bench(c: &mut Criterion) {
@@ -35,24 +36,22 @@ fn bench(c: &mut Criterion) {
     // the three guiding projections at their default substeps and at the result's.
     let guide = ProjectionSettings::default().guide_substeps;
     let full = ProjectionSettings::default().substeps;
-    for (name, schedule, segments, guide_substeps) in [
-        ("none", ProjectionSchedule::None, 2, guide),
-        ("end4space1", ProjectionSchedule::paper_default(), 2, guide),
-        (
-            "end4space1_one_segment",
-            ProjectionSchedule::paper_default(),
-            1,
-            guide,
-        ),
-        (
-            "end4space1_guides_in_full",
-            ProjectionSchedule::paper_default(),
-            2,
-            full,
-        ),
+    // `_model_root`: without the legs carrying the root (`sim::carry`), what the carry costs.
+    let end4 = ProjectionSchedule::paper_default;
+    for (name, schedule, segments, guide_substeps, carry_root) in [
+        ("none", ProjectionSchedule::None, 2, guide, true),
+        ("none_model_root", ProjectionSchedule::None, 2, guide, false),
+        ("end4space1", end4(), 2, guide, true),
+        ("end4space1_model_root", end4(), 2, guide, false),
+        ("end4space1_one_segment", end4(), 1, guide, true),
+        ("end4space1_guides_in_full", end4(), 2, full, true),
     ] {
         let settings = SessionSettings {
             schedule,
+            sampling: SamplingSettings {
+                carry_root,
+                ..Default::default()
+            },
             projection: ProjectionSettings {
                 segments,
                 guide_substeps,
