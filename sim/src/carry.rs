@@ -17,7 +17,8 @@
 //!   `d'_t = mean` of the last [`CarrySettings::coast_frames`] carried displacements (a ballistic
 //!   body's horizontal velocity is constant); before any stance, `d'_t = d_t`;
 //! - a body not on its feet (pelvis less than [`CarrySettings::upright`] leg lengths above its
-//!   lowest foot: a crawl, a roll, lying) keeps `d'_t = d_t`: hands, knees or back carry it.
+//!   lowest foot, or another joint less than [`CarrySettings::others_above`]: a crawl, a roll, a
+//!   cartwheel, kneeling, lying) keeps `d'_t = d_t`: hands, knees or back carry it.
 //!
 //! The new features are `v'_t = R_y(-h_t) d'_t fps` (the codec's, [`crate::codec`]); the height,
 //! heading rate, tilt, joints and contact labels are unchanged, and so is every pose relative to
@@ -42,8 +43,10 @@ pub struct CarrySettings {
     pub stand_height: f32,
     /// ... and, beside the lowest leg, when its foot moves with that one's slower than this (m/s).
     pub stand_speed: f32,
-    /// The body is on its feet when its pelvis is this many leg lengths above its lowest foot.
+    /// The body is on its feet when its pelvis is this many leg lengths above its lowest foot...
     pub upright: f32,
+    /// ... and every other joint (hands, knees, head) this many.
+    pub others_above: f32,
     /// A flight keeps the mean of this many last carried displacements.
     pub coast_frames: usize,
 }
@@ -54,6 +57,7 @@ impl Default for CarrySettings {
             stand_height: 0.05,
             stand_speed: 0.5,
             upright: 0.5,
+            others_above: 0.25,
             coast_frames: 3,
         }
     }
@@ -75,11 +79,12 @@ pub struct CarryReport {
 }
 
 /// One frame's feet: each leg's lowest sole point (world) and where that body point is at the
-/// next frame, and the pelvis's height above the lowest foot.
+/// next frame; the pelvis's height above the lowest foot, and the lowest other joint's.
 struct Feet {
     lows: Vec<Vec3>,
     nexts: Vec<Vec3>,
     clearance: f32,
+    others_clearance: f32,
 }
 
 /// `features` (of a codec 1 or 2 model, de-normalised) with their planar root velocity carried by
@@ -141,7 +146,9 @@ impl Carrier<'_> {
     /// or before any stance.
     fn pair(&mut self, motion: &Motion, feet: &Feet, t: usize, d: Vec3) -> Option<Vec3> {
         let s = self.settings;
-        let carried = if feet.clearance < s.upright * self.leg_length {
+        let on_feet = feet.clearance >= s.upright * self.leg_length
+            && feet.others_clearance >= s.others_above * self.leg_length;
+        let carried = if !on_feet {
             self.recent.clear();
             None
         } else if let Some(slip) = standing_slip(motion, feet, t, s) {
@@ -211,6 +218,7 @@ fn feet_of(h: &Humanoid, motion: &Motion) -> Vec<Feet> {
         .map(|f| forward_kinematics(h, f))
         .collect();
     let at = |t: usize, k: usize| worlds[t][points[k].joint].transform_point(points[k].body_point);
+    let others = not_feet(h);
     (0..motion.frames.len())
         .map(|t| {
             let next = (t + 1).min(motion.frames.len() - 1);
@@ -226,12 +234,36 @@ fn feet_of(h: &Humanoid, motion: &Motion) -> Vec<Feet> {
             let lows: Vec<Vec3> = ks.iter().map(|&k| at(t, k)).collect();
             let nexts: Vec<Vec3> = ks.iter().map(|&k| at(next, k)).collect();
             let lowest = lows.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+            let lowest_other = others
+                .iter()
+                .map(|&j| worlds[t][j].translation.y)
+                .fold(f32::INFINITY, f32::min);
             Feet {
                 lows,
                 nexts,
                 clearance: motion.frames[t].root_pos.y - lowest,
+                others_clearance: lowest_other - lowest,
             }
         })
+        .collect()
+}
+
+/// The joints that are neither an ankle nor below one, the root's excepted: what else may carry
+/// the body (hands, elbows, knees, the head).
+fn not_feet(h: &Humanoid) -> Vec<usize> {
+    let ankles: Vec<usize> = legs(h).iter().map(|l| l.ankle).collect();
+    let joints = h.joints();
+    let in_a_foot = |mut j: usize| loop {
+        if ankles.contains(&j) {
+            return true;
+        }
+        match joints[j].parent {
+            Some(p) => j = p,
+            None => return false,
+        }
+    };
+    (0..joints.len())
+        .filter(|&j| joints[j].parent.is_some() && !in_a_foot(j))
         .collect()
 }
 
@@ -364,6 +396,26 @@ mod tests {
         let n = crawl.frames.len() - 1;
         let moved = planar(c.frames[n].root_pos - crawl.frames[n].root_pos);
         assert!(moved.length() < 0.05, "the crawl moved {moved}");
+    }
+
+    #[test]
+    fn a_cartwheel_on_its_hands_keeps_its_velocity() {
+        let h = humanoid();
+        let wheel = crate::formats::read_motion(&root().join("assets/clips/cartwheel.json"), &h)
+            .expect("clip")
+            .motion;
+        // The frames where a hand is near the ground are off the feet: the model's velocity kept.
+        let (_, report) = carried(&h, &wheel);
+        let others = CarrySettings {
+            others_above: 0.0,
+            ..Default::default()
+        };
+        let (f, _) = encode(&h, &wheel).expect("encode");
+        let (_, feet_only) = carry_root(&h, &without_labels(&h, f), &others).expect("carry");
+        assert!(
+            report.kept_pairs > feet_only.kept_pairs + wheel.frames.len() / 10,
+            "{report:?}"
+        );
     }
 
     #[test]
