@@ -251,20 +251,13 @@ fn feet_of(h: &Humanoid, motion: &Motion) -> Vec<Feet> {
 /// The joints that are neither an ankle nor below one, the root's excepted: what else may carry
 /// the body (hands, elbows, knees, the head).
 fn not_feet(h: &Humanoid) -> Vec<usize> {
-    let ankles: Vec<usize> = legs(h).iter().map(|l| l.ankle).collect();
-    let joints = h.joints();
-    let in_a_foot = |mut j: usize| loop {
-        if ankles.contains(&j) {
-            return true;
+    let mut in_a_foot = vec![false; h.joints().len()];
+    for leg in legs(h) {
+        for (f, inside) in in_a_foot.iter_mut().zip(h.subtree(leg.ankle)) {
+            *f |= inside;
         }
-        match joints[j].parent {
-            Some(p) => j = p,
-            None => return false,
-        }
-    };
-    (0..joints.len())
-        .filter(|&j| joints[j].parent.is_some() && !in_a_foot(j))
-        .collect()
+    }
+    (1..h.joints().len()).filter(|&j| !in_a_foot[j]).collect()
 }
 
 fn planar(v: Vec3) -> Vec3 {

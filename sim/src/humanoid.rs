@@ -330,6 +330,21 @@ impl Humanoid {
         })
     }
 
+    /// Which joints are `j` or below it, by joint index (parents precede their children, so one
+    /// pass in order finds them).
+    pub(crate) fn subtree(&self, j: usize) -> Vec<bool> {
+        let mut inside = vec![false; self.joints.len()];
+        if let Some(first) = inside.get_mut(j) {
+            *first = true;
+        }
+        for (c, joint) in self.joints.iter().enumerate() {
+            if let Some(p) = joint.parent {
+                inside[c] = inside[c] || inside[p];
+            }
+        }
+        inside
+    }
+
     /// All joints, root first.
     pub fn joints(&self) -> &[Joint] {
         &self.joints

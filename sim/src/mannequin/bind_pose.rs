@@ -41,22 +41,10 @@ pub(crate) fn rest_pose(h: &Humanoid) -> Pose {
     }
 }
 
-/// `j` and every joint below it.
-fn subtree(h: &Humanoid, j: usize) -> Vec<bool> {
-    let mut inside = vec![false; h.joints().len()];
-    inside[j] = true;
-    for (c, joint) in h.joints().iter().enumerate() {
-        if let Some(p) = joint.parent {
-            inside[c] = inside[c] || inside[p];
-        }
-    }
-    inside
-}
-
 /// Whether the limb at `j` touches the rest of the body in `pose` (module docs).
 fn touches(h: &Humanoid, pose: &Pose, j: usize) -> bool {
     let vols: Vec<Volume> = volumes(h, &forward_kinematics(h, pose));
-    let inside = subtree(h, j);
+    let inside = h.subtree(j);
     let parent = h.joints()[j].parent;
     let limb = vols.iter().filter(|v| inside[v.joint] && v.joint != j);
     limb.into_iter().any(|a| {

@@ -106,14 +106,9 @@ pub(crate) fn default_gains(h: &Humanoid, joint: usize) -> PdGains {
 /// Mass (kg) of a joint's body and everything below it.
 pub(crate) fn subtree_mass(h: &Humanoid, joint: usize) -> f32 {
     let mut total = 0.0;
-    for (i, j) in h.joints().iter().enumerate() {
-        let mut k = Some(i);
-        while let Some(x) = k {
-            if x == joint {
-                total += j.body.mass;
-                break;
-            }
-            k = h.joints()[x].parent;
+    for (j, inside) in h.joints().iter().zip(h.subtree(joint)) {
+        if inside {
+            total += j.body.mass;
         }
     }
     total
