@@ -458,6 +458,26 @@ pub(crate) mod tests {
         }
     }
 
+    /// A run of `s` with the Gaussian denoiser, unconditioned, `frames x dim`.
+    fn gauss_run(
+        s: &Sampler,
+        p: &mut dyn Projection,
+        frames: usize,
+        dim: usize,
+        schedule: &ProjectionSchedule,
+    ) -> History {
+        s.run(
+            &mut GaussDenoiser,
+            p,
+            Condition::NONE,
+            frames,
+            dim,
+            schedule,
+            &mut |_| go(),
+        )
+        .expect("runs")
+    }
+
     fn sampler(eta: f32, seed: u64) -> Sampler {
         Sampler::new(
             NoiseSchedule::cosine(1000).expect("schedule"),
@@ -509,17 +529,13 @@ pub(crate) mod tests {
     #[test]
     fn samples_of_a_gaussian_have_the_right_spread() {
         for (eta, lo, hi) in [(1.0, 0.95, 1.05), (0.0, 0.8, 1.0)] {
-            let h = sampler(eta, 11)
-                .run(
-                    &mut GaussDenoiser,
-                    &mut Clamp::default(),
-                    Condition::NONE,
-                    500,
-                    10,
-                    &ProjectionSchedule::None,
-                    &mut |_| go(),
-                )
-                .expect("runs");
+            let h = gauss_run(
+                &sampler(eta, 11),
+                &mut Clamp::default(),
+                500,
+                10,
+                &ProjectionSchedule::None,
+            );
             let n = h.result.data.len() as f64;
             let var = h
                 .result
@@ -557,17 +573,7 @@ pub(crate) mod tests {
             "the last step's projection is the result"
         );
         let mut p = Clamp::default();
-        let post = s
-            .run(
-                &mut GaussDenoiser,
-                &mut p,
-                Condition::NONE,
-                6,
-                4,
-                &ProjectionSchedule::Post(2),
-                &mut |_| go(),
-            )
-            .expect("runs");
+        let post = gauss_run(&s, &mut p, 6, 4, &ProjectionSchedule::Post(2));
         assert_eq!(p.0, 2);
         assert!(post.steps.iter().all(|st| st.projected.is_none()));
         assert_ne!(post.kinematic_result, post.result);
@@ -609,17 +615,7 @@ pub(crate) mod tests {
         let s = sampler(0.0, 5);
         let run = |schedule: ProjectionSchedule| {
             let mut p = Shift::default();
-            let h = s
-                .run(
-                    &mut GaussDenoiser,
-                    &mut p,
-                    Condition::NONE,
-                    6,
-                    4,
-                    &schedule,
-                    &mut |_| go(),
-                )
-                .expect("runs");
+            let h = gauss_run(&s, &mut p, 6, 4, &schedule);
             (p, h)
         };
         // No projection: only the result is corrected.
@@ -646,16 +642,7 @@ pub(crate) mod tests {
         let s = sampler(0.0, 5);
         let calls = |schedule: ProjectionSchedule| {
             let mut p = Calls::default();
-            s.run(
-                &mut GaussDenoiser,
-                &mut p,
-                Condition::NONE,
-                6,
-                4,
-                &schedule,
-                &mut |_| go(),
-            )
-            .expect("runs");
+            gauss_run(&s, &mut p, 6, 4, &schedule);
             p.0
         };
         // end4space1: three guides, then the last step's projection, the result.
@@ -679,30 +666,8 @@ pub(crate) mod tests {
     fn resume_from_equals_a_full_run_and_runs_are_repeatable() {
         let s = sampler(0.0, 9);
         let base = ProjectionSchedule::paper_default();
-        let full = s
-            .run(
-                &mut GaussDenoiser,
-                &mut Clamp::default(),
-                Condition::NONE,
-                8,
-                5,
-                &base,
-                &mut |_| go(),
-            )
-            .expect("runs");
-        assert_eq!(
-            full,
-            s.run(
-                &mut GaussDenoiser,
-                &mut Clamp::default(),
-                Condition::NONE,
-                8,
-                5,
-                &base,
-                &mut |_| go()
-            )
-            .expect("runs")
-        );
+        let full = gauss_run(&s, &mut Clamp::default(), 8, 5, &base);
+        assert_eq!(full, gauss_run(&s, &mut Clamp::default(), 8, 5, &base));
         for k in [0, 20, 45, 49] {
             let toggled = base.toggled(50, k);
             let mut calls = 0;
@@ -720,32 +685,12 @@ pub(crate) mod tests {
                     },
                 )
                 .expect("resumes");
-            let fresh = s
-                .run(
-                    &mut GaussDenoiser,
-                    &mut Clamp::default(),
-                    Condition::NONE,
-                    8,
-                    5,
-                    &toggled,
-                    &mut |_| go(),
-                )
-                .expect("runs");
+            let fresh = gauss_run(&s, &mut Clamp::default(), 8, 5, &toggled);
             assert_eq!(resumed, fresh, "resume from {k}");
             assert_eq!(calls, 50 - k, "only steps from {k} on are recomputed");
         }
         // From the end: a kinematic run resumed at step 50 with post-processing is post-processing.
-        let none = s
-            .run(
-                &mut GaussDenoiser,
-                &mut Clamp::default(),
-                Condition::NONE,
-                8,
-                5,
-                &ProjectionSchedule::None,
-                &mut |_| go(),
-            )
-            .expect("runs");
+        let none = gauss_run(&s, &mut Clamp::default(), 8, 5, &ProjectionSchedule::None);
         let post = ProjectionSchedule::Post(2);
         let resumed = s
             .resume_from(
@@ -758,17 +703,7 @@ pub(crate) mod tests {
                 &mut |_| go(),
             )
             .expect("resumes");
-        let fresh = s
-            .run(
-                &mut GaussDenoiser,
-                &mut Clamp::default(),
-                Condition::NONE,
-                8,
-                5,
-                &post,
-                &mut |_| go(),
-            )
-            .expect("runs");
+        let fresh = gauss_run(&s, &mut Clamp::default(), 8, 5, &post);
         assert_eq!(resumed, fresh, "post-processing resumed from the end");
     }
 
