@@ -322,14 +322,14 @@ impl ProjectionSettings {
     /// off), the root following the feet as [`RootFollow::follows`] says and the swing feet
     /// stepping for balance with [`ProjectionSettings::balance_gain`].
     /// A given motion is planted with [`PlantSettings::given`]'s larger correction (8 cm), a
-    /// generated one with 5 cm, or 2 cm when its root follows the feet
-    /// ([`PlantSettings::following`]).
+    /// generated one with 5 cm; either with 2 cm when its root follows the feet
+    /// ([`PlantSettings::following`]: with 8 cm a walk drifting 0.2-0.5 m/s beyond its steps
+    /// still slid its feet 7-21 mm per frame, with 2 cm 1.5-2.4; docs/decisions.md).
     pub fn planting(&self, generated: bool) -> Option<PlantSettings> {
         self.foot_planting.then(|| {
             let base = match (generated, self.root_follow.follows(generated)) {
-                (true, true) => PlantSettings::following(),
+                (_, true) => PlantSettings::following(),
                 (true, false) => PlantSettings::default(),
-                (false, true) => PlantSettings::given().followed(),
                 (false, false) => PlantSettings::given(),
             };
             PlantSettings {
@@ -572,7 +572,7 @@ mod tests {
         };
         let given = always.planting(false).unwrap();
         assert_eq!(given.root_follow, PlantSettings::following().root_follow);
-        assert_eq!(given.max_correction, PlantSettings::given().max_correction);
+        assert_eq!(given, PlantSettings::following());
         assert_ne!(s.generated_policy(), s.policy());
         assert_eq!(given.clearance, PlantSettings::following().clearance);
         for (name, follow) in RootFollow::NAMES.iter().zip(RootFollow::ALL) {

@@ -170,6 +170,36 @@ fn a_following_root_lets_a_drifting_body_slide_less() {
     assert_eq!(clean_report.resets, 0);
 }
 
+/// A walk whose root outruns its steps by 0.2 and 0.5 m/s (along its way), projected with its root
+/// following the planted feet (`--root-follow always` for a given motion): the planted feet hold,
+/// skate after projection at most 3 mm per frame (1.5-2.4 on 2026-12-21, against 7-21 with the
+/// 8 cm correction a given motion is planted with otherwise), and the body lags instead.
+#[test]
+fn planted_feet_hold_under_a_drifting_root() {
+    for name in ["walk", "walker_0walk_forward"] {
+        let clean = looped(name, 4.0);
+        let way = clean.frames[clean.frames.len() - 1].root_pos - clean.frames[0].root_pos;
+        let along = glam::Vec3::new(way.x, 0.0, way.z).normalize_or_zero();
+        for speed in [0.2, 0.5] {
+            let mut m = clean.clone();
+            for (t, f) in m.frames.iter_mut().enumerate() {
+                f.root_pos += along * (speed * t as f32 / m.fps);
+            }
+            let (_, r, after) = projected_with(&m, following());
+            println!(
+                "{name} drifting {speed} m/s: skate {} mm, tracking {} mm",
+                after.skate_mm, r.mean_tracking_error_mm
+            );
+            assert!(
+                after.skate_mm <= 3.0,
+                "{name} at {speed} m/s: skate {}",
+                after.skate_mm
+            );
+            assert_eq!(r.resets, 0, "{name} at {speed} m/s");
+        }
+    }
+}
+
 /// Targets that move within a frame ([`ProjectionConfig::target_lead`] 1/3) slide the stance feet
 /// of the walk family less than targets that jump to the next frame's every 1/30 s (lead 1): over
 /// the six clips 0.73 -> 0.51 mm per frame (`physdiff project-clips --only walk [--target-lead

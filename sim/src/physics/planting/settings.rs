@@ -62,25 +62,16 @@ pub struct PlantSettings {
 }
 
 impl PlantSettings {
-    /// The planting of a generated motion: the defaults with the root following the planted feet
-    /// ([`PlantSettings::followed`]) and a stance correction of at most [`FOLLOWED_CORRECTION`]
-    /// (2 cm), so that the legs stay near the generated ones and the body takes the rest.
+    /// The planting of a motion whose root follows its planted feet (a generated one by default,
+    /// a given one when asked): the defaults with [`PlantSettings::root_follow`] 1, a stance
+    /// correction of at most [`FOLLOWED_CORRECTION`] (2 cm), so that the legs stay near the
+    /// motion's and the body takes the rest, and the swing feet lifted 6.5 cm, as high as a body
+    /// lagging behind its reference needs.
     pub fn following() -> Self {
         Self {
             max_correction: FOLLOWED_CORRECTION,
-            ..Self::default().followed()
-        }
-    }
-
-    /// These settings with the root following the planted feet ([`PlantSettings::root_follow`]
-    /// set to 1) and the swing feet lifted as high as a body lagging behind its reference needs:
-    /// the default [`PlantSettings::clearance`] of 6.5 cm, also where these had 5 (a given
-    /// motion).
-    pub fn followed(self) -> Self {
-        Self {
             root_follow: 1.0,
-            clearance: Self::default().clearance,
-            ..self
+            ..Self::default()
         }
     }
 
