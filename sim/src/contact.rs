@@ -17,8 +17,8 @@ use glam::Vec3;
 
 use crate::fk::{forward_kinematics, lowest_point};
 pub use crate::foot_contacts::{FootContacts, POINTS_PER_FOOT};
-use crate::humanoid::{Geometry, Humanoid, Iso3};
-use crate::legs::legs;
+use crate::humanoid::{Humanoid, Iso3};
+use crate::legs::{Leg, legs};
 use crate::motion::{Motion, Pose};
 
 /// A sole point in contact is lower than this above the ground (m).
@@ -42,7 +42,7 @@ pub fn sole_points(h: &Humanoid) -> Vec<SolePoint> {
     legs(h)
         .iter()
         .flat_map(|leg| {
-            let [heel, toe] = heel_and_toe(h, leg.ankle);
+            let [heel, toe] = heel_and_toe(h, leg);
             [
                 SolePoint {
                     joint: leg.ankle,
@@ -59,40 +59,17 @@ pub fn sole_points(h: &Humanoid) -> Vec<SolePoint> {
         .collect()
 }
 
-/// The heel and toe of the foot body of joint `ankle`: of its first box, the bottom face's
-/// centres at both ends of its longest horizontal axis (the body frame is the world's at rest, so
-/// "bottom" is body -Y). Without a box, both are the body's lowest point at rest.
-fn heel_and_toe(h: &Humanoid, ankle: usize) -> [Vec3; 2] {
-    let body = &h.joints()[ankle].body;
-    let boxed = body.shapes.iter().find_map(|s| match s.geometry {
-        Geometry::Cuboid { half_extents } => Some((s.body_from_shape, half_extents)),
-        _ => None,
-    });
-    if let Some((body_from_shape, e)) = boxed {
-        let r = body_from_shape.rotation;
-        let axes = [(r * Vec3::X, e.x), (r * Vec3::Y, e.y), (r * Vec3::Z, e.z)];
-        // The axis nearest vertical is the sole's normal; the longer of the other two its length.
-        let up = (0..3)
-            .max_by(|&a, &b| axes[a].0.y.abs().total_cmp(&axes[b].0.y.abs()))
-            .unwrap_or(1);
-        let others = match up {
-            0 => [1, 2],
-            1 => [0, 2],
-            _ => [0, 1],
-        };
-        let along = if axes[others[0]].1 >= axes[others[1]].1 {
-            others[0]
-        } else {
-            others[1]
-        };
-        let (u, eu) = axes[up];
-        let (a, ea) = axes[along];
-        let bottom = body_from_shape.translation - u * eu * u.y.signum();
-        // The toe is the end toward body +X (the humanoid's feet face +X at rest).
-        let forward = if a.x >= 0.0 { a } else { -a };
-        return [bottom - forward * ea, bottom + forward * ea];
+/// The heel and toe of `leg`'s foot: the middles of its sole's short edges
+/// ([`crate::legs::Sole`]). Without a box, both are the foot body's lowest point at rest.
+fn heel_and_toe(h: &Humanoid, leg: &Leg) -> [Vec3; 2] {
+    if let Some(s) = leg.sole {
+        return [
+            s.center - s.along * s.half_length,
+            s.center + s.along * s.half_length,
+        ];
     }
-    let lowest = body
+    let lowest = h.joints()[leg.ankle]
+        .body
         .shapes
         .iter()
         .map(|s| lowest_point(&s.geometry, &s.body_from_shape))

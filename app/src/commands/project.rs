@@ -41,6 +41,7 @@ pub fn run(a: Args) -> Result<()> {
     write_motion(h, &a.out, "physics", &projected, &[("kinematic", &m)])?;
     let before = physics_metrics(h, &m);
     let after = physics_metrics(h, &projected);
+    let weight = sim::physics::projection::weight(h);
     if a.json {
         let v = serde_json::json!({
             "before": before, "after": after,
@@ -51,6 +52,8 @@ pub fn run(a: Args) -> Result<()> {
             "residual_up_max_mg": report.residual_up_max,
             "residual_torque_mean_nm": report.residual_torque_mean,
             "residual_torque_max_nm": report.residual_torque_max,
+            "residual_torque_mean_mgm": report.residual_torque_mean / weight,
+            "residual_torque_max_mgm": report.residual_torque_max / weight,
             "ground_impulse_ns": report.ground_impulse,
             "residual_impulse_ns": report.residual_impulse,
             "residual_share": report.residual_share,
@@ -89,8 +92,11 @@ pub fn run(a: Args) -> Result<()> {
         settings.residual_budget
     );
     println!(
-        "residual torque  mean {:.1} N m, max {:.1} N m",
-        report.residual_torque_mean, report.residual_torque_max
+        "residual moment  mean {:.3} m g m, max {:.3} m g m ({:.1} and {:.1} N m)",
+        report.residual_torque_mean / weight,
+        report.residual_torque_max / weight,
+        report.residual_torque_mean,
+        report.residual_torque_max
     );
     println!(
         "what carried it  ground {:.0} N s, residual {:.0} N s: the residual's share {:.1} %",

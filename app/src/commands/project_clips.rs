@@ -89,16 +89,17 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     let policy = settings.policy();
-    // The unit of the residual's torque: m g times a metre (N m).
+    // The unit of the residual's moment: m g times a metre (N m).
     let weight = sim::physics::projection::weight(h);
     if !a.json {
         println!(
-            "| clip | s | penetrate | float | skate | phys-err | -> penetrate | float | skate | phys-err | tracking mm | resets | residual mean / peak mg | residual torque mean / peak N m | residual share | x real time |"
+            "| clip | s | penetrate | float | skate | phys-err | -> penetrate | float | skate | phys-err | tracking mm | resets | residual mean / peak mg | residual moment mean / peak m g m | residual share | x real time |"
         );
         println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     }
     let (mut err_sum, mut count, mut total_resets) = (0.0, 0, 0);
     let (mut residual_sum, mut residual_peak) = (0.0f32, 0.0f32);
+    let (mut moment_sum, mut moment_peak) = (0.0f32, 0.0f32);
     let (mut flight_peak, mut flight_steps) = (0.0f32, 0usize);
     for c in cat
         .clips
@@ -126,6 +127,8 @@ pub fn run(a: Args) -> Result<()> {
         total_resets += r.resets;
         residual_sum += r.residual_force_mean;
         residual_peak = residual_peak.max(r.residual_force_max);
+        moment_sum += r.residual_torque_mean / weight;
+        moment_peak = moment_peak.max(r.residual_torque_max / weight);
         flight_peak = flight_peak.max(r.residual_flight_max);
         flight_steps += r.flight_steps;
         if a.json {
@@ -135,7 +138,7 @@ pub fn run(a: Args) -> Result<()> {
             );
         } else {
             println!(
-                "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {} | {:.2} / {:.2} | {:.0} / {:.0} | {:.1} % | {:.0} |",
+                "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {} | {:.2} / {:.2} | {:.3} / {:.2} | {:.1} % | {:.0} |",
                 c.name,
                 m.duration(),
                 b.penetrate_mm,
@@ -150,8 +153,8 @@ pub fn run(a: Args) -> Result<()> {
                 r.resets,
                 r.residual_force_mean,
                 r.residual_force_max,
-                r.residual_torque_mean,
-                r.residual_torque_max,
+                r.residual_torque_mean / weight,
+                r.residual_torque_max / weight,
                 100.0 * r.residual_share,
                 m.duration() as f64 / secs
             );
@@ -159,12 +162,14 @@ pub fn run(a: Args) -> Result<()> {
     }
     if !a.json {
         println!(
-            "\nmean tracking error {:.1} mm over {} clips, {} resets; residual mean {:.3} mg, peak {:.3} mg; in flight (no body on the ground, {} physics steps) peak {:.3} mg",
+            "\nmean tracking error {:.1} mm over {} clips, {} resets; residual mean {:.3} mg, peak {:.3} mg; its moment mean {:.3} m g m, peak {:.2} m g m; in flight (no body on the ground, {} physics steps) peak {:.3} mg",
             err_sum / count.max(1) as f32,
             count,
             total_resets,
             residual_sum / count.max(1) as f32,
             residual_peak,
+            moment_sum / count.max(1) as f32,
+            moment_peak,
             flight_steps,
             flight_peak
         );

@@ -193,11 +193,17 @@ fn an_opened_clip_is_projected_off_the_ui_thread() {
     let a = app.run.assets.as_ref().expect("assets");
     let mg = sim::physics::projection::weight(&a.humanoid);
     let m = app.run.views.physics.as_ref().expect("the projection");
-    let f = app.run.views.forces_at(20).expect("forces at frame 20");
-    assert!(
-        !f.ground.is_empty(),
-        "the walk stands on a foot at frame 20"
-    );
+    // A frame from the 20th on whose physics steps had a foot loaded (a heel strike may carry no
+    // load for a frame: the body is then within 5 mm of the ground, float 0).
+    let frame = (20..30)
+        .find(|&t| {
+            app.run
+                .views
+                .forces_at(t)
+                .is_some_and(|f| !f.ground.is_empty())
+        })
+        .expect("the walk stands on a foot in frames 20-29");
+    let f = app.run.views.forces_at(frame).expect("forces");
     let meshes = crate::render::Meshes::of(&a.humanoid);
     use crate::render::scene::{ForceArrows, Look, scene};
     let plain = Look {
@@ -208,8 +214,8 @@ fn an_opened_clip_is_projected_off_the_ui_thread() {
         forces: Some(ForceArrows { forces: f, mg }),
         ..plain
     };
-    let arrows = scene(&a.humanoid, meshes, m, 20, &with_forces);
-    let plain = scene(&a.humanoid, meshes, m, 20, &plain);
+    let arrows = scene(&a.humanoid, meshes, m, frame, &with_forces);
+    let plain = scene(&a.humanoid, meshes, m, frame, &plain);
     let drawn = 2 * f.ground.len()
         + if f.residual.length() > mg / 800.0 {
             2

@@ -1,24 +1,37 @@
 //! The stance legs carry the root tracker's wrench through the ground (virtual model control,
-//! Pratt et al. 2001; Coros et al. 2010): a force `f` that the ground should push on the body
-//! through a stance foot is realised by joint torques along the leg, the Jacobian transpose of
-//! the chain from the foot's centre of pressure `p_c` to the pelvis,
+//! Pratt et al. 2001; Coros et al. 2010): a force `f_i` that the ground should push on the body
+//! through stance foot `i` is realised by joint torques along the leg, the Jacobian transpose of
+//! the chain from the foot's centre of pressure `p_i` to the pelvis,
 //!
-//! `tau_j = (p_c - p_j) x f + m`  for every joint `j` of the leg (ankle, knee, hip),
+//! `tau_j = (p_i - p_j) x f_i + m_i`  for every joint `j` of the leg (ankle, knee, hip),
 //!
-//! applied `+tau_j` on the joint's parent body and `-tau_j` on its own, where `m` is a moment
-//! the foot passes to the ground (its centre of pressure moving inside the sole, friction about
-//! the normal). With the foot held by its contacts, the pelvis then receives the force `f` and
-//! the moment `(p_c - c) x f + m` about its centre of mass `c`: what a ground reaction `f` at
-//! `p_c` would give it (the leg's own inertia ignored, as in a static Jacobian transpose). Only
-//! the ground pushes: each foot's share is kept inside a cone that is narrower than friction's,
-//! `|f_h| <= mu_s (N + f_y)` with `N` the foot's normal force of the last step, and it never
-//! unloads a foot by more than a fraction of `N`. What the legs cannot carry is left to the
-//! residual ([`crate::physics::character::SimCharacter::apply_residual`]).
+//! applied `+tau_j` on the joint's parent body and `-tau_j` on its own, where `m_i` is a moment
+//! the foot passes to the ground: its centre of pressure moving inside the sole (a tilt), and
+//! friction about the normal (a twist). With the foot held by its contacts, the pelvis then
+//! receives the force `f_i` and the moment `(p_i - c) x f_i + m_i` about its centre of mass `c`:
+//! what a ground reaction `f_i` at `p_i` would give it (the leg's own inertia ignored, as in a
+//! static Jacobian transpose).
+//!
+//! The feet's forces and moments are chosen together, so that the wanted wrench `(F, T)` is met
+//! as a whole (the force's moment included) in the least-squares sense,
+//!
+//! `min |sum_i f_i - F|^2 / (m g)^2 + |sum_i ((p_i - c) x f_i + m_i) - T|^2 / (m g l)^2
+//!      + eps^2 sum_i (|f_i|^2 / N_i^2 + |m_i|^2 / (N_i a)^2)`,
+//!
+//! `l` the lever ([`StanceSettings::lever`]) that weighs a moment against a force, `N_i` the
+//! foot's normal force of the last step (a loaded foot carries more), `a` the sole's mean half
+//! extent. Then only the ground pushes: each foot's force is kept inside a cone narrower than
+//! friction's, `|f_h| <= mu_s (N_i + f_y)`, it never unloads a foot by more than a fraction of
+//! `N_i`, its centre of pressure stays inside the sole and its twist within friction. What the
+//! legs cannot carry is left to the residual
+//! ([`crate::physics::character::SimCharacter::apply_residual`]): `(F - sum f_i, T - sum ((p_i -
+//! c) x f_i + m_i))`, exactly.
 
 use glam::Vec3;
 
 use super::character::{GroundForce, SimCharacter, clip_norm};
-use crate::legs::Leg;
+use crate::humanoid::Iso3;
+use crate::legs::{Leg, Sole};
 
 /// How much of the wanted wrench the stance legs may carry.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,11 +44,17 @@ pub struct StanceSettings {
     pub unload: f32,
     /// The most a foot pushes down beyond its normal force, as a multiple of the body weight.
     pub push: f32,
-    /// Half the length of the sole (m) over which the centre of pressure may move: the moment a
-    /// foot passes to the ground about a horizontal axis is at most `N` times it.
+    /// How far toward the sole's edges the centre of pressure may move, as a fraction of the
+    /// distance from the sole's middle (1: to the edges, where the foot starts to tip).
+    pub sole_use: f32,
+    /// For a foot without a box (no sole known): how far the centre of pressure may move from
+    /// where it is, along each horizontal axis (m).
     pub sole_half: f32,
     /// The moment about the normal a foot passes to the ground, at most `mu N` times this (m).
     pub twist_arm: f32,
+    /// The lever `l` (m) that weighs the wrench's moment against its force: a moment error of
+    /// `l` times a force error counts as much as that force error (module docs).
+    pub lever: f32,
     /// A foot is in stance when its normal force is at least this fraction of the body weight.
     pub min_load: f32,
 }
@@ -47,22 +66,26 @@ impl Default for StanceSettings {
             friction_use: 0.6,
             unload: 0.5,
             push: 1.0,
+            sole_use: 0.9,
             sole_half: 0.03,
-            twist_arm: 0.03,
+            twist_arm: 0.05,
+            lever: 1.2,
             min_load: 0.05,
         }
     }
 }
+
+/// The least squares' weight `eps` on the feet's forces and moments (module docs): small, so
+/// that it only shares the wrench among the feet by their load and keeps the solve regular.
+const REGULARISATION: f32 = 0.05;
 
 /// What the legs took of a wanted wrench, and how.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct StanceShare {
     /// The force the legs deliver to the pelvis (N, world).
     pub force: Vec3,
-    /// The moments `m` the feet pass to the ground, summed (N m, world): what the legs take of
-    /// the wanted torque. The moment `(p_c - c) x f` of their forces is not counted: it is the
-    /// physics of pushing through a foot, which the body feels and the tracker's feedback
-    /// answers, not something the residual should cancel (docs/decisions.md, "Stance moment").
+    /// The moment the legs deliver to the pelvis about its centre of mass (N m, world): their
+    /// forces' moments `(p_i - c) x f_i` and the moments `m_i` the feet pass to the ground.
     pub torque: Vec3,
     /// Per stance foot: its ankle joint and the force asked of the ground there.
     pub feet: Vec<(usize, Vec3)>,
@@ -83,9 +106,9 @@ pub(crate) fn stance_feet<'a>(
     })
 }
 
-/// Shares the wanted `force` and `torque` (about the pelvis' centre of mass `com`) among the
-/// stance feet in `contacts` (the last step's ground forces) in proportion to their normal
-/// force, keeps each share inside its cone (module docs), and applies the leg torques on `sim`.
+/// Realises the wanted `force` and `torque` (about the pelvis' centre of mass `com`) through
+/// the stance feet in `contacts` (the last step's ground forces): the least squares of the
+/// module docs, each foot's share kept inside its limits, the leg torques applied on `sim`.
 /// Returns what the legs deliver.
 pub(crate) fn carry(
     sim: &mut SimCharacter,
@@ -102,44 +125,156 @@ pub(crate) fn carry(
     }
     let weight = sim.mass() * super::gravity::GRAVITY;
     let stance: Vec<(&Leg, &GroundForce)> = stance_feet(legs, contacts, weight, s).collect();
-    let total: f32 = stance.iter().map(|(_, g)| g.force.y).sum();
-    if stance.is_empty() || total <= 0.0 {
+    if stance.is_empty() {
         return share;
     }
-    let positions: Vec<Vec3> = sim
-        .world_from_body()
-        .iter()
-        .map(|t| t.translation)
-        .collect();
-    for (leg, g) in stance {
+    let world_from_body = sim.world_from_body();
+    let wanted = solve_wrench(&stance, com, (force, torque), weight, s);
+    for ((leg, g), (f, m)) in stance.into_iter().zip(wanted) {
         let n = g.force.y;
-        let w = n / total;
-        let mut f = force * w;
-        f.y = f.y.clamp(-s.unload * n, s.push * weight);
-        let h = clip_norm(
-            Vec3::new(f.x, 0.0, f.z),
-            s.friction_use * (n + f.y).max(0.0),
-        );
-        f = Vec3::new(h.x, f.y, h.z);
-        // The moment still wanted from this foot once its force's own moment is counted.
-        let own = (g.cop - com).cross(f);
-        let want = torque * w - own;
+        let f = limit_force(f, n, weight, s);
         let load = (n + f.y).max(0.0);
-        let tilt = clip_norm(Vec3::new(want.x, 0.0, want.z), load * s.sole_half);
-        let twist = want.y.clamp(
-            -s.friction_use * load * s.twist_arm,
-            s.friction_use * load * s.twist_arm,
-        );
-        let m = Vec3::new(tilt.x, twist, tilt.z);
+        let foot = &world_from_body[leg.ankle];
+        let tilt = tilt_within_sole(m, load, g.cop, foot, leg.sole.as_ref(), s);
+        let twist = s.friction_use * load * s.twist_arm;
+        let m = Vec3::new(tilt.x, m.y.clamp(-twist, twist), tilt.z);
         for j in [leg.ankle, leg.knee, leg.hip] {
-            let tau = (g.cop - positions[j]).cross(f) + m;
+            let tau = (g.cop - world_from_body[j].translation).cross(f) + m;
             sim.add_joint_torque(j, tau);
         }
         share.force += f;
-        share.torque += m;
+        share.torque += (g.cop - com).cross(f) + m;
         share.feet.push((leg.ankle, f));
     }
     share
+}
+
+/// A foot's force `f` kept to what the ground gives a foot of normal force `n` (N): the vertical
+/// part in `[-unload n, push m g]`, the horizontal part inside the cone `mu_s (n + f_y)`.
+fn limit_force(f: Vec3, n: f32, weight: f32, s: &StanceSettings) -> Vec3 {
+    let fy = f.y.clamp(-s.unload * n, s.push * weight);
+    let h = clip_norm(Vec3::new(f.x, 0.0, f.z), s.friction_use * (n + fy).max(0.0));
+    Vec3::new(h.x, fy, h.z)
+}
+
+/// The horizontal part of moment `m` that a foot loaded by `load` (N) passes to the ground by
+/// moving its centre of pressure from `cop`: the shift `d = (m_z, 0, -m_x) / load` (a ground
+/// force `load` moved by `d` adds the moment `d x (0, load, 0)`), clamped in the foot's frame
+/// (`world_from_foot`) so that the centre of pressure stays within [`StanceSettings::sole_use`]
+/// of the sole's half length and width, or within [`StanceSettings::sole_half`] of where it is
+/// for a foot without a sole. No moment asked, none given.
+fn tilt_within_sole(
+    m: Vec3,
+    load: f32,
+    cop: Vec3,
+    world_from_foot: &Iso3,
+    sole: Option<&Sole>,
+    s: &StanceSettings,
+) -> Vec3 {
+    if load <= 0.0 || !m.is_finite() {
+        return Vec3::ZERO;
+    }
+    let shift = Vec3::new(m.z, 0.0, -m.x) / load;
+    let foot_from_world = world_from_foot.inverse();
+    let local_shift = foot_from_world.rotation * shift;
+    let moved = match sole {
+        Some(sole) => {
+            let at = foot_from_world.transform_point(cop) - sole.center;
+            let axes = [
+                (sole.along, sole.half_length),
+                (sole.across, sole.half_width),
+            ];
+            axes.iter()
+                .map(|&(axis, half)| {
+                    let reach = half * s.sole_use.max(0.0);
+                    let from = at.dot(axis).clamp(-reach, reach);
+                    let to = (from + local_shift.dot(axis)).clamp(-reach, reach);
+                    axis * (to - from)
+                })
+                .sum::<Vec3>()
+        }
+        None => {
+            let h = s.sole_half.max(0.0);
+            Vec3::new(local_shift.x.clamp(-h, h), 0.0, local_shift.z.clamp(-h, h))
+        }
+    };
+    let d = world_from_foot.rotation * moved;
+    Vec3::new(-d.z * load, 0.0, d.x * load)
+}
+
+/// The least squares of the module docs: per stance foot, the force `f_i` and moment `m_i`
+/// (world) that best give the wanted `(force, torque)` about `com`, before any limit. Zeros
+/// where the solve fails.
+fn solve_wrench(
+    stance: &[(&Leg, &GroundForce)],
+    com: Vec3,
+    (force, torque): (Vec3, Vec3),
+    weight: f32,
+    s: &StanceSettings,
+) -> Vec<(Vec3, Vec3)> {
+    use rapier3d::na;
+    let k = stance.len();
+    let zeros = vec![(Vec3::ZERO, Vec3::ZERO); k];
+    let units = (1.0 / weight, 1.0 / (weight * s.lever.max(1e-3)));
+    let a = wrench_map(stance, com, units);
+    let (fu, tu) = units;
+    let b = na::DVector::from_vec(vec![
+        force.x * fu,
+        force.y * fu,
+        force.z * fu,
+        torque.x * tu,
+        torque.y * tu,
+        torque.z * tu,
+    ]);
+    let mut lhs = a.transpose() * &a;
+    for (i, (leg, g)) in stance.iter().enumerate() {
+        let load = g.force.y.max(1.0);
+        let extent = leg
+            .sole
+            .map_or(s.sole_half, |o| 0.5 * (o.half_length + o.half_width));
+        let wf = REGULARISATION / load;
+        let wm = REGULARISATION / (load * extent.max(1e-3));
+        for d in 0..3 {
+            lhs[(6 * i + d, 6 * i + d)] += wf * wf;
+            lhs[(6 * i + 3 + d, 6 * i + 3 + d)] += wm * wm;
+        }
+    }
+    let rhs = a.transpose() * b;
+    let Some(x) = lhs.cholesky().map(|c| c.solve(&rhs)) else {
+        return zeros;
+    };
+    if !x.iter().all(|v| v.is_finite()) {
+        return zeros;
+    }
+    (0..k)
+        .map(|i| {
+            let at = |o: usize| Vec3::new(x[6 * i + o], x[6 * i + o + 1], x[6 * i + o + 2]);
+            (at(0), at(3))
+        })
+        .collect()
+}
+
+/// The map from the feet's `(f_i, m_i)` (6 numbers a foot) to the wrench they give the pelvis,
+/// `(sum f_i, sum ((p_i - c) x f_i + m_i))`, in the units `(force, moment)`: a 6 x 6k matrix.
+fn wrench_map(
+    stance: &[(&Leg, &GroundForce)],
+    com: Vec3,
+    (fu, tu): (f32, f32),
+) -> rapier3d::na::DMatrix<f32> {
+    let mut a = rapier3d::na::DMatrix::<f32>::zeros(6, 6 * stance.len());
+    for (i, (_, g)) in stance.iter().enumerate() {
+        let r = g.cop - com;
+        // `r x f` as a matrix on `f`.
+        let cross = [[0.0, -r.z, r.y], [r.z, 0.0, -r.x], [-r.y, r.x, 0.0]];
+        for d in 0..3 {
+            a[(d, 6 * i + d)] = fu;
+            a[(3 + d, 6 * i + 3 + d)] = tu;
+            for (c, v) in cross[d].iter().enumerate() {
+                a[(3 + d, 6 * i + c)] = v * tu;
+            }
+        }
+    }
+    a
 }
 
 #[cfg(test)]
@@ -206,6 +341,101 @@ mod tests {
             carry(&mut sim, &legs, &[], com, push, Vec3::ZERO, &s)
                 .feet
                 .is_empty()
+        );
+    }
+
+    fn sole() -> Sole {
+        Sole {
+            center: Vec3::new(0.02, -0.05, 0.0),
+            along: Vec3::X,
+            across: Vec3::Z,
+            half_length: 0.09,
+            half_width: 0.045,
+        }
+    }
+
+    #[test]
+    fn the_centre_of_pressure_stays_inside_the_sole() {
+        let s = StanceSettings {
+            sole_use: 1.0,
+            ..StanceSettings::default()
+        };
+        let n = 400.0;
+        // The foot turned a quarter turn about the vertical: its length runs along world -Z.
+        let foot = Iso3::new(
+            glam::Quat::from_rotation_y(std::f32::consts::FRAC_PI_2),
+            Vec3::new(1.0, 0.05, 2.0),
+        );
+        let middle = foot.transform_point(sole().center);
+        let tilt = |m: Vec3, cop: Vec3| tilt_within_sole(m, n, cop, &foot, Some(&sole()), &s);
+        // A small moment passes whole; none asked, none given.
+        let small = Vec3::new(3.0, 0.0, -2.0);
+        assert!((tilt(small, middle) - small).length() < 1e-4);
+        assert_eq!(tilt(Vec3::ZERO, middle), Vec3::ZERO);
+        // A large one moves the centre of pressure to the sole's edge and no farther: about
+        // world X the lever is the sole's half length (it runs along Z), about Z its half width.
+        let big = tilt(Vec3::new(1e4, 0.0, 0.0), middle);
+        assert!((big.x - n * 0.09).abs() < 1e-2, "{big}");
+        let big = tilt(Vec3::new(0.0, 0.0, 1e4), middle);
+        assert!((big.z - n * 0.045).abs() < 1e-2, "{big}");
+        // At the toe already (the toe is toward world -Z), it can only move back toward the heel.
+        let toe = foot.transform_point(sole().center + Vec3::X * 0.09);
+        let out = tilt(Vec3::new(50.0, 0.0, 0.0), toe);
+        assert!(out.length() < 1e-3, "{out}");
+        let back = tilt(Vec3::new(-10.0, 0.0, 0.0), toe);
+        assert!(
+            (back - Vec3::new(-10.0, 0.0, 0.0)).length() < 1e-3,
+            "{back}"
+        );
+        // No load, no moment; a foot without a sole moves its centre of pressure `sole_half`.
+        assert_eq!(
+            tilt_within_sole(small, 0.0, middle, &foot, Some(&sole()), &s),
+            Vec3::ZERO
+        );
+        let boxless = tilt_within_sole(Vec3::new(1e4, 0.0, 0.0), n, middle, &foot, None, &s);
+        assert!(
+            (boxless.length() - n * s.sole_half).abs() < 1e-2,
+            "{boxless}"
+        );
+    }
+
+    #[test]
+    fn a_wrench_the_feet_can_give_is_carried_whole() {
+        let (mut sim, legs) = standing();
+        let ground = sim.ground_forces(1.0 / 180.0);
+        let s = StanceSettings::default();
+        let com = sim.root_com();
+        let weight = sim.mass() * crate::physics::gravity::GRAVITY;
+        // A tenth of the weight pushed up through the feet, with exactly the moment that the
+        // ground's forces at the feet's centres of pressure give it in proportion to their load.
+        let feet: Vec<&GroundForce> = stance_feet(&legs, &ground, weight, &s)
+            .map(|(_, g)| g)
+            .collect();
+        assert!(!feet.is_empty());
+        let total: f32 = feet.iter().map(|g| g.force.y).sum();
+        let force = Vec3::new(0.0, 0.1 * weight, 0.0);
+        let torque: Vec3 = feet
+            .iter()
+            .map(|g| (g.cop - com).cross(force * (g.force.y / total)))
+            .sum();
+        let share = carry(&mut sim, &legs, &ground, com, force, torque, &s);
+        assert!(
+            (share.force - force).length() < 0.02 * weight,
+            "{} of {force}",
+            share.force
+        );
+        assert!(
+            (share.torque - torque).length() < 0.02 * weight * s.lever,
+            "{} of {torque}",
+            share.torque
+        );
+        // A moment the soles cannot give: the legs carry what the soles allow, the rest is left.
+        let twist = Vec3::new(5.0 * weight, 0.0, 0.0);
+        let share = carry(&mut sim, &legs, &ground, com, Vec3::ZERO, twist, &s);
+        assert!(
+            share.torque.x > 0.0 && share.torque.x < 0.5 * twist.x,
+            "{}",
+            share.torque
         );
     }
 }
