@@ -204,7 +204,10 @@ fn tilt_within_sole(
 
 /// The least squares of the module docs: per stance foot, the force `f_i` and moment `m_i`
 /// (world) that best give the wanted `(force, torque)` about `com`, before any limit. Zeros
-/// where the solve fails.
+/// where the solve fails. With `A_i` foot `i`'s map to the wrench ([`foot_map`]), `D_i` its
+/// weights and `b` the wanted wrench (in the units of the module docs), the minimiser of
+/// `|sum A_i x_i - b|^2 + sum |D_i x_i|^2` is `x_i = D_i^-2 A_i^T (sum_j A_j D_j^-2 A_j^T + I)^-1 b`:
+/// one 6 x 6 solve whatever the number of feet, on the stack.
 fn solve_wrench(
     stance: &[(&Leg, &GroundForce)],
     com: Vec3,
@@ -212,69 +215,64 @@ fn solve_wrench(
     weight: f32,
     s: &StanceSettings,
 ) -> Vec<(Vec3, Vec3)> {
-    use rapier3d::na;
-    let k = stance.len();
-    let zeros = vec![(Vec3::ZERO, Vec3::ZERO); k];
-    let units = (1.0 / weight, 1.0 / (weight * s.lever.max(1e-3)));
-    let a = wrench_map(stance, com, units);
-    let (fu, tu) = units;
-    let b = na::DVector::from_vec(vec![
+    use rapier3d::na::{Matrix6, Vector6};
+    let (fu, tu) = (1.0 / weight, 1.0 / (weight * s.lever.max(1e-3)));
+    let feet: Vec<(Matrix6<f32>, Vector6<f32>)> = stance
+        .iter()
+        .map(|(leg, g)| (foot_map(g.cop - com, fu, tu), inverse_weights(leg, g, s)))
+        .collect();
+    let mut m = Matrix6::<f32>::identity();
+    for (a, w) in &feet {
+        m += a * Matrix6::from_diagonal(w) * a.transpose();
+    }
+    let b = Vector6::new(
         force.x * fu,
         force.y * fu,
         force.z * fu,
         torque.x * tu,
         torque.y * tu,
         torque.z * tu,
-    ]);
-    let mut lhs = a.transpose() * &a;
-    for (i, (leg, g)) in stance.iter().enumerate() {
-        let load = g.force.y.max(1.0);
-        let extent = leg
-            .sole
-            .map_or(s.sole_half, |o| 0.5 * (o.half_length + o.half_width));
-        let wf = REGULARISATION / load;
-        let wm = REGULARISATION / (load * extent.max(1e-3));
-        for d in 0..3 {
-            lhs[(6 * i + d, 6 * i + d)] += wf * wf;
-            lhs[(6 * i + 3 + d, 6 * i + 3 + d)] += wm * wm;
-        }
-    }
-    let rhs = a.transpose() * b;
-    let Some(x) = lhs.cholesky().map(|c| c.solve(&rhs)) else {
-        return zeros;
-    };
-    if !x.iter().all(|v| v.is_finite()) {
-        return zeros;
-    }
-    (0..k)
-        .map(|i| {
-            let at = |o: usize| Vec3::new(x[6 * i + o], x[6 * i + o + 1], x[6 * i + o + 2]);
-            (at(0), at(3))
+    );
+    let y = m.cholesky().map(|c| c.solve(&b));
+    feet.iter()
+        .map(|(a, w)| {
+            let x = y.map(|y| w.component_mul(&(a.transpose() * y)));
+            match x.filter(|x| x.iter().all(|v| v.is_finite())) {
+                Some(x) => (Vec3::new(x[0], x[1], x[2]), Vec3::new(x[3], x[4], x[5])),
+                None => (Vec3::ZERO, Vec3::ZERO),
+            }
         })
         .collect()
 }
 
-/// The map from the feet's `(f_i, m_i)` (6 numbers a foot) to the wrench they give the pelvis,
-/// `(sum f_i, sum ((p_i - c) x f_i + m_i))`, in the units `(force, moment)`: a 6 x 6k matrix.
-fn wrench_map(
-    stance: &[(&Leg, &GroundForce)],
-    com: Vec3,
-    (fu, tu): (f32, f32),
-) -> rapier3d::na::DMatrix<f32> {
-    let mut a = rapier3d::na::DMatrix::<f32>::zeros(6, 6 * stance.len());
-    for (i, (_, g)) in stance.iter().enumerate() {
-        let r = g.cop - com;
-        // `r x f` as a matrix on `f`.
-        let cross = [[0.0, -r.z, r.y], [r.z, 0.0, -r.x], [-r.y, r.x, 0.0]];
-        for d in 0..3 {
-            a[(d, 6 * i + d)] = fu;
-            a[(3 + d, 6 * i + 3 + d)] = tu;
-            for (c, v) in cross[d].iter().enumerate() {
-                a[(3 + d, 6 * i + c)] = v * tu;
-            }
+/// One foot's map from its `(f, m)` to the wrench it gives the pelvis, `(f, r x f + m)` with `r`
+/// from the pelvis's centre of mass to the foot's centre of pressure, in the units `fu` (force)
+/// and `tu` (moment).
+fn foot_map(r: Vec3, fu: f32, tu: f32) -> rapier3d::na::Matrix6<f32> {
+    let mut a = rapier3d::na::Matrix6::<f32>::zeros();
+    // `r x f` as a matrix on `f`.
+    let cross = [[0.0, -r.z, r.y], [r.z, 0.0, -r.x], [-r.y, r.x, 0.0]];
+    for d in 0..3 {
+        a[(d, d)] = fu;
+        a[(3 + d, 3 + d)] = tu;
+        for (c, v) in cross[d].iter().enumerate() {
+            a[(3 + d, c)] = v * tu;
         }
     }
     a
+}
+
+/// `D^-2` of one foot (module docs): `(N / eps)^2` on its force, `(N a / eps)^2` on its moment,
+/// `N` its normal force (at least 1 N) and `a` its sole's mean half extent.
+fn inverse_weights(leg: &Leg, g: &GroundForce, s: &StanceSettings) -> rapier3d::na::Vector6<f32> {
+    let load = g.force.y.max(1.0);
+    let extent = leg
+        .sole
+        .map_or(s.sole_half, |o| 0.5 * (o.half_length + o.half_width))
+        .max(1e-3);
+    let f = (load / REGULARISATION).powi(2);
+    let m = (load * extent / REGULARISATION).powi(2);
+    rapier3d::na::Vector6::new(f, f, f, m, m, m)
 }
 
 #[cfg(test)]
@@ -437,5 +435,72 @@ mod tests {
             "{}",
             share.torque
         );
+    }
+
+    #[test]
+    fn the_six_by_six_solve_is_the_least_squares() {
+        use rapier3d::na::{DMatrix, DVector};
+        let (sim, legs) = standing();
+        let ground = sim.ground_forces(1.0 / 180.0);
+        let s = StanceSettings::default();
+        let weight = sim.mass() * crate::physics::gravity::GRAVITY;
+        let mut stance: Vec<(&Leg, &GroundForce)> =
+            stance_feet(&legs, &ground, weight, &s).collect();
+        assert!(!stance.is_empty(), "a foot stands");
+        // A second foot, made up, so that the shares of two feet are checked too.
+        let other = GroundForce {
+            joint: legs[1].ankle,
+            force: Vec3::new(0.0, 150.0, 0.0),
+            cop: stance[0].1.cop + Vec3::new(0.3, 0.0, 0.2),
+        };
+        if stance.len() == 1 {
+            let leg = if stance[0].0 == &legs[0] {
+                &legs[1]
+            } else {
+                &legs[0]
+            };
+            stance.push((leg, &other));
+        }
+        let n = 6 * stance.len();
+        let com = sim.root_com();
+        let wrench = (Vec3::new(30.0, 120.0, -20.0), Vec3::new(40.0, -10.0, 25.0));
+        let got = solve_wrench(&stance, com, wrench, weight, &s);
+        // The normal equations of the whole problem, 6 unknowns a foot, solved directly.
+        let (fu, tu) = (1.0 / weight, 1.0 / (weight * s.lever));
+        let mut a = DMatrix::<f32>::zeros(6, n);
+        let mut lhs_reg = DMatrix::<f32>::zeros(n, n);
+        for (i, (leg, g)) in stance.iter().enumerate() {
+            let block = foot_map(g.cop - com, fu, tu);
+            let w = inverse_weights(leg, g, &s);
+            for r in 0..6 {
+                for c in 0..6 {
+                    a[(r, 6 * i + c)] = block[(r, c)];
+                }
+                lhs_reg[(6 * i + r, 6 * i + r)] = 1.0 / w[r];
+            }
+        }
+        let (f, t) = wrench;
+        let b = DVector::from_vec(vec![
+            f.x * fu,
+            f.y * fu,
+            f.z * fu,
+            t.x * tu,
+            t.y * tu,
+            t.z * tu,
+        ]);
+        let lhs = a.transpose() * &a + lhs_reg;
+        let x = lhs.lu().solve(&(a.transpose() * b)).expect("solve");
+        for (i, (fi, mi)) in got.iter().enumerate() {
+            let want_f = Vec3::new(x[6 * i], x[6 * i + 1], x[6 * i + 2]);
+            let want_m = Vec3::new(x[6 * i + 3], x[6 * i + 4], x[6 * i + 5]);
+            assert!(
+                (*fi - want_f).length() < 1e-2 * (1.0 + want_f.length()),
+                "{fi} vs {want_f}"
+            );
+            assert!(
+                (*mi - want_m).length() < 1e-2 * (1.0 + want_m.length()),
+                "{mi} vs {want_m}"
+            );
+        }
     }
 }
