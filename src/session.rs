@@ -323,8 +323,8 @@ impl ProjectionSettings {
     /// stepping for balance with [`ProjectionSettings::balance_gain`].
     /// A given motion is planted with [`PlantSettings::given`]'s larger correction (8 cm), a
     /// generated one with 5 cm; either with 2 cm when its root follows the feet
-    /// ([`PlantSettings::following`]: with 8 cm a walk drifting 0.2-0.5 m/s beyond its steps
-    /// still slid its feet 7-21 mm per frame, with 2 cm 1.5-2.4; docs/decisions.md).
+    /// ([`PlantSettings::following`]), so that a body drifting beyond its steps lags instead of
+    /// sliding its planted feet (docs/decisions.md, "A given motion that follows its feet").
     pub fn planting(&self, generated: bool) -> Option<PlantSettings> {
         self.foot_planting.then(|| {
             let base = match (generated, self.root_follow.follows(generated)) {

@@ -195,15 +195,12 @@ fn an_opened_clip_is_projected_off_the_ui_thread() {
     let m = app.run.views.physics.as_ref().expect("the projection");
     // A frame from the 20th on whose physics steps had a foot loaded (a heel strike may carry no
     // load for a frame: the body is then within 5 mm of the ground, float 0).
-    let frame = (20..30)
-        .find(|&t| {
-            app.run
-                .views
-                .forces_at(t)
-                .is_some_and(|f| !f.ground.is_empty())
+    let (frame, f) = (20..30)
+        .find_map(|t| {
+            let f = app.run.views.forces_at(t)?;
+            (!f.ground.is_empty()).then_some((t, f))
         })
         .expect("the walk stands on a foot in frames 20-29");
-    let f = app.run.views.forces_at(frame).expect("forces");
     let meshes = crate::render::Meshes::of(&a.humanoid);
     use crate::render::scene::{ForceArrows, Look, scene};
     let plain = Look {
