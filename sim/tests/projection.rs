@@ -567,18 +567,43 @@ fn residual_stays_within_its_budget_on_every_clip() {
                 c.name,
                 r.residual_torque_max
             );
+            // The moment's peak within `b` m g m (the default torque arm is 1 m).
             assert!(
-                r.ground_impulse > 0.0 && r.residual_share < 0.5,
+                r.residual_torque_max <= budget * mg * (1.0 + eps),
+                "{}: torque peak {} m g m",
+                c.name,
+                r.residual_torque_max / mg
+            );
+            assert!(
+                r.ground_impulse > 0.0 && r.residual_force_share < 0.5,
+                "{}: {r:?}",
+                c.name
+            );
+            // The share counts the moment: the residual's angular impulse at the share's lever.
+            let counted = sim::physics::projection::wrench_share(
+                r.residual_impulse as f64,
+                r.residual_torque_impulse as f64,
+                r.ground_impulse as f64,
+            );
+            assert!(
+                (r.residual_share - counted).abs() < 1e-5,
+                "{}: share {} against {counted} from its impulses",
+                c.name,
+                r.residual_share
+            );
+            assert!(
+                r.residual_torque_impulse > 0.0 && r.residual_share > r.residual_force_share,
                 "{}: {r:?}",
                 c.name
             );
             assert_eq!(r.residual_mg.len(), m.frames.len());
             if c.name.starts_with("walk") {
                 assert!(
-                    r.residual_share < 0.1,
-                    "{} at {budget} mg: the residual carried {} of the walk",
+                    r.residual_force_share < 0.1 && r.residual_share < 0.25,
+                    "{} at {budget} mg: the residual carried {} of the walk ({} by force)",
                     c.name,
-                    r.residual_share
+                    r.residual_share,
+                    r.residual_force_share
                 );
             }
         }

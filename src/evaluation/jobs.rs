@@ -129,8 +129,20 @@ pub(super) fn run_job(
             } else {
                 reports.iter().map(|r| r.residual_force_mean).sum::<f32>() / reports.len() as f32
             },
-            residual_share: sim::physics::projection::share_of(
+            residual_mgm: if reports.is_empty() {
+                0.0
+            } else {
+                let weight = sim::physics::projection::weight(ctx.humanoid);
+                reports.iter().map(|r| r.residual_torque_mean).sum::<f32>()
+                    / weight
+                    / reports.len() as f32
+            },
+            residual_share: sim::physics::projection::wrench_share(
                 reports.iter().map(|r| f64::from(r.residual_impulse)).sum(),
+                reports
+                    .iter()
+                    .map(|r| f64::from(r.residual_torque_impulse))
+                    .sum(),
                 reports.iter().map(|r| f64::from(r.ground_impulse)).sum(),
             ),
         };

@@ -106,8 +106,12 @@ pub struct Outcome {
     /// Mean residual force of the projections (fraction of `m g`), 0 without.
     #[serde(default)]
     pub residual_mg: f32,
-    /// The residual's share of what carried the body over the projections:
-    /// `sum residual impulse / sum (residual + ground) impulse`, 0 without.
+    /// Mean residual moment of the projections (`m g m`), 0 without.
+    #[serde(default)]
+    pub residual_mgm: f32,
+    /// The residual's share of what carried and turned the body over the projections, its
+    /// moment counted (`sim::physics::projection::wrench_share` of the summed impulses), 0
+    /// without.
     #[serde(default)]
     pub residual_share: f32,
 }

@@ -41,6 +41,9 @@ pub struct Row {
     /// Mean residual force of the projections (fraction of `m g`).
     #[serde(default)]
     pub residual_mg: f64,
+    /// Mean residual moment of the projections (`m g m`).
+    #[serde(default)]
+    pub residual_mgm: f64,
     /// Mean over the samples of the residual's share of what carried the body.
     #[serde(default)]
     pub residual_share: f64,
@@ -67,6 +70,8 @@ pub struct Item<'a> {
     pub resets: usize,
     /// Mean residual force of the projections (mg).
     pub residual_mg: f32,
+    /// Mean residual moment of the projections (`m g m`).
+    pub residual_mgm: f32,
     /// The residual's share of the impulse that carried the body.
     pub residual_share: f32,
 }
@@ -126,6 +131,7 @@ pub fn row(method: &str, items: &[Item], reference: &[Vec<f32>]) -> Row {
         projections: items.iter().map(|i| i.projections).sum::<usize>() as f64 / n,
         resets: items.iter().map(|i| i.resets).sum::<usize>() as f64 / n,
         residual_mg: items.iter().map(|i| f64::from(i.residual_mg)).sum::<f64>() / n,
+        residual_mgm: items.iter().map(|i| f64::from(i.residual_mgm)).sum::<f64>() / n,
         residual_share: items
             .iter()
             .map(|i| f64::from(i.residual_share))
@@ -152,6 +158,7 @@ pub fn method_rows(methods: &[Method], outcomes: &[Outcome], reference: &[Vec<f3
                     projections: o.projections,
                     resets: o.resets,
                     residual_mg: o.residual_mg,
+                    residual_mgm: o.residual_mgm,
                     residual_share: o.residual_share,
                 })
                 .collect();

@@ -56,7 +56,9 @@ pub fn run(a: Args) -> Result<()> {
             "residual_torque_max_mgm": report.residual_torque_max / weight,
             "ground_impulse_ns": report.ground_impulse,
             "residual_impulse_ns": report.residual_impulse,
+            "residual_torque_impulse_nms": report.residual_torque_impulse,
             "residual_share": report.residual_share,
+            "residual_force_share": report.residual_force_share,
             "physics_steps": report.physics_steps, "seconds": secs,
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
@@ -99,10 +101,12 @@ pub fn run(a: Args) -> Result<()> {
         report.residual_torque_max
     );
     println!(
-        "what carried it  ground {:.0} N s, residual {:.0} N s: the residual's share {:.1} %",
+        "what carried it  ground {:.0} N s, residual {:.0} N s and {:.0} N m s: the residual's share {:.1} % ({:.1} % by force alone)",
         report.ground_impulse,
         report.residual_impulse,
-        100.0 * report.residual_share
+        report.residual_torque_impulse,
+        100.0 * report.residual_share,
+        100.0 * report.residual_force_share
     );
     println!(
         "ground contact   in {} of {} frames",

@@ -93,7 +93,7 @@ pub fn run(a: Args) -> Result<()> {
     let weight = sim::physics::projection::weight(h);
     if !a.json {
         println!(
-            "| clip | s | penetrate | float | skate | phys-err | -> penetrate | float | skate | phys-err | tracking mm | resets | residual mean / peak mg | residual moment mean / peak m g m | residual share | x real time |"
+            "| clip | s | penetrate | float | skate | phys-err | -> penetrate | float | skate | phys-err | tracking mm | resets | residual mean / peak mg | residual moment mean / peak m g m | residual share, moment counted / force alone | x real time |"
         );
         println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     }
@@ -134,11 +134,11 @@ pub fn run(a: Args) -> Result<()> {
         if a.json {
             println!(
                 "{}",
-                serde_json::json!({"clip": c.name, "seconds": m.duration(), "before": b, "after": f, "tracking_mm": r.mean_tracking_error_mm, "resets": r.resets, "residual_mean_mg": r.residual_force_mean, "residual_max_mg": r.residual_force_max, "residual_torque_mean_nm": r.residual_torque_mean, "residual_torque_max_nm": r.residual_torque_max, "residual_torque_mean_mgm": r.residual_torque_mean / weight, "residual_torque_max_mgm": r.residual_torque_max / weight, "flight_steps": r.flight_steps, "residual_flight_max_mg": r.residual_flight_max, "ground_impulse_ns": r.ground_impulse, "residual_impulse_ns": r.residual_impulse, "residual_share": r.residual_share, "realtime": m.duration() as f64 / secs})
+                serde_json::json!({"clip": c.name, "seconds": m.duration(), "before": b, "after": f, "tracking_mm": r.mean_tracking_error_mm, "resets": r.resets, "residual_mean_mg": r.residual_force_mean, "residual_max_mg": r.residual_force_max, "residual_torque_mean_nm": r.residual_torque_mean, "residual_torque_max_nm": r.residual_torque_max, "residual_torque_mean_mgm": r.residual_torque_mean / weight, "residual_torque_max_mgm": r.residual_torque_max / weight, "flight_steps": r.flight_steps, "residual_flight_max_mg": r.residual_flight_max, "ground_impulse_ns": r.ground_impulse, "residual_impulse_ns": r.residual_impulse, "residual_torque_impulse_nms": r.residual_torque_impulse, "residual_share": r.residual_share, "residual_force_share": r.residual_force_share, "realtime": m.duration() as f64 / secs})
             );
         } else {
             println!(
-                "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {} | {:.2} / {:.2} | {:.3} / {:.2} | {:.1} % | {:.0} |",
+                "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {} | {:.2} / {:.2} | {:.3} / {:.2} | {:.1} / {:.1} % | {:.0} |",
                 c.name,
                 m.duration(),
                 b.penetrate_mm,
@@ -156,6 +156,7 @@ pub fn run(a: Args) -> Result<()> {
                 r.residual_torque_mean / weight,
                 r.residual_torque_max / weight,
                 100.0 * r.residual_share,
+                100.0 * r.residual_force_share,
                 m.duration() as f64 / secs
             );
         }

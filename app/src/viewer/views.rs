@@ -128,12 +128,13 @@ pub enum View {
 }
 
 /// Per frame of `r`: the residual force's and the ground force's magnitude in body weights
-/// (`|F| / (m g)`), as plot points.
-pub fn force_curves(r: &ProjectionReport, mg: f32) -> [Vec<[f64; 2]>; 2] {
-    let mut out = [Vec::new(), Vec::new()];
+/// (`|F| / (m g)`) and the residual torque's in `m g m` (`|T| / (m g 1 m)`), as plot points.
+pub fn force_curves(r: &ProjectionReport, mg: f32) -> [Vec<[f64; 2]>; 3] {
+    let mut out = [Vec::new(), Vec::new(), Vec::new()];
     for (t, f) in r.forces.iter().enumerate() {
         out[0].push([t as f64, f64::from(f.residual.length() / mg)]);
         out[1].push([t as f64, f64::from(f.ground_force().length() / mg)]);
+        out[2].push([t as f64, f64::from(f.residual_torque.length() / mg)]);
     }
     out
 }

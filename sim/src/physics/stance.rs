@@ -65,11 +65,11 @@ impl Default for StanceSettings {
             enabled: true,
             friction_use: 0.6,
             unload: 0.5,
-            push: 1.0,
+            push: 3.0,
             sole_use: 0.9,
             sole_half: 0.03,
             twist_arm: 0.05,
-            lever: 1.2,
+            lever: 0.65,
             min_load: 0.05,
         }
     }

@@ -25,7 +25,7 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 
 /// Bumped when what a cached outcome means changes (docs/eval.md, "Cache versions", says what
 /// each version changed).
-const EVAL_VERSION: u32 = 14;
+const EVAL_VERSION: u32 = 15;
 
 /// The report's row of the held-out real windows after one projection each.
 const REAL_PROJECTED: &str = "real, projected";
@@ -143,11 +143,12 @@ pub fn run(a: Args) -> Result<()> {
             started.elapsed().as_secs_f64()
         );
     }
-    let real_row = row("real", &real_items(&real, false), &reference);
+    let weight = sim::physics::projection::weight(h);
+    let real_row = row("real", &real_items(&real, false, weight), &reference);
     let real_projected_row = real
         .iter()
         .any(|w| w.projected.is_some())
-        .then(|| row(REAL_PROJECTED, &real_items(&real, true), &reference));
+        .then(|| row(REAL_PROJECTED, &real_items(&real, true, weight), &reference));
 
     let outcomes = run_methods(&ctx, &plan, &settings, &methods, &cache, a.workers)?;
     let rows = method_rows(&methods, &outcomes, &reference);
@@ -405,8 +406,8 @@ fn judge_windows(
 }
 
 /// The report items of judged real windows: as they are, or (`projected`) the projections of
-/// those that were projected.
-fn real_items(real: &[JudgedWindow], projected: bool) -> Vec<Item<'_>> {
+/// those that were projected (their residual's moment in units of the body's `weight`, N).
+fn real_items(real: &[JudgedWindow], projected: bool, weight: f32) -> Vec<Item<'_>> {
     real.iter()
         .filter_map(|w| {
             let (j, m, report) = if projected {
@@ -425,6 +426,7 @@ fn real_items(real: &[JudgedWindow], projected: bool) -> Vec<Item<'_>> {
                 projections: usize::from(report.is_some()),
                 resets: report.map_or(0, |r| r.resets),
                 residual_mg: report.map_or(0.0, |r| r.residual_force_mean),
+                residual_mgm: report.map_or(0.0, |r| r.residual_torque_mean / weight),
                 residual_share: report.map_or(0.0, |r| r.residual_share),
             })
         })

@@ -28,7 +28,12 @@ fn table_row(r: &Row) -> String {
         r.projections,
         r.resets,
         if r.projections > 0.0 {
-            format!("{:.2} / {}", r.residual_mg, pct(r.residual_share))
+            format!(
+                "{:.2} / {:.3} / {}",
+                r.residual_mg,
+                r.residual_mgm,
+                pct(r.residual_share)
+            )
         } else {
             "-".into()
         }
@@ -137,7 +142,7 @@ fn intro_md(s: &EvalSettings, outcomes: &[Outcome], heldout: f64, held_windows: 
 /// schedules; the data of Figures 5 and 6), then every row.
 fn tables_md(real: &Row, real_projected: Option<&Row>, rows: &[Row]) -> String {
     let mut md = String::new();
-    let header = "| method | FID | diversity | multimodality | content accuracy % | style accuracy % | penetrate | float | skate | phys-err | projections | resets | residual mg / share % |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    let header = "| method | FID | diversity | multimodality | content accuracy % | style accuracy % | penetrate | float | skate | phys-err | projections | resets | residual mg / m g m / share % |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     let names = |ms: Vec<Method>| -> Vec<String> { ms.into_iter().map(|m| m.name).collect() };
     let mut table2 = vec!["real".to_string()];
     table2.extend(real_projected.map(|r| r.method.clone()));
@@ -411,10 +416,11 @@ fn per_class(classes: &[String], outcomes: &[Outcome], real: &[RealWindow]) -> S
         let resets = mine().map(|o| o.resets as f64).sum::<f64>() / n;
         let tracking = mine().map(|o| o.tracking_mm as f64).sum::<f64>() / n;
         let residual = mine().map(|o| o.residual_mg as f64).sum::<f64>() / n;
+        let moment = mine().map(|o| o.residual_mgm as f64).sum::<f64>() / n;
         let share = mine().map(|o| o.residual_share as f64).sum::<f64>() / n;
         (
             mean_metrics(&v),
-            (resets, tracking, residual, share),
+            (resets, tracking, residual, moment, share),
             !v.is_empty(),
         )
     };
@@ -426,7 +432,7 @@ fn per_class(classes: &[String], outcomes: &[Outcome], real: &[RealWindow]) -> S
         v.iter().filter(|o| o.predicted == c).count() as f64 / v.len().max(1) as f64
     };
     let mut md = String::from(
-        "\n## Per content: none vs end4space1\n\n| content | accuracy % real / real projected / none / end4space1 | real float | none: penetrate / float / skate = phys-err | end4space1: penetrate / float / skate = phys-err | change | resets per sample | tracking error (mm) | residual mg / share % |\n|---|---|---|---|---|---|---|---|---|\n",
+        "\n## Per content: none vs end4space1\n\n| content | accuracy % real / real projected / none / end4space1 | real float | none: penetrate / float / skate = phys-err | end4space1: penetrate / float / skate = phys-err | change | resets per sample | tracking error (mm) | residual mg / m g m / share % |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     let (mut g_none, mut g_pd) = (Vec::new(), Vec::new());
     let mut ground = Vec::new();
@@ -434,7 +440,7 @@ fn per_class(classes: &[String], outcomes: &[Outcome], real: &[RealWindow]) -> S
     let mut unseen = Vec::new();
     for (c, name) in classes.iter().enumerate() {
         let (n, _, ok_n) = of("none", c);
-        let (p, (resets, tracking, residual, share), ok_p) = of("end4space1", c);
+        let (p, (resets, tracking, residual, moment, share), ok_p) = of("end4space1", c);
         if !ok_n || !ok_p {
             continue;
         }
@@ -458,7 +464,7 @@ fn per_class(classes: &[String], outcomes: &[Outcome], real: &[RealWindow]) -> S
             });
         let change = 100.0 * (p.phys_err_mm / n.phys_err_mm.max(1e-6) - 1.0);
         md.push_str(&format!(
-            "| {name} | {} / {} / {} / {} | {} | {:.1} / {:.1} / {:.1} = {:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {change:+.0} % | {resets:.1} | {tracking:.0} | {residual:.2} / {} |\n",
+            "| {name} | {} / {} / {} / {} | {} | {:.1} / {:.1} / {:.1} = {:.1} | {:.1} / {:.1} / {:.1} = {:.1} | {change:+.0} % | {resets:.1} | {tracking:.0} | {residual:.2} / {moment:.3} / {} |\n",
             real_accuracy,
             projected_accuracy,
             pct(accuracy("none", c)),
@@ -565,6 +571,7 @@ mod tests {
             resets: 0,
             tracking_mm: 0.0,
             residual_mg: 0.0,
+            residual_mgm: 0.0,
             residual_share: 0.0,
         }
     }

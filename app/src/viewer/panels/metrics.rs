@@ -102,7 +102,8 @@ pub fn plots_ui(
 }
 
 /// What carried the body in the projection, per frame: the residual force `|F_r| / (m g)` (the
-/// help no leg gives, kept under its budget) and the ground's `|sum F_ground| / (m g)`.
+/// help no leg gives, kept under its budget), its torque `|T_r| / (m g 1 m)` and the ground's
+/// `|sum F_ground| / (m g)`.
 fn forces_plot_ui(ui: &mut egui::Ui, views: &Views, mg: f32, budget: f32, frame: usize) {
     use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, VLine};
     let Some(r) = views.report.as_ref() else {
@@ -110,13 +111,13 @@ fn forces_plot_ui(ui: &mut egui::Ui, views: &Views, mg: f32, budget: f32, frame:
         return;
     };
     ui.label(format!(
-        "what carried the body (mg): residual {:.0} % of the impulse",
+        "what carried the body (mg, m g m): residual {:.0} % of the impulse, its moment counted",
         r.residual_share * 100.0
     ))
     .on_hover_text(
-        "per frame, the residual force on the pelvis (magenta: no leg makes it) and the ground's force on the feet (yellow), in body weights; the dashed line is the residual budget",
+        "per frame, the residual force on the pelvis (magenta: no leg makes it), its torque in m g m (violet) and the ground's force on the feet (yellow), in body weights; the dashed line is the residual budget",
     );
-    let [residual, ground] = crate::viewer::views::force_curves(r, mg);
+    let [residual, ground, moment] = crate::viewer::views::force_curves(r, mg);
     Plot::new("forces_plot")
         .height(120.0)
         .show_background(false)
@@ -126,6 +127,10 @@ fn forces_plot_ui(ui: &mut egui::Ui, views: &Views, mg: f32, budget: f32, frame:
             pl.line(
                 Line::new("residual", PlotPoints::from(residual))
                     .color(egui::Color32::from_rgb(200, 30, 180)),
+            );
+            pl.line(
+                Line::new("residual moment (m g m)", PlotPoints::from(moment))
+                    .color(egui::Color32::from_rgb(130, 90, 230)),
             );
             pl.line(
                 Line::new("ground", PlotPoints::from(ground))

@@ -76,17 +76,22 @@ pub struct PdGains {
     pub kd: f32,
 }
 
-/// The PD gains of a joint, scaled to what it moves and carries: ten times DeepMimic's gains for
-/// this character (chest 1000/100, neck 100/10, hip 500/50, knee 500/50, ankle 400/40, shoulder
+/// The PD gains of a joint, scaled to what it moves and carries: DeepMimic's gains for this
+/// character (chest 1000/100, neck 100/10, hip 500/50, knee 500/50, ankle 400/40, shoulder
 /// 400/40, elbow 300/30, `k_p`/`k_d`; its `humanoid3d` character file), which grow with the mass a
-/// joint moves or supports. Joints of other names get `k_p = 100 m_subtree`, `k_d = k_p / 10`
-/// (before the factor). The springs are implicit, so stiffness costs no stability; the factor
-/// 10 is measured (docs/decisions.md, "PD gains").
+/// joint moves or supports, times [`LEG_GAIN`] for the legs (hip, knee, ankle) and
+/// [`BODY_GAIN`] for the rest. Joints of other names get `k_p = 100 m_subtree`, `k_d = k_p / 10`
+/// (before the factor). The springs are implicit, so stiffness costs no stability; the factors
+/// are measured (docs/decisions.md, "PD gains" and "Softer legs, a shorter torque arm").
 pub(crate) fn default_gains(h: &Humanoid, joint: usize) -> PdGains {
     let name = h.joints()[joint].name.as_str();
     let base = name
         .trim_start_matches("left_")
         .trim_start_matches("right_");
+    let factor = match base {
+        "hip" | "knee" | "ankle" => LEG_GAIN,
+        _ => BODY_GAIN,
+    };
     let kp = match base {
         "chest" => 1000.0,
         "neck" => 100.0,
@@ -98,10 +103,17 @@ pub(crate) fn default_gains(h: &Humanoid, joint: usize) -> PdGains {
         _ => 100.0 * subtree_mass(h, joint),
     };
     PdGains {
-        kp: 10.0 * kp,
-        kd: kp,
+        kp: factor * kp,
+        kd: factor * kp / 10.0,
     }
 }
+
+/// The legs' factor over DeepMimic's gains: legs that give a little at landing and push off
+/// with the reference instead of bouncing the body off the ground as stiff springs.
+const LEG_GAIN: f32 = 5.0;
+
+/// The factor over DeepMimic's gains of the joints other than the legs'.
+const BODY_GAIN: f32 = 10.0;
 
 /// Mass (kg) of a joint's body and everything below it.
 pub(crate) fn subtree_mass(h: &Humanoid, joint: usize) -> f32 {

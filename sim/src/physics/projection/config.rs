@@ -35,7 +35,9 @@ pub const DEFAULT_TARGET_LEAD: f32 = 1.0 / 3.0;
 pub struct ProjectionConfig {
     /// The residual budget as a fraction of the body's weight `m g` (see the module docs).
     pub residual_budget: f32,
-    /// Lever arm (m) that turns the force budget into the torque budget.
+    /// Lever arm (m) that turns the force budget into the torque budget: 1 m, where the residual's
+    /// moment stays within `b` m g m and the dynamic clips still keep their balance
+    /// (docs/decisions.md, "Softer legs, a shorter torque arm").
     pub torque_arm: f32,
     /// Cap of the upward residual force, as a fraction of `m g` (itself capped at
     /// [`MAX_VERTICAL_FRACTION`]): 0.3, so that the upward push does not unload the planted
@@ -202,7 +204,7 @@ impl Default for ProjectionConfig {
     fn default() -> Self {
         Self {
             residual_budget: 1.0,
-            torque_arm: 2.0,
+            torque_arm: 1.0,
             up_fraction: 0.3,
             horizontal_fraction: 1.0,
             stance_horizontal_fraction: 0.5,

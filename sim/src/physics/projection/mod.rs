@@ -9,8 +9,8 @@
 //! the budget (PhysDiff and RFC-implicit's residual, the "hand of god"). The projection owns the
 //! budget `b` (a fraction of the body weight `m g`), whatever a policy asks for: the residual force
 //! at most `b m g` in norm (horizontal at most `b m g`, vertical within `[-b m g, min(b, up_fraction,
-//! 0.9) m g]`, defaults: budget 1.0, up_fraction 0.3) and the torque at most `b m g * torque_arm` (2
-//! m), all of it scaled by [`ProjectionConfig::residual_scale`] (a fifth of it while the root is on
+//! 0.9) m g]`, defaults: budget 1.0, up_fraction 0.3) and the torque at most `b m g * torque_arm` (1
+//! m: its peak at most `b` m g m), all of it scaled by [`ProjectionConfig::residual_scale`] (a fifth of it while the root is on
 //! its target, all of it 25 cm or 0.6 rad off), and horizontally at most `min(b, 0.5) m g` while
 //! a foot stands on the ground ([`ProjectionConfig::stance_horizontal_fraction`]), and at most
 //! [`ProjectionConfig::flight_fraction`] `m g` while no body touches it (the flight budget; what
@@ -34,8 +34,9 @@
 //! floats or flies does not count as a fall of a body on the ground), or the simulation blown up.
 //!
 //! What carried the body is reported ([`ProjectionReport`]): the impulse of the ground's contacts
-//! and of the residual over the motion, the residual's share of the two, its mean and peak force
-//! and torque, and per frame the residual (for the viewer's plot).
+//! and of the residual over the motion, the residual's share of the two (its moment counted,
+//! [`wrench_share`]; its force's share alone beside it), its mean and peak force and torque, and
+//! per frame the residual (for the viewer's plot).
 
 mod config;
 mod poses;
@@ -47,7 +48,7 @@ pub use config::{DEFAULT_TARGET_LEAD, MAX_VERTICAL_FRACTION, ProjectionConfig};
 #[cfg(test)]
 pub(crate) use poses::grounded;
 pub use poses::pose_distance;
-pub use report::{FrameForces, ProjectionReport, share_of, weight};
+pub use report::{FrameForces, ProjectionReport, SHARE_LEVER, share_of, weight, wrench_share};
 
 use super::character::{PoseVelocity, finite_difference_velocity};
 use super::policy::Policy;

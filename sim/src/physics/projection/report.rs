@@ -33,8 +33,13 @@ pub struct ProjectionReport {
     pub ground_impulse: f32,
     /// Impulse of the residual force over the motion, `sum |F_residual| dt` (N s).
     pub residual_impulse: f32,
-    /// The residual's share of what carried the body: `residual / (residual + ground)` impulse.
+    /// Angular impulse of the residual torque over the motion, `sum |T_residual| dt` (N m s).
+    pub residual_torque_impulse: f32,
+    /// The residual's share of what carried and turned the body, its moment counted
+    /// ([`wrench_share`]).
     pub residual_share: f32,
+    /// The residual force's share alone, `sum |F_r| dt / sum (|F_r| + |F_ground|) dt`.
+    pub residual_force_share: f32,
     /// Per frame: mean residual force over its physics steps (fraction of `m g`).
     pub residual_mg: Vec<f32>,
     /// Per frame: number of the character's colliders touching the ground.
@@ -133,6 +138,22 @@ impl FrameForceSum {
                 .collect(),
         }
     }
+}
+
+/// The lever `l` (m) by which the residual's share counts its moment: a torque `T` counts as a
+/// force `|T| / l` (the `m g m` of the reports is a force of `m g` at this lever).
+pub const SHARE_LEVER: f64 = 1.0;
+
+/// The residual's share of what carried and turned the body,
+///
+/// `s = R / (R + G)`,  `R = sum (|F_r| + |T_r| / l) dt`,  `G = sum |F_ground| dt`,
+///
+/// from the residual's `force` impulse (N s), its `torque`'s angular impulse (N m s) and the
+/// ground's `ground` impulse (N s), `l` = [`SHARE_LEVER`]. The ground's moment is its force's
+/// lever, counted in its force; the residual's torque is help no ground gives, so it counts
+/// beside its force.
+pub fn wrench_share(force: f64, torque: f64, ground: f64) -> f32 {
+    share_of(force + torque / SHARE_LEVER, ground)
 }
 
 /// `residual / (residual + ground)`, 0 when both are 0.

@@ -11,7 +11,7 @@ use super::super::policy::{Action, Observation, Policy};
 use super::super::stance;
 use super::config::{ProjectionConfig, root_gains, root_limits};
 use super::poses::{grounded, head_above_lowest, lifted, pose_distance, standing_head_height};
-use super::report::{FrameForceSum, FrameForces, ProjectionReport, share_of};
+use super::report::{FrameForceSum, FrameForces, ProjectionReport, share_of, wrench_share};
 use crate::error::{Result, SimError};
 use crate::foot_contacts::FootContacts;
 use crate::humanoid::Humanoid;
@@ -69,6 +69,7 @@ struct Totals {
     steps: usize,
     ground_impulse: f64,
     residual_impulse: f64,
+    residual_torque_impulse: f64,
 }
 
 /// One frame's physics steps: the policy's last (unblended) action, the residual in `m g`
@@ -335,6 +336,7 @@ impl<'a> Tracker<'a> {
         totals.torque += torque.length() as f64;
         totals.ground_impulse += (ground_force.length() * dt) as f64;
         totals.residual_impulse += (force.length() * dt) as f64;
+        totals.residual_torque_impulse += (torque.length() * dt) as f64;
         totals.steps += 1;
         steps.residual_mg += force.length() / mg;
         steps.forces.add(force, torque, &self.ground);
@@ -420,7 +422,13 @@ impl<'a> Tracker<'a> {
         }
         report.ground_impulse = totals.ground_impulse as f32;
         report.residual_impulse = totals.residual_impulse as f32;
-        report.residual_share = share_of(totals.residual_impulse, totals.ground_impulse);
+        report.residual_torque_impulse = totals.residual_torque_impulse as f32;
+        report.residual_share = wrench_share(
+            totals.residual_impulse,
+            totals.residual_torque_impulse,
+            totals.ground_impulse,
+        );
+        report.residual_force_share = share_of(totals.residual_impulse, totals.ground_impulse);
         (self.out, report)
     }
 }
