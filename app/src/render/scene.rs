@@ -55,12 +55,14 @@ impl ForceArrows<'_> {
     }
 }
 
-/// One line about a frame's forces, in body weights: `|F_r| / (m g)` of the residual and
-/// `|sum F_ground| / (m g)` of the ground, e.g. "residual 0.03 mg  ground 0.98 mg".
+/// One line about a frame's forces, in body weights: `|F_r| / (m g)` of the residual, its
+/// moment `|T_r| / (m g 1 m)` and `|sum F_ground| / (m g)` of the ground, e.g. "residual 0.03 mg
+/// 0.10 m g m   ground 0.98 mg".
 pub fn forces_line(f: &FrameForces, mg: f32) -> String {
     format!(
-        "residual {:.2} mg   ground {:.2} mg",
+        "residual {:.2} mg {:.2} m g m   ground {:.2} mg",
         f.residual.length() / mg,
+        f.residual_torque.length() / mg,
         f.ground_force().length() / mg
     )
 }
