@@ -164,3 +164,19 @@ pub fn share_of(residual: f64, ground: f64) -> f32 {
         0.0
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A torque counts as a force at the share's lever: 2 N m s of angular impulse and 1 N s of
+    /// force against 7 N s of ground is 3 of 10; without the torque, 1 of 8; nothing, 0.
+    #[test]
+    fn the_share_counts_the_moment_at_its_lever() {
+        let counted = wrench_share(1.0, 2.0 * SHARE_LEVER, 7.0);
+        assert!((counted - 0.3).abs() < 1e-6, "{counted}");
+        assert!((wrench_share(1.0, 0.0, 7.0) - share_of(1.0, 7.0)).abs() < 1e-7);
+        assert!((share_of(1.0, 7.0) - 0.125).abs() < 1e-7);
+        assert_eq!(wrench_share(0.0, 0.0, 0.0), 0.0);
+    }
+}
