@@ -545,6 +545,9 @@ fn residual_stays_within_its_budget_on_every_clip() {
             residual_budget: budget,
             ..Default::default()
         };
+        // With the torque peak within `b m g torque_arm` (below), the moment's peak is within
+        // `b` m g m.
+        assert!(cfg.torque_arm <= 1.0, "torque arm {} m", cfg.torque_arm);
         for c in &cat.clips {
             let m = looped(&c.name, 2.0);
             let (_, r) = project(&h, &m, &mut TrackingPolicy::new(), &cfg).unwrap();
@@ -566,13 +569,6 @@ fn residual_stays_within_its_budget_on_every_clip() {
                 "{}: torque peak {} N m",
                 c.name,
                 r.residual_torque_max
-            );
-            // The moment's peak within `b` m g m (the default torque arm is 1 m).
-            assert!(
-                r.residual_torque_max <= budget * mg * (1.0 + eps),
-                "{}: torque peak {} m g m",
-                c.name,
-                r.residual_torque_max / mg
             );
             assert!(
                 r.ground_impulse > 0.0 && r.residual_force_share < 0.5,

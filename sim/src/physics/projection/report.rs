@@ -80,6 +80,13 @@ impl FrameForces {
 }
 
 impl ProjectionReport {
+    /// Sets both shares from the residual's `force` and `torque` impulses and the `ground`'s
+    /// (N s, N m s, N s): [`wrench_share`] and the force's share alone, [`share_of`].
+    pub(super) fn set_shares(&mut self, force: f64, torque: f64, ground: f64) {
+        self.residual_share = wrench_share(force, torque, ground);
+        self.residual_force_share = share_of(force, ground);
+    }
+
     /// The forces at `frame`, the last frame's past the end; `None` without any.
     pub fn forces_at(&self, frame: usize) -> Option<&FrameForces> {
         self.forces

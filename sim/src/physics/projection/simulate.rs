@@ -11,7 +11,7 @@ use super::super::policy::{Action, Observation, Policy};
 use super::super::stance;
 use super::config::{ProjectionConfig, root_gains, root_limits};
 use super::poses::{grounded, head_above_lowest, lifted, pose_distance, standing_head_height};
-use super::report::{FrameForceSum, FrameForces, ProjectionReport, share_of, wrench_share};
+use super::report::{FrameForceSum, FrameForces, ProjectionReport};
 use crate::error::{Result, SimError};
 use crate::foot_contacts::FootContacts;
 use crate::humanoid::Humanoid;
@@ -423,12 +423,11 @@ impl<'a> Tracker<'a> {
         report.ground_impulse = totals.ground_impulse as f32;
         report.residual_impulse = totals.residual_impulse as f32;
         report.residual_torque_impulse = totals.residual_torque_impulse as f32;
-        report.residual_share = wrench_share(
+        report.set_shares(
             totals.residual_impulse,
             totals.residual_torque_impulse,
             totals.ground_impulse,
         );
-        report.residual_force_share = share_of(totals.residual_impulse, totals.ground_impulse);
         (self.out, report)
     }
 }

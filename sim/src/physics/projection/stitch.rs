@@ -1,7 +1,7 @@
 //! The segments of a parallel projection joined into one motion and one report.
 
 use super::poses::pose_distance;
-use super::report::{ProjectionReport, share_of, wrench_share};
+use super::report::ProjectionReport;
 use crate::humanoid::Humanoid;
 use crate::motion::Pose;
 
@@ -67,13 +67,11 @@ pub(super) fn stitch(
         report.residual_impulse += r.residual_impulse;
         report.residual_torque_impulse += r.residual_torque_impulse;
     }
-    report.residual_share = wrench_share(
+    report.set_shares(
         report.residual_impulse as f64,
         report.residual_torque_impulse as f64,
         report.ground_impulse as f64,
     );
-    report.residual_force_share =
-        share_of(report.residual_impulse as f64, report.ground_impulse as f64);
     report.physics_steps = steps;
     report.resets = report.reset_frames.len();
     report.mean_tracking_error_mm = report.tracking_error_mm.iter().sum::<f32>() / n.max(1) as f32;
