@@ -651,3 +651,52 @@ fn frame_forces_match_the_report() {
         r.ground_impulse
     );
 }
+
+/// Swing legs aimed in the world ([`ProjectionConfig::world_swing_hips`]) keep the simulated body
+/// with whole real walks: a pelvis the stance legs pitch forward no longer swings the foot into
+/// the ground. The two whole Bandai-Namco walk fixtures (retargeted), projected as `physdiff
+/// project` does (a given motion's foot planting), track within 60 mm on average each, at most
+/// half as far off as with the hips relative to the pelvis (2026-12-21: 41 and 19 mm against 349
+/// and 44), and slide their feet no more.
+#[test]
+fn whole_real_walks_keep_up_with_swing_hips_in_the_world() {
+    use sim::formats::read_motion_with;
+    use sim::retarget::RetargetOptions;
+    let h = common::humanoid();
+    let takes = [
+        "dataset-1_walk_normal_001",
+        "dataset-2_walk-turn-left_normal_001",
+    ]
+    .map(|n| {
+        let m = read_motion_with(&common::bandai_take(n), &h, &RetargetOptions::default());
+        (n, m.unwrap().motion)
+    });
+    let run = |world: bool| {
+        let cfg = ProjectionConfig {
+            world_swing_hips: world,
+            ..Default::default()
+        };
+        let mut out = Vec::new();
+        for (name, m) in &takes {
+            let mut policy = TrackingPolicy::with_planting(Some(PlantSettings::given()));
+            let (p, r) = project(&h, m, &mut policy, &cfg).unwrap();
+            let skate = physics_metrics(&h, &p).skate_mm;
+            println!(
+                "{name} world {world}: tracking {} mm, skate {skate} mm",
+                r.mean_tracking_error_mm
+            );
+            out.push((r.mean_tracking_error_mm, skate));
+        }
+        out
+    };
+    let (world, pelvis) = (run(true), run(false));
+    let mean = |v: &[(f32, f32)], f: fn(&(f32, f32)) -> f32| v.iter().map(f).sum::<f32>() / 2.0;
+    let (tw, tp) = (mean(&world, |x| x.0), mean(&pelvis, |x| x.0));
+    let (sw, sp) = (mean(&world, |x| x.1), mean(&pelvis, |x| x.1));
+    assert!(world.iter().all(|x| x.0 <= 60.0), "tracking {world:?}");
+    assert!(
+        tw < 0.5 * tp,
+        "tracking {tw} mm (world) vs {tp} mm (pelvis)"
+    );
+    assert!(sw <= sp, "skate {sw} mm (world) vs {sp} mm (pelvis)");
+}

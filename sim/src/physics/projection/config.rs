@@ -39,6 +39,11 @@ pub struct ProjectionConfig {
     /// moment stays within `b` m g m and the dynamic clips still keep their balance
     /// (docs/decisions.md, "Softer legs, a shorter torque arm").
     pub torque_arm: f32,
+    /// Whether the swing legs are aimed in the world frame, their hip targets turned by the
+    /// pelvis's orientation error (`aim_swing_hips`): on, so that a pelvis the stance legs
+    /// tilt does not swing the foot into the ground (docs/decisions.md, "Swing hips in the world
+    /// frame").
+    pub world_swing_hips: bool,
     /// Cap of the upward residual force, as a fraction of `m g` (itself capped at
     /// [`MAX_VERTICAL_FRACTION`]): 0.3, so that the upward push does not unload the planted
     /// feet beyond what friction holds (docs/decisions.md, "Upward cap").
@@ -205,6 +210,7 @@ impl Default for ProjectionConfig {
         Self {
             residual_budget: 1.0,
             torque_arm: 1.0,
+            world_swing_hips: true,
             up_fraction: 0.3,
             horizontal_fraction: 1.0,
             stance_horizontal_fraction: 0.5,

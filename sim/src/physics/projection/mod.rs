@@ -43,6 +43,7 @@ mod poses;
 mod report;
 mod simulate;
 mod stitch;
+mod swing;
 
 pub use config::{DEFAULT_TARGET_LEAD, MAX_VERTICAL_FRACTION, ProjectionConfig};
 #[cfg(test)]

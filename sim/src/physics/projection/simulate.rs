@@ -12,6 +12,7 @@ use super::super::stance;
 use super::config::{ProjectionConfig, root_gains, root_limits};
 use super::poses::{grounded, head_above_lowest, lifted, pose_distance, standing_head_height};
 use super::report::{FrameForceSum, FrameForces, ProjectionReport};
+use super::swing::aim_swing_hips;
 use crate::error::{Result, SimError};
 use crate::foot_contacts::FootContacts;
 use crate::humanoid::Humanoid;
@@ -233,6 +234,10 @@ impl<'a> Tracker<'a> {
             if alpha < 1.0 {
                 action = action.blended_from(before, alpha);
             }
+        }
+        if self.cfg.world_swing_hips {
+            let world_from_pelvis = self.sim.pose_root_rot();
+            aim_swing_hips(&mut action, &self.legs, &self.ground, world_from_pelvis);
         }
         // In flight when no body touched the ground in the step before (the flight budget holds).
         let in_flight = self.ground.is_empty();
