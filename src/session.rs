@@ -249,6 +249,9 @@ pub struct ProjectionSettings {
     /// Balance by stepping: the gain of the capture-point error on the swing feet's landing
     /// place ([`PlantSettings::balance_gain`]; 0, the default: off).
     pub balance_gain: f32,
+    /// Whether the swing legs are aimed in the world frame
+    /// ([`ProjectionConfig::world_swing_hips`]).
+    pub world_swing_hips: bool,
 }
 
 impl Default for ProjectionSettings {
@@ -263,6 +266,7 @@ impl Default for ProjectionSettings {
             foot_planting: true,
             root_follow: RootFollow::Generated,
             balance_gain: 0.0,
+            world_swing_hips: config.world_swing_hips,
         }
     }
 }
@@ -310,6 +314,7 @@ impl ProjectionSettings {
         ProjectionConfig {
             residual_budget: self.residual_budget,
             segments: self.segments,
+            world_swing_hips: self.world_swing_hips,
             sim: SimSettings {
                 substeps: self.substeps,
                 ..Default::default()

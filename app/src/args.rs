@@ -77,6 +77,11 @@ pub struct ProjectionArgs {
     #[arg(long, default_value_t = ProjectionSettings::default().balance_gain,
           conflicts_with = "no_foot_planting")]
     pub balance_gain: f32,
+    /// The swing legs' hip targets relative to the simulated pelvis, as the motion gives them (by
+    /// default aimed in the world frame, so that a tilted pelvis does not swing the foot into the
+    /// ground: `sim::physics::ProjectionConfig::world_swing_hips`).
+    #[arg(long)]
+    pub swing_hips_in_pelvis: bool,
 }
 
 impl ProjectionArgs {
@@ -90,6 +95,7 @@ impl ProjectionArgs {
             foot_planting: !self.no_foot_planting,
             root_follow: self.root_follow,
             balance_gain: self.balance_gain,
+            world_swing_hips: !self.swing_hips_in_pelvis,
         };
         s.validate()?;
         Ok(s)
