@@ -600,6 +600,32 @@ fn a_picked_style_reruns_the_sample_in_that_style() {
     assert_eq!(again, any, "the same seed in any style, bit for bit");
 }
 
+/// The *swing hips in world* box reruns the sample with the swing legs relative to the pelvis
+/// (another projection, the same kinematic motion) and back, bit for bit.
+#[test]
+fn the_swing_hips_box_reruns_the_projection_and_back() {
+    let mut h = builder().build_eframe(|cc| ViewerApp::new(cc));
+    wait_idle(&mut h);
+    assert!(h.state().settings.session.projection.world_swing_hips);
+    let world = h.state().run.history.clone().expect("a history").result;
+    let the_box = || {
+        egui_kittest::kittest::By::new()
+            .label("swing hips in world")
+            .predicate(|n| n.role() == egui::accesskit::Role::CheckBox)
+    };
+    h.query(the_box()).expect("the box").click();
+    h.run_steps(2);
+    wait_idle(&mut h);
+    assert!(!h.state().settings.session.projection.world_swing_hips);
+    let pelvis = h.state().run.history.clone().expect("a history").result;
+    assert_ne!(pelvis, world, "the projection changes");
+    h.query(the_box()).expect("the box").click();
+    h.run_steps(2);
+    wait_idle(&mut h);
+    let again = h.state().run.history.clone().expect("a history").result;
+    assert_eq!(again, world, "back to the world frame, bit for bit");
+}
+
 /// Every input widget has an accessible name, asked for outright (the harness's own check runs
 /// only where a run of frames settles): after start-up and with a file open, and by name for the
 /// widgets whose label sits beside them.
@@ -619,6 +645,7 @@ fn every_widget_has_an_accessible_name() {
         "physics substeps",
         "guide substeps",
         "root follows feet",
+        "swing hips in world",
         "speed",
         "screenshot width",
         "screenshot height",

@@ -284,12 +284,15 @@ fn physics_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings) -> bool {
         })
         .inner;
     ui.end_row();
-    ui.label("swing hips in world").on_hover_text(
+    let label = ui.label("swing hips in world").on_hover_text(
         "when on, a leg off the ground is aimed where the motion aims it in the world, \
          whatever the simulated pelvis's tilt; off, its hip follows the motion's angle \
          relative to the pelvis, and a pelvis pitched forward swings the foot into the ground",
     );
-    rerun |= ui.checkbox(&mut r.world_swing_hips, "on").changed();
+    rerun |= ui
+        .checkbox(&mut r.world_swing_hips, "on")
+        .labelled_by(label.id)
+        .changed();
     ui.end_row();
     rerun
 }
