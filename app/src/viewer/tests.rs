@@ -644,6 +644,8 @@ fn every_widget_has_an_accessible_name() {
         "residual budget",
         "physics substeps",
         "guide substeps",
+        "legs carry root",
+        "foot planting",
         "root follows feet",
         "swing hips in world",
         "speed",

@@ -266,12 +266,15 @@ fn physics_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings) -> bool {
          cheaper than the last step's, which is the result",
         egui::Slider::new(&mut r.guide_substeps, 1..=32).clamping(egui::SliderClamping::Never),
     );
-    ui.label("foot planting").on_hover_text(
+    let label = ui.label("foot planting").on_hover_text(
         "when on, the tracker pins a foot that the motion puts on the ground (the stance \
          foot) so that it does not slide; off, the feet only follow the joint targets and \
          skate more",
     );
-    rerun |= ui.checkbox(&mut r.foot_planting, "on").changed();
+    rerun |= ui
+        .checkbox(&mut r.foot_planting, "on")
+        .labelled_by(label.id)
+        .changed();
     ui.end_row();
     let label = ui.label("root follows feet").on_hover_text(
         "where it follows, a body whose planted feet the motion slides lags behind the \
