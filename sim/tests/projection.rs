@@ -690,7 +690,8 @@ fn whole_real_walks_keep_up_with_swing_hips_in_the_world() {
         out
     };
     let (world, pelvis) = (run(true), run(false));
-    let mean = |v: &[(f32, f32)], f: fn(&(f32, f32)) -> f32| v.iter().map(f).sum::<f32>() / 2.0;
+    let mean =
+        |v: &[(f32, f32)], f: fn(&(f32, f32)) -> f32| v.iter().map(f).sum::<f32>() / v.len() as f32;
     let (tw, tp) = (mean(&world, |x| x.0), mean(&pelvis, |x| x.0));
     let (sw, sp) = (mean(&world, |x| x.1), mean(&pelvis, |x| x.1));
     assert!(world.iter().all(|x| x.0 <= 60.0), "tracking {world:?}");
