@@ -252,6 +252,9 @@ pub struct ProjectionSettings {
     /// Whether the swing legs are aimed in the world frame
     /// ([`ProjectionConfig::world_swing_hips`]).
     pub world_swing_hips: bool,
+    /// Whether a body in flight flies its feet at the reference's height above the ground
+    /// ([`ProjectionConfig::flight_feet`]).
+    pub flight_feet: bool,
 }
 
 impl Default for ProjectionSettings {
@@ -267,6 +270,7 @@ impl Default for ProjectionSettings {
             root_follow: RootFollow::Generated,
             balance_gain: 0.0,
             world_swing_hips: config.world_swing_hips,
+            flight_feet: config.flight_feet,
         }
     }
 }
@@ -315,6 +319,7 @@ impl ProjectionSettings {
             residual_budget: self.residual_budget,
             segments: self.segments,
             world_swing_hips: self.world_swing_hips,
+            flight_feet: self.flight_feet,
             sim: SimSettings {
                 substeps: self.substeps,
                 ..Default::default()

@@ -82,6 +82,11 @@ pub struct ProjectionArgs {
     /// ground: `sim::physics::ProjectionConfig::world_swing_hips`).
     #[arg(long)]
     pub swing_hips_in_pelvis: bool,
+    /// In flight, the legs' targets relative to the simulated pelvis, as the motion gives them
+    /// (by default a body with no foot on the ground flies its feet at the motion's height above
+    /// the ground, so that it lands when the motion does: `sim::physics::ProjectionConfig::flight_feet`).
+    #[arg(long)]
+    pub flight_feet_in_pelvis: bool,
 }
 
 impl ProjectionArgs {
@@ -96,6 +101,7 @@ impl ProjectionArgs {
             root_follow: self.root_follow,
             balance_gain: self.balance_gain,
             world_swing_hips: !self.swing_hips_in_pelvis,
+            flight_feet: !self.flight_feet_in_pelvis,
         };
         s.validate()?;
         Ok(s)

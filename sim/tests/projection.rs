@@ -701,3 +701,45 @@ fn whole_real_walks_keep_up_with_swing_hips_in_the_world() {
     );
     assert!(sw <= sp, "skate {sw} mm (world) vs {sp} mm (pelvis)");
 }
+
+/// As a body in flight comes down, its feet fly at the reference's height above the ground
+/// ([`ProjectionConfig::flight_feet`]): DeepMimic's run (4 s) comes out of the projection no less
+/// physical than it went in and flies about as high as its reference, where with the legs'
+/// targets below the simulated pelvis it bounced off a stiff leg and flew higher. Raised 7 cm,
+/// it floats less than it does without the rule (the figures: docs/decisions.md, "Flight
+/// feet").
+#[test]
+fn a_run_in_flight_lands_with_its_reference() {
+    let h = common::humanoid();
+    let run = looped("run", 4.0);
+    let with = |m: &Motion, flight_feet: bool| {
+        let cfg = ProjectionConfig {
+            flight_feet,
+            ..Default::default()
+        };
+        let (p, r) = project(&h, m, &mut TrackingPolicy::new(), &cfg).unwrap();
+        assert_eq!(r.resets, 0);
+        physics_metrics(&h, &p)
+    };
+    let before = physics_metrics(&h, &run);
+    let (on, off) = (with(&run, true), with(&run, false));
+    println!("run: before {before:?}\n flight feet {on:?}\n in pelvis {off:?}");
+    assert!(
+        on.phys_err_mm <= before.phys_err_mm,
+        "phys-err {} mm after vs {} before",
+        on.phys_err_mm,
+        before.phys_err_mm
+    );
+    assert!(on.phys_err_mm < off.phys_err_mm);
+    assert!(
+        on.float_mm <= 1.25 * before.float_mm,
+        "float {} mm vs the reference's {}",
+        on.float_mm,
+        before.float_mm
+    );
+    let raised = shifted(&run, 0.07);
+    let before = physics_metrics(&h, &raised);
+    let (on, off) = (with(&raised, true), with(&raised, false));
+    println!("raised: before {before:?}\n flight feet {on:?}\n in pelvis {off:?}");
+    assert!(on.float_mm < off.float_mm, "float {on:?} vs {off:?}");
+}

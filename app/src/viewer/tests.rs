@@ -648,6 +648,7 @@ fn every_widget_has_an_accessible_name() {
         "foot planting",
         "root follows feet",
         "swing hips in world",
+        "flight feet at motion's height",
         "speed",
         "screenshot width",
         "screenshot height",

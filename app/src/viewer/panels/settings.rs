@@ -297,6 +297,17 @@ fn physics_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings) -> bool {
         .labelled_by(label.id)
         .changed();
     ui.end_row();
+    let label = ui.label("flight feet at motion's height").on_hover_text(
+        "when on, a body with no foot on the ground flies its feet at the motion's height \
+         above the ground, so that it lands when the motion does, on a bent knee; off, its \
+         legs keep the motion's angles below the simulated pelvis, and a body that took off \
+         too low lands early on a stiff leg and bounces",
+    );
+    rerun |= ui
+        .checkbox(&mut r.flight_feet, "on")
+        .labelled_by(label.id)
+        .changed();
+    ui.end_row();
     rerun
 }
 

@@ -54,5 +54,6 @@ mod settings;
 mod tests;
 
 pub use balance::capture_error;
+pub(crate) use ik::solve_leg;
 pub use planter::FootPlanter;
 pub use settings::{FOLLOWED_CORRECTION, PlantSettings};

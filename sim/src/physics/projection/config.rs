@@ -44,6 +44,13 @@ pub struct ProjectionConfig {
     /// tilt does not swing the foot into the ground (docs/decisions.md, "Swing hips in the world
     /// frame").
     pub world_swing_hips: bool,
+    /// Whether a body coming down from a flight (no body on the ground for a few physics
+    /// steps, the reference's feet coming down to land) flies its feet at the reference's
+    /// height above the ground, its legs re-solved from the simulated pelvis
+    /// (`reach_swing_feet`): on, so that a body that took off too low lands when its reference
+    /// does, on a bent knee, instead of bouncing off a stiff leg (docs/decisions.md, "Flight
+    /// feet").
+    pub flight_feet: bool,
     /// Cap of the upward residual force, as a fraction of `m g` (itself capped at
     /// [`MAX_VERTICAL_FRACTION`]): 0.3, so that the upward push does not unload the planted
     /// feet beyond what friction holds (docs/decisions.md, "Upward cap").
@@ -211,6 +218,7 @@ impl Default for ProjectionConfig {
             residual_budget: 1.0,
             torque_arm: 1.0,
             world_swing_hips: true,
+            flight_feet: true,
             up_fraction: 0.3,
             horizontal_fraction: 1.0,
             stance_horizontal_fraction: 0.5,

@@ -12,7 +12,10 @@ use super::super::stance;
 use super::config::{ProjectionConfig, root_gains, root_limits};
 use super::poses::{grounded, head_above_lowest, lifted, pose_distance, standing_head_height};
 use super::report::{FrameForceSum, FrameForces, ProjectionReport};
-use super::swing::aim_swing_hips;
+use super::swing::{
+    FLIGHT_LANDING, FLIGHT_LIFT_CAP, FLIGHT_STEPS, aim_swing_hips, reach_swing_feet,
+};
+use crate::contact::CONTACT_HEIGHT;
 use crate::error::{Result, SimError};
 use crate::foot_contacts::FootContacts;
 use crate::humanoid::Humanoid;
@@ -99,6 +102,11 @@ struct Tracker<'a> {
     standing: f32,
     /// The ground's forces of the last physics step.
     ground: Vec<GroundForce>,
+    /// Physics steps since a body last touched the ground.
+    airborne: usize,
+    /// Per frame of the segment: the reference's lowest sole point's height (m; infinite
+    /// for a humanoid without soles).
+    reference_sole: Vec<f32>,
     /// The policy's action for the frame before (unblended): the targets blend from it.
     previous_action: Option<Action>,
     totals: Totals,
@@ -143,6 +151,8 @@ impl<'a> Tracker<'a> {
             legs: crate::legs::legs(h),
             standing: standing_head_height(h),
             ground: Vec::new(),
+            airborne: 0,
+            reference_sole: lowest_soles(h, seg.frames),
             previous_action: None,
             totals: Totals::default(),
             report: ProjectionReport {
@@ -239,6 +249,9 @@ impl<'a> Tracker<'a> {
             let world_from_pelvis = self.sim.pose_root_rot();
             aim_swing_hips(&mut action, &self.legs, &self.ground, world_from_pelvis);
         }
+        if self.cfg.flight_feet {
+            self.fly_feet(t, &mut action);
+        }
         // In flight when no body touched the ground in the step before (the flight budget holds).
         let in_flight = self.ground.is_empty();
         self.push(&action, in_flight);
@@ -248,8 +261,31 @@ impl<'a> Tracker<'a> {
         let (force, torque) = self.sim.applied_root_residual();
         self.sim.step(self.dt);
         self.ground = self.sim.ground_forces(self.dt);
+        self.airborne = if self.ground.is_empty() {
+            self.airborne + 1
+        } else {
+            0
+        };
         self.account(force, torque, in_flight, steps);
         Ok(())
+    }
+
+    /// The feet of a body coming down from a flight set at the reference's height above the
+    /// ground ([`reach_swing_feet`]): while no body has touched the ground for
+    /// [`FLIGHT_STEPS`] physics steps, the pelvis falls, and the reference's lowest sole point
+    /// in frame `t` is between the contact height and [`FLIGHT_LANDING`] (its feet near the
+    /// ground: with the pelvis falling, about to land), lifted by the root target's height above the simulated pelvis, at most
+    /// [`FLIGHT_LIFT_CAP`] either way.
+    fn fly_feet(&self, t: usize, action: &mut Action) {
+        let falling = self.sim.root_velocity().0.y < 0.0;
+        let landing = (CONTACT_HEIGHT..FLIGHT_LANDING).contains(&self.reference_sole[t]);
+        if !(falling && landing && self.airborne >= FLIGHT_STEPS) {
+            return;
+        }
+        let lift =
+            (action.root.com.y - self.sim.root_com().y).clamp(-FLIGHT_LIFT_CAP, FLIGHT_LIFT_CAP);
+        let world_from_body = self.sim.world_from_body();
+        reach_swing_feet(action, self.h, &self.legs, &world_from_body, lift);
     }
 
     /// What the policy does in physics step `s` of frame `t`.
@@ -382,6 +418,7 @@ impl<'a> Tracker<'a> {
         policy.reset();
         self.report.reset_frames.push(self.seg.offset + t);
         self.ground.clear();
+        self.airborne = 0;
         Ok(self.sim.pose())
     }
 
@@ -435,4 +472,16 @@ impl<'a> Tracker<'a> {
         );
         (self.out, report)
     }
+}
+
+/// Per frame: the height of the lowest sole point (infinite for a humanoid without soles).
+fn lowest_soles(h: &Humanoid, frames: &[Pose]) -> Vec<f32> {
+    let soles = crate::contact::sole_points(h);
+    frames
+        .iter()
+        .map(|f| {
+            let at = crate::contact::sole_positions(h, &soles, f);
+            at.iter().map(|p| p.y).fold(f32::INFINITY, f32::min)
+        })
+        .collect()
 }

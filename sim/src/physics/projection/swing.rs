@@ -1,10 +1,13 @@
-//! Swing hips in the world frame: a leg off the ground is aimed where the reference aims it in the
-//! world, not where it points from a pelvis that the simulation tilted.
+//! Swing legs in the world frame: a leg off the ground is aimed where the reference aims it in the
+//! world, not where it points from a pelvis that the simulation tilted, and in flight its foot
+//! flies at the reference's height above the ground, not at its height below the pelvis.
 
-use glam::Quat;
+use glam::{Quat, Vec3};
 
 use super::super::character::GroundForce;
+use super::super::planting::solve_leg;
 use super::super::policy::Action;
+use crate::humanoid::{Humanoid, Iso3, JointKind};
 use crate::legs::Leg;
 use crate::motion::JointValue;
 
@@ -39,10 +42,95 @@ pub(super) fn aim_swing_hips(
     }
 }
 
+/// Physics steps with no body on the ground after which the body is in flight for
+/// [`reach_swing_feet`]: a stance foot's contact chatters for a step or two, a flight lasts
+/// frames (docs/decisions.md, "Flight feet").
+pub(super) const FLIGHT_STEPS: usize = 4;
+
+/// [`reach_swing_feet`] acts while the reference's lowest sole point is above the contact
+/// height and below this (m): with its feet near the ground, not at the top of its flight.
+pub(super) const FLIGHT_LANDING: f32 = 0.15;
+
+/// The most (m) a flight moves a swing ankle up or down ([`reach_swing_feet`]).
+pub(super) const FLIGHT_LIFT_CAP: f32 = 0.1;
+
+/// Each leg of a body in flight re-solved (two-bone inverse kinematics from the simulated hip)
+/// so that its ankle sits `lift` metres higher in the world than its targets put it under the
+/// simulated pelvis, its foot keeping the targets' world rotation. With `lift = clamp(y_ref -
+/// y_sim, ±cap)`, how far the root target stands above the simulated pelvis
+/// ([`FLIGHT_LIFT_CAP`]), the feet fly at the reference's height above the ground, not at its
+/// height below the pelvis.
+///
+/// A body that took off lower than its reference (a weak push-off) otherwise lands early, on a
+/// leg stretched for a higher pelvis, and the stiff leg throws it up (a pogo): a run's simulated
+/// body flew 20 cm above its reference, half a stride out of step. With the feet where the
+/// reference's are, it lands when the reference does, on a bent knee. The tracker asks for it
+/// only as the body comes down near the ground (`Tracker::fly_feet`): at the top of a flight the
+/// reference's feet may be higher than any body could lift its own.
+pub(super) fn reach_swing_feet(
+    action: &mut Action,
+    h: &Humanoid,
+    legs: &[Leg],
+    world_from_body: &[Iso3],
+    lift: f32,
+) {
+    if lift == 0.0 || !lift.is_finite() {
+        return;
+    }
+    for leg in legs {
+        let Some(parent) = h.joints()[leg.hip].parent else {
+            continue;
+        };
+        let Some((hip, knee, ankle)) = leg_targets(action, leg) else {
+            continue;
+        };
+        let world_from_parent = world_from_body[parent];
+        let (at, foot_rot) = ankle_in_world(h, leg, &world_from_parent, hip, knee, ankle);
+        let goal = at + Vec3::Y * lift;
+        if let Some((hip, knee, ankle)) =
+            solve_leg(h, leg, &world_from_parent, hip, knee, goal, foot_rot)
+        {
+            action.targets[leg.slots[0]] = JointValue::Rot(hip);
+            action.targets[leg.slots[1]] = JointValue::Angle(knee);
+            action.targets[leg.slots[2]] = JointValue::Rot(ankle);
+        }
+    }
+}
+
+/// A leg's hip, knee and ankle targets in `action`, when they have a leg's kinds.
+fn leg_targets(action: &Action, leg: &Leg) -> Option<(Quat, f32, Quat)> {
+    let get = |slot: usize| action.targets.get(leg.slots[slot]).copied();
+    match (get(0)?, get(1)?, get(2)?) {
+        (JointValue::Rot(hip), JointValue::Angle(knee), JointValue::Rot(ankle)) => {
+            Some((hip, knee, ankle))
+        }
+        _ => None,
+    }
+}
+
+/// Where the ankle of `leg` is, and the foot's world rotation, for joint values `hip`, `knee`
+/// and `ankle` below a hip parent placed at `world_from_parent`.
+fn ankle_in_world(
+    h: &Humanoid,
+    leg: &Leg,
+    world_from_parent: &Iso3,
+    hip: Quat,
+    knee: f32,
+    ankle: Quat,
+) -> (Vec3, Quat) {
+    let joints = h.joints();
+    let knee_rot = match joints[leg.knee].kind {
+        JointKind::Revolute { axis, .. } => Quat::from_axis_angle(axis, knee),
+        _ => Quat::IDENTITY,
+    };
+    let r = world_from_parent.rotation;
+    let at = world_from_parent.transform_point(joints[leg.hip].offset)
+        + r * hip * (joints[leg.knee].offset + knee_rot * joints[leg.ankle].offset);
+    (at, r * hip * knee_rot * ankle)
+}
+
 #[cfg(test)]
 mod tests {
-    use glam::Vec3;
-
     use super::*;
     use crate::fk::forward_kinematics;
     use crate::legs::legs;
@@ -98,5 +186,44 @@ mod tests {
                 _ => assert_eq!(a, b),
             }
         }
+    }
+
+    #[test]
+    fn a_flying_foot_moves_by_the_lift_and_keeps_its_world_rotation() {
+        let h = humanoid();
+        let reference = walk(&h).frames[10].clone();
+        let legs = legs(&h);
+        let world_from_body = forward_kinematics(&h, &reference);
+        let mut action = Action {
+            targets: reference.joints.clone(),
+            target_rates: vec![Vec3::ZERO; reference.joints.len()],
+            root: RootTarget {
+                com: reference.root_pos,
+                rot: reference.root_rot,
+                lin_vel: Vec3::ZERO,
+                ang_vel: Vec3::ZERO,
+            },
+        };
+        reach_swing_feet(&mut action, &h, &legs, &world_from_body, 0.06);
+        let mut lifted = reference.clone();
+        lifted.joints = action.targets.clone();
+        let got = forward_kinematics(&h, &lifted);
+        for leg in &legs {
+            let (a, b) = (&world_from_body[leg.ankle], &got[leg.ankle]);
+            let moved = b.translation - a.translation;
+            assert!(
+                (moved - Vec3::Y * 0.06).length() < 1e-3,
+                "ankle moved {moved}"
+            );
+            assert!(a.rotation.angle_between(b.rotation) < 1e-3);
+            // The hip stays where it was: only the leg below it moved.
+            assert!(
+                (world_from_body[leg.hip].translation - got[leg.hip].translation).length() < 1e-5
+            );
+        }
+        // No lift, no change.
+        let before = action.clone();
+        reach_swing_feet(&mut action, &h, &legs, &got, 0.0);
+        assert_eq!(action, before);
     }
 }
