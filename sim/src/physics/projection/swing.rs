@@ -78,13 +78,13 @@ pub(super) fn reach_swing_feet(
         return;
     }
     for leg in legs {
-        let Some(parent) = h.joints()[leg.hip].parent else {
+        let parent = h.joints()[leg.hip].parent;
+        let Some(&world_from_parent) = parent.and_then(|p| world_from_body.get(p)) else {
             continue;
         };
         let Some((hip, knee, ankle)) = leg_targets(action, leg) else {
             continue;
         };
-        let world_from_parent = world_from_body[parent];
         let (at, foot_rot) = ankle_in_world(h, leg, &world_from_parent, hip, knee, ankle);
         let goal = at + Vec3::Y * lift;
         if let Some((hip, knee, ankle)) =
