@@ -446,8 +446,8 @@ fn a_thousand_toggles_leak_neither_memory_nor_threads() {
         }
     };
     // Memory rises over the first ~100 toggles (allocator pools, caches) and then swings by about
-    // 10 % from toggle to toggle: the means of the first and the last 50 measured toggles are
-    // compared.
+    // 10 % from toggle to toggle: the medians of the first and the last 50 measured toggles are
+    // compared (a leak raises every sample; a swing, the means of two windows by up to 10 %).
     let warm_up = 100;
     let mut rss = Vec::new();
     let mut threads = Vec::new();
@@ -469,8 +469,12 @@ fn a_thousand_toggles_leak_neither_memory_nor_threads() {
         eprintln!("no /proc/self/status: memory not measured");
         return;
     }
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let (rss0, rss1) = (mean(&rss[..w]), mean(&rss[rss.len() - w..]));
+    let median = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (rss0, rss1) = (median(&rss[..w]), median(&rss[rss.len() - w..]));
     // A thread left behind is counted in every later sample, while one that is just finishing
     // is counted now and then (a window's most flickered 4 -> 5 with no leak): the fewest seen
     // in each window.
