@@ -83,8 +83,9 @@ pub struct ProjectionArgs {
     #[arg(long)]
     pub swing_hips_in_pelvis: bool,
     /// In flight, the legs' targets relative to the simulated pelvis, as the motion gives them
-    /// (by default a body with no foot on the ground flies its feet at the motion's height above
-    /// the ground, so that it lands when the motion does: `sim::physics::ProjectionConfig::flight_feet`).
+    /// (by default a body coming down from a flight flies its feet at the motion's height above
+    /// the ground, so that it lands when the motion does:
+    /// `sim::physics::ProjectionConfig::flight_feet`).
     #[arg(long)]
     pub flight_feet_in_pelvis: bool,
 }

@@ -169,17 +169,15 @@ fn sampling_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings, range: [usize; 2
         "the paper's eta: 0 = DDPM-like (fresh noise), 1 = deterministic DDIM",
         egui::Slider::new(&mut p.eta, 0.0..=1.0).clamping(egui::SliderClamping::Never),
     );
-    let label = ui.label("legs carry root").on_hover_text(
+    rerun |= checkbox_row_ui(
+        ui,
+        "legs carry root",
         "when on, the body moves only as far as its standing feet take it: the root's \
          velocity is read off the legs in the result and in every projected step (the \
          model's own root moves faster than its legs step, and its feet glide); off, the \
          model's root velocity as it is",
+        &mut p.carry_root,
     );
-    rerun |= ui
-        .checkbox(&mut p.carry_root, "on")
-        .labelled_by(label.id)
-        .changed();
-    ui.end_row();
     rerun
 }
 
@@ -266,16 +264,14 @@ fn physics_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings) -> bool {
          cheaper than the last step's, which is the result",
         egui::Slider::new(&mut r.guide_substeps, 1..=32).clamping(egui::SliderClamping::Never),
     );
-    let label = ui.label("foot planting").on_hover_text(
+    rerun |= checkbox_row_ui(
+        ui,
+        "foot planting",
         "when on, the tracker pins a foot that the motion puts on the ground (the stance \
          foot) so that it does not slide; off, the feet only follow the joint targets and \
          skate more",
+        &mut r.foot_planting,
     );
-    rerun |= ui
-        .checkbox(&mut r.foot_planting, "on")
-        .labelled_by(label.id)
-        .changed();
-    ui.end_row();
     let label = ui.label("root follows feet").on_hover_text(
         "where it follows, a body whose planted feet the motion slides lags behind the \
          motion (it walks as far as its steps carry it) instead of dragging its feet: by \
@@ -287,27 +283,23 @@ fn physics_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings) -> bool {
         })
         .inner;
     ui.end_row();
-    let label = ui.label("swing hips in world").on_hover_text(
+    rerun |= checkbox_row_ui(
+        ui,
+        "swing hips in world",
         "when on, a leg off the ground is aimed where the motion aims it in the world, \
          whatever the simulated pelvis's tilt; off, its hip follows the motion's angle \
          relative to the pelvis, and a pelvis pitched forward swings the foot into the ground",
+        &mut r.world_swing_hips,
     );
-    rerun |= ui
-        .checkbox(&mut r.world_swing_hips, "on")
-        .labelled_by(label.id)
-        .changed();
-    ui.end_row();
-    let label = ui.label("flight feet at motion's height").on_hover_text(
-        "when on, a body with no foot on the ground flies its feet at the motion's height \
+    rerun |= checkbox_row_ui(
+        ui,
+        "flight feet at motion's height",
+        "when on, a body coming down from a flight flies its feet at the motion's height \
          above the ground, so that it lands when the motion does, on a bent knee; off, its \
          legs keep the motion's angles below the simulated pelvis, and a body that took off \
          too low lands early on a stiff leg and bounces",
+        &mut r.flight_feet,
     );
-    rerun |= ui
-        .checkbox(&mut r.flight_feet, "on")
-        .labelled_by(label.id)
-        .changed();
-    ui.end_row();
     rerun
 }
 
@@ -457,6 +449,15 @@ fn root_follow_ui(ui: &mut egui::Ui, follow: &mut RootFollow, label: egui::Id) -
 
 /// One row of a settings grid: a label with its hover text and a slider; `true` when a drag of
 /// the slider ended (the moment to recompute).
+/// One row of a settings grid: a label with its hover text and an "on" box named by it; `true`
+/// when the box changed (the moment to recompute).
+fn checkbox_row_ui(ui: &mut egui::Ui, label: &str, hover: &str, value: &mut bool) -> bool {
+    let label = ui.label(label).on_hover_text(hover);
+    let changed = ui.checkbox(value, "on").labelled_by(label.id).changed();
+    ui.end_row();
+    changed
+}
+
 fn slider_row_ui(ui: &mut egui::Ui, label: &str, hover: &str, slider: egui::Slider) -> bool {
     let label = ui.label(label).on_hover_text(hover);
     let done = ui.add(slider).labelled_by(label.id).drag_stopped();

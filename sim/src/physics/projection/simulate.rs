@@ -274,8 +274,8 @@ impl<'a> Tracker<'a> {
     /// ground ([`reach_swing_feet`]): while no body has touched the ground for
     /// [`FLIGHT_STEPS`] physics steps, the pelvis falls, and the reference's lowest sole point
     /// in frame `t` is between the contact height and [`FLIGHT_LANDING`] (its feet near the
-    /// ground: with the pelvis falling, about to land), lifted by the root target's height above the simulated pelvis, at most
-    /// [`FLIGHT_LIFT_CAP`] either way.
+    /// ground: with the pelvis falling, about to land), lifted by the root target's height
+    /// above the simulated pelvis, at most [`FLIGHT_LIFT_CAP`] either way.
     fn fly_feet(&self, t: usize, action: &mut Action) {
         let falling = self.sim.root_velocity().0.y < 0.0;
         let landing = (CONTACT_HEIGHT..FLIGHT_LANDING).contains(&self.reference_sole[t]);

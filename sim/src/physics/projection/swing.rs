@@ -134,15 +134,13 @@ mod tests {
     use super::*;
     use crate::fk::forward_kinematics;
     use crate::legs::legs;
+    use crate::motion::Pose;
     use crate::physics::character::RootTarget;
     use crate::physics::test_support::{humanoid, walk};
 
-    #[test]
-    fn a_swing_thigh_keeps_the_references_world_orientation() {
-        let h = humanoid();
-        let reference = walk(&h).frames[10].clone();
-        let legs = legs(&h);
-        let mut action = Action {
+    /// An action whose targets are `reference`'s pose, at rest.
+    fn action_of(reference: &Pose) -> Action {
+        Action {
             targets: reference.joints.clone(),
             target_rates: vec![Vec3::ZERO; reference.joints.len()],
             root: RootTarget {
@@ -151,7 +149,15 @@ mod tests {
                 lin_vel: Vec3::ZERO,
                 ang_vel: Vec3::ZERO,
             },
-        };
+        }
+    }
+
+    #[test]
+    fn a_swing_thigh_keeps_the_references_world_orientation() {
+        let h = humanoid();
+        let reference = walk(&h).frames[10].clone();
+        let legs = legs(&h);
+        let mut action = action_of(&reference);
         // The simulated pelvis pitched 0.2 rad off its target; the first leg stands.
         let tilted = Quat::from_rotation_z(0.2) * reference.root_rot;
         let standing = GroundForce {
@@ -194,16 +200,7 @@ mod tests {
         let reference = walk(&h).frames[10].clone();
         let legs = legs(&h);
         let world_from_body = forward_kinematics(&h, &reference);
-        let mut action = Action {
-            targets: reference.joints.clone(),
-            target_rates: vec![Vec3::ZERO; reference.joints.len()],
-            root: RootTarget {
-                com: reference.root_pos,
-                rot: reference.root_rot,
-                lin_vel: Vec3::ZERO,
-                ang_vel: Vec3::ZERO,
-            },
-        };
+        let mut action = action_of(&reference);
         reach_swing_feet(&mut action, &h, &legs, &world_from_body, 0.06);
         let mut lifted = reference.clone();
         lifted.joints = action.targets.clone();
