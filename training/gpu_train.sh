@@ -12,19 +12,20 @@
 # Environment: WORK (scratch, default /tmp/physdiff-train); INIT (a checkpoint to start from;
 # default: the shipped model rebuilt from assets/models/denoiser.onnx, widened to codec 2 by
 # train_denoiser.py; "none": from scratch); MEASURE (0: no curve); PER_CONTENT (the curve's samples
-# per content, 4); SIZE (small, medium, large).
+# per content, 4); SIZE (small, medium, large, patch4; default: the shipped model's size, which
+# a start from the shipped model needs).
 # The device run of record and how to read what comes back: training/README.md.
 set -euo pipefail
 if [ $# -lt 3 ]; then
-  sed -n 2,16p "$0"
+  sed -n 2,17p "$0"
   exit 2
 fi
 PACK=$1 OUTDIR=$2 MINUTES=$3
 shift 3
 cd "$(dirname "$0")/.."
 WORK=${WORK:-/tmp/physdiff-train}
-SIZE=${SIZE:-small}
 PY=${PYTHON:-python3}
+SIZE=${SIZE:-$($PY -c "import json; print(json.load(open('assets/models/denoiser.json'))['size'])")}
 export PYTHONUNBUFFERED=1
 mkdir -p "$WORK" "$OUTDIR"
 

@@ -182,7 +182,8 @@ def main():
     for path in args.snapshots:
         snap = torch.load(path, weights_only=False, map_location="cpu")
         weights = snap["ema"] if isinstance(snap.get("ema"), dict) else snap["model"]
-        width = weights["inp.weight"].shape[1]  # 62 for a codec-1 snapshot
+        # 62 for a codec-1 snapshot; the input layer maps `patch` frames to a token.
+        width = weights["inp.weight"].shape[1] // snap["config"].get("patch", 1)
         model = Denoiser(width, classes, styles, **snap["config"])
         # A training checkpoint with an EMA of its weights is sampled with the EMA (as exported);
         # a snapshot's "model" already is what it samples with.

@@ -33,20 +33,28 @@ def sinusoid(x: torch.Tensor, dim: int) -> torch.Tensor:
 
 
 class Denoiser(nn.Module):
+    """The transformer over frames (or, with `patch` > 1, over tokens of `patch` frames each, as the
+    evaluator's: a linear map in of their features, one out to theirs; padded frames are zeros inside
+    a token and dropped from the output), with the condition token first."""
+
     def __init__(self, features: int, classes: int, styles: int, d_model: int = 192, layers: int = 4,
-                 heads: int = 4, ff: int = 768, dropout: float = 0.1):
+                 heads: int = 4, ff: int = 768, dropout: float = 0.1, patch: int = 1):
         super().__init__()
         self.d_model = d_model
-        self.inp = nn.Linear(features, d_model)
+        self.patch = patch
+        self.inp = nn.Linear(features * patch, d_model)
         self.time = nn.Sequential(nn.Linear(d_model, d_model), nn.SiLU(), nn.Linear(d_model, d_model))
         self.cls = nn.Embedding(classes + 1, d_model)
         self.style = nn.Embedding(styles + 1, d_model)
         layer = nn.TransformerEncoderLayer(d_model, heads, ff, dropout, batch_first=True, norm_first=True)
         self.encoder = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
-        self.out = nn.Sequential(nn.LayerNorm(d_model), nn.Linear(d_model, features))
+        self.out = nn.Sequential(nn.LayerNorm(d_model), nn.Linear(d_model, features * patch))
 
     def forward(self, x: torch.Tensor, t: torch.Tensor, c: torch.Tensor, s: torch.Tensor,
                 mask: torch.Tensor) -> torch.Tensor:
+        frames = x.shape[1]
+        if self.patch > 1:
+            x, mask = patched(x * mask[..., None], mask, self.patch)
         b, length, _ = x.shape
         pos = sinusoid(torch.arange(length, device=x.device), self.d_model)
         h = self.inp(x) + pos[None]
@@ -58,7 +66,20 @@ class Denoiser(nn.Module):
         bias = bias.expand(b, length + 1, length + 1)
         bias = bias.repeat_interleave(self.encoder.layers[0].self_attn.num_heads, dim=0)
         h = self.encoder(h, mask=bias)
-        return self.out(h[:, 1:])
+        out = self.out(h[:, 1:])
+        if self.patch > 1:
+            out = out.reshape(b, length * self.patch, -1)[:, :frames]
+        return out
+
+
+def patched(x: torch.Tensor, mask: torch.Tensor, p: int):
+    """Every `p` frames of (B, L, F), zero-padded to a multiple of p, as one token (B, L/p, p F);
+    a token is real if any of its frames is."""
+    pad = (p - x.shape[1] % p) % p
+    x = nn.functional.pad(x, (0, 0, 0, pad))
+    mask = nn.functional.pad(mask, (0, pad))
+    b, length, f = x.shape
+    return x.reshape(b, length // p, p * f), mask.reshape(b, length // p, p).amax(-1)
 
 
 class Evaluator(nn.Module):
@@ -89,14 +110,7 @@ class Evaluator(nn.Module):
         if self.patch > 1:
             # Padded frames are zeros inside a token (whatever the caller put there), so a window
             # gives the same output alone or padded in a batch.
-            x = x * mask[..., None]
-            p = self.patch
-            pad = (p - x.shape[1] % p) % p
-            x = nn.functional.pad(x, (0, 0, 0, pad))
-            mask = nn.functional.pad(mask, (0, pad))
-            b0, l0, f0 = x.shape
-            x = x.reshape(b0, l0 // p, p * f0)
-            mask = mask.reshape(b0, l0 // p, p).amax(-1)
+            x, mask = patched(x * mask[..., None], mask, self.patch)
         b, length, _ = x.shape
         pos = sinusoid(torch.arange(length, device=x.device), self.d_model)
         h = self.inp(x) + pos[None]
