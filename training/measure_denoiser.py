@@ -82,6 +82,19 @@ def glide_mm(skeleton, x, fps):
     return float(slower[moving].mean() * 1000) if moving.any() else float("nan")
 
 
+def seam_ratio(skeleton, x, fps, period=4):
+    """Mean joint and sole-point acceleration (mm per frame^2) of features x (B, L, F, not normalised) and how
+    much larger it is at the frames where a `period`-frame token ends or starts than inside one:
+    max over t mod period of the mean acceleration at t over its min (1 for a smooth motion;
+    a patched denoiser whose tokens do not join shows its seams here)."""
+    with torch.no_grad():
+        p = skeleton.positions(torch.from_numpy(x.astype(np.float32)), fps).numpy()
+    acc = np.linalg.norm(p[:, 2:] - 2 * p[:, 1:-1] + p[:, :-2], axis=-1).mean(axis=(0, 2)) * 1000.0
+    phase = (np.arange(len(acc)) + 1) % period
+    per = np.array([acc[phase == k].mean() for k in range(period)])
+    return float(acc.mean()), float(per.max() / per.min())
+
+
 class OnnxJudge:
     """The evaluator's ONNX file through ONNX Runtime, with the PyTorch module's outputs."""
 
@@ -166,7 +179,9 @@ def main():
     held_walks = np.stack([w for c, _, w in held if c in walk_ids])
     print(f"real (held-out takes vs training takes): FID {fid(he, ref):.2f}, diversity {diversity(he):.2f}, "
           f"content accuracy {np.mean([p == c for p, (c, _, _) in zip(hp, held)]):.3f}, "
-          f"walk glide {glide_mm(skeleton, held_walks, fps):.1f} mm/frame", flush=True)
+          f"walk glide {glide_mm(skeleton, held_walks, fps):.1f} mm/frame, acceleration "
+          "{:.1f} mm/frame^2 (seams x{:.2f})".format(*seam_ratio(skeleton, np.stack([w for _, _, w in held]), fps)),
+          flush=True)
     # What every snapshot is asked for: per content, its training styles in turn.
     train_styles = {}
     for i, a, b in regions(data, False, split_singles=False):
@@ -204,9 +219,11 @@ def main():
                "step": snap.get("step"), "content_accuracy": float(np.mean(per)),
                "style_accuracy": float(np.mean([ps[i] == style[i] for i in has])),
                "fid": fid(e, ref), "diversity": diversity(e), "walk_glide_mm": glide, "samples": len(content)}
+        res["acceleration_mm"], res["seam_ratio"] = seam_ratio(skeleton, raw, fps)
         print(f"{res['snapshot']}: {res['size']} {res['minutes']} min, step {res['step']}: content accuracy "
               f"{res['content_accuracy']:.3f}, style accuracy {res['style_accuracy']:.3f}, FID {res['fid']:.2f}, "
-              f"diversity {res['diversity']:.2f}, walk glide {glide:.1f} mm/frame", flush=True)
+              f"diversity {res['diversity']:.2f}, walk glide {glide:.1f} mm/frame, acceleration "
+              f"{res['acceleration_mm']:.1f} mm/frame^2 (seams x{res['seam_ratio']:.2f})", flush=True)
         if args.json:
             with open(args.json, "a") as f:
                 f.write(json.dumps(res) + "\n")

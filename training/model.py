@@ -34,21 +34,30 @@ def sinusoid(x: torch.Tensor, dim: int) -> torch.Tensor:
 
 class Denoiser(nn.Module):
     """The transformer over frames (or, with `patch` > 1, over tokens of `patch` frames each, as the
-    evaluator's: a linear map in of their features, one out to theirs; padded frames are zeros inside
-    a token and dropped from the output), with the condition token first."""
+    evaluator's: a linear map in of their features; padded frames are zeros inside a token and
+    dropped from the output), with the condition token first.
+
+    Out of a token come its own `patch` frames, or with `overlap` also the `patch` frames before
+    it, cross-faded with the next token's: frame j of block k is `(1 - w_j) own_k + w_j before_{k+1}`
+    with `w_j = (j + 1/2) / patch` (the last block its own alone). A token's frames alone jump at
+    every token boundary (measured: 9 times the acceleration inside a token); the fade leaves no
+    boundary where one token's prediction ends and the next begins."""
 
     def __init__(self, features: int, classes: int, styles: int, d_model: int = 192, layers: int = 4,
-                 heads: int = 4, ff: int = 768, dropout: float = 0.1, patch: int = 1):
+                 heads: int = 4, ff: int = 768, dropout: float = 0.1, patch: int = 1,
+                 overlap: bool = False):
         super().__init__()
         self.d_model = d_model
         self.patch = patch
+        self.overlap = overlap and patch > 1
         self.inp = nn.Linear(features * patch, d_model)
         self.time = nn.Sequential(nn.Linear(d_model, d_model), nn.SiLU(), nn.Linear(d_model, d_model))
         self.cls = nn.Embedding(classes + 1, d_model)
         self.style = nn.Embedding(styles + 1, d_model)
         layer = nn.TransformerEncoderLayer(d_model, heads, ff, dropout, batch_first=True, norm_first=True)
         self.encoder = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
-        self.out = nn.Sequential(nn.LayerNorm(d_model), nn.Linear(d_model, features * patch))
+        outputs = features * patch * (2 if self.overlap else 1)
+        self.out = nn.Sequential(nn.LayerNorm(d_model), nn.Linear(d_model, outputs))
 
     def forward(self, x: torch.Tensor, t: torch.Tensor, c: torch.Tensor, s: torch.Tensor,
                 mask: torch.Tensor) -> torch.Tensor:
@@ -67,9 +76,25 @@ class Denoiser(nn.Module):
         bias = bias.repeat_interleave(self.encoder.layers[0].self_attn.num_heads, dim=0)
         h = self.encoder(h, mask=bias)
         out = self.out(h[:, 1:])
+        if self.overlap:
+            out = cross_faded(out.reshape(b, length, 2, self.patch, -1), mask)
         if self.patch > 1:
             out = out.reshape(b, length * self.patch, -1)[:, :frames]
         return out
+
+
+def cross_faded(out: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """(B, N, 2, p, F): token n's frames of block n - 1 ([:, n, 0]) and of block n ([:, n, 1]) ->
+    (B, N, p, F), block k faded from token k into token k + 1; a block whose next token is padding
+    (mask (B, N), 0) or past the end is its own token's alone."""
+    before, own = out[:, :, 0], out[:, :, 1]
+    p = out.shape[3]
+    w = (torch.arange(p, dtype=out.dtype, device=out.device) + 0.5) / p
+    w = w[None, None, :, None]
+    real_next = torch.cat([mask[:, 1:], torch.zeros_like(mask[:, :1])], dim=1)[..., None, None]
+    nxt = torch.cat([before[:, 1:], own[:, -1:]], dim=1)
+    nxt = real_next * nxt + (1 - real_next) * own
+    return (1 - w) * own + w * nxt
 
 
 def patched(x: torch.Tensor, mask: torch.Tensor, p: int):

@@ -45,6 +45,8 @@ SIZES = {
     "large": dict(d_model=256, layers=6, heads=4, ff=1024, dropout=0.1),
     # medium's width over tokens of 4 frames: a third of small's time per step on 2 CPU cores.
     "patch4": dict(d_model=192, layers=4, heads=4, ff=768, dropout=0.1, patch=4),
+    # the same, each token's frames cross-faded with the next token's (no jump at a boundary).
+    "patch4-fade": dict(d_model=192, layers=4, heads=4, ff=768, dropout=0.1, patch=4, overlap=True),
 }
 
 
