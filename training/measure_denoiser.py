@@ -83,10 +83,10 @@ def glide_mm(skeleton, x, fps):
 
 
 def seam_ratio(skeleton, x, fps, period=4):
-    """Mean joint and sole-point acceleration (mm per frame^2) of features x (B, L, F, not normalised) and how
-    much larger it is at the frames where a `period`-frame token ends or starts than inside one:
-    max over t mod period of the mean acceleration at t over its min (1 for a smooth motion;
-    a patched denoiser whose tokens do not join shows its seams here)."""
+    """Mean joint and sole-point acceleration (mm per frame^2) of features x (B, L, F, not
+    normalised) and how much larger it is at the frames where a `period`-frame token ends or
+    starts than inside one: max over t mod period of the mean acceleration at t over its min (1
+    for a smooth motion; a patched denoiser whose tokens do not join shows its seams here)."""
     with torch.no_grad():
         p = skeleton.positions(torch.from_numpy(x.astype(np.float32)), fps).numpy()
     acc = np.linalg.norm(p[:, 2:] - 2 * p[:, 1:-1] + p[:, :-2], axis=-1).mean(axis=(0, 2)) * 1000.0
@@ -177,11 +177,11 @@ def main():
     hp, he, hs = judge(ev, np.stack([norm(w) for _, _, w in held]), ev_dim)
     walk_ids = [data["classes"].index(w) for w in WALKS if w in data["classes"]]
     held_walks = np.stack([w for c, _, w in held if c in walk_ids])
+    held_acc, held_seams = seam_ratio(skeleton, np.stack([w for _, _, w in held]), fps)
     print(f"real (held-out takes vs training takes): FID {fid(he, ref):.2f}, diversity {diversity(he):.2f}, "
           f"content accuracy {np.mean([p == c for p, (c, _, _) in zip(hp, held)]):.3f}, "
           f"walk glide {glide_mm(skeleton, held_walks, fps):.1f} mm/frame, acceleration "
-          "{:.1f} mm/frame^2 (seams x{:.2f})".format(*seam_ratio(skeleton, np.stack([w for _, _, w in held]), fps)),
-          flush=True)
+          f"{held_acc:.1f} mm/frame^2 (seams x{held_seams:.2f})", flush=True)
     # What every snapshot is asked for: per content, its training styles in turn.
     train_styles = {}
     for i, a, b in regions(data, False, split_singles=False):

@@ -40,8 +40,8 @@ class Denoiser(nn.Module):
     Out of a token come its own `patch` frames, or with `overlap` also the `patch` frames before
     it, cross-faded with the next token's: frame j of block k is `(1 - w_j) own_k + w_j before_{k+1}`
     with `w_j = (j + 1/2) / patch` (the last block its own alone). A token's frames alone jump at
-    every token boundary (measured: 9 times the acceleration inside a token); the fade leaves no
-    boundary where one token's prediction ends and the next begins."""
+    every token boundary, since nothing joins one token's linear output to the next's; the fade
+    leaves no boundary where one prediction ends and the next begins (docs/model/patch4.md)."""
 
     def __init__(self, features: int, classes: int, styles: int, d_model: int = 192, layers: int = 4,
                  heads: int = 4, ff: int = 768, dropout: float = 0.1, patch: int = 1,

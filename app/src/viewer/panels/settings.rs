@@ -447,8 +447,6 @@ fn root_follow_ui(ui: &mut egui::Ui, follow: &mut RootFollow, label: egui::Id) -
     changed
 }
 
-/// One row of a settings grid: a label with its hover text and a slider; `true` when a drag of
-/// the slider ended (the moment to recompute).
 /// One row of a settings grid: a label with its hover text and an "on" box named by it; `true`
 /// when the box changed (the moment to recompute).
 fn checkbox_row_ui(ui: &mut egui::Ui, label: &str, hover: &str, value: &mut bool) -> bool {
@@ -458,6 +456,8 @@ fn checkbox_row_ui(ui: &mut egui::Ui, label: &str, hover: &str, value: &mut bool
     changed
 }
 
+/// One row of a settings grid: a label with its hover text and a slider; `true` when a drag of
+/// the slider ended (the moment to recompute).
 fn slider_row_ui(ui: &mut egui::Ui, label: &str, hover: &str, slider: egui::Slider) -> bool {
     let label = ui.label(label).on_hover_text(hover);
     let done = ui.add(slider).labelled_by(label.id).drag_stopped();
