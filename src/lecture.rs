@@ -2,8 +2,8 @@
 //! style, seed and schedule that the viewer's menu runs. In each, PhysDiff's result (`end4space1`,
 //! the physics projection inside the loop) is more physical than the kinematic sample of the same
 //! seed (`none`), and the simulated body keeps up with the motion it imitates: held by
-//! `tests/lecture.rs`. Walks are not among them yet: the model's walks glide, and their physics
-//! body falls behind (issue 33).
+//! `tests/lecture.rs`. The seeds are picked for the shipped model (`assets/models/`): a new model
+//! needs new ones.
 
 use sampler::ProjectionSchedule;
 
@@ -39,27 +39,27 @@ impl Example {
 }
 
 /// The examples, in the order a lecture would take them.
-pub const EXAMPLES: [Example; 5] = [
+pub const EXAMPLES: [Example; 6] = [
     Example {
         title: "a jump that hangs in the air",
         point: "the kinematic jump floats above the ground where it should land; projected, gravity brings it down",
         action: "jump",
         style: None,
-        seed: 0,
+        seed: 4,
     },
     Example {
         title: "a kick with a foot in the floor",
         point: "the kinematic kick's standing foot sinks into the ground and slides; projected, it stands on it",
         action: "kick",
         style: None,
-        seed: 4,
+        seed: 11,
     },
     Example {
         title: "a slash that sinks",
         point: "the kinematic slash goes into the ground; projected, the body stands on it and its feet hold",
         action: "slash",
         style: None,
-        seed: 3,
+        seed: 2,
     },
     Example {
         title: "a crawl that hovers",
@@ -69,10 +69,17 @@ pub const EXAMPLES: [Example; 5] = [
         seed: 0,
     },
     Example {
-        title: "waving with the feet in the floor",
-        point: "a small artifact: the kinematic feet sink a few millimetres and slide; projected, they stand",
+        title: "a walk whose feet slide",
+        point: "the kinematic walk's standing feet slide on the ground; projected, each foot stands where it lands",
+        action: "walk",
+        style: None,
+        seed: 6,
+    },
+    Example {
+        title: "waving with the feet off the floor",
+        point: "a small artifact: the kinematic feet hover a few millimetres above the floor; projected, they stand",
         action: "wave-both-hands",
         style: None,
-        seed: 4,
+        seed: 8,
     },
 ];

@@ -14,9 +14,8 @@ use sampler::ProjectionSchedule;
 use sim::physics::physics_metrics;
 
 /// The mean tracking error (mm) of the last projection under which the body keeps up (the
-/// generated crawl, carried on hands and knees by the residual more than any other example,
-/// lags most: docs/decisions.md, "Softer legs, a shorter torque arm").
-const KEEPS_UP_MM: f32 = 130.0;
+/// generated jump, whose flight the projection shortens, lags most: about 100 mm).
+const KEEPS_UP_MM: f32 = 120.0;
 
 #[test]
 fn every_lecture_example_shows_the_papers_point() {

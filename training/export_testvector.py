@@ -38,7 +38,9 @@ def main():
     model.load_state_dict(state["ema"] if isinstance(state.get("ema"), dict) else state["model"])
     model.eval()
     rng = np.random.default_rng(1234)
-    b, length, f = 2, 8, meta["feature_dim"]
+    # 10 frames: not a whole number of a patched model's 4-frame tokens, so that the padding and
+    # the last block's fade are checked too.
+    b, length, f = 2, 10, meta["feature_dim"]
     x = rng.standard_normal((b, length, f)).astype(np.float32)
     t = np.array([999, 10], dtype=np.int64)
     c = np.array([meta["classes"].index("walk"), meta["null_class_id"]], dtype=np.int64)

@@ -12,8 +12,8 @@
 # Environment: WORK (scratch, default /tmp/physdiff-train); INIT (a checkpoint to start from;
 # default: the shipped model rebuilt from assets/models/denoiser.onnx, widened to codec 2 by
 # train_denoiser.py; "none": from scratch); MEASURE (0: no curve); PER_CONTENT (the curve's samples
-# per content, 4); SIZE (small, medium, large, patch4; default: the shipped model's size, which
-# a start from the shipped model needs).
+# per content, 4); SIZE (small, medium, large, patch4, patch4-fade; default: the shipped model's
+# size, which a start from the shipped model needs).
 # The device run of record and how to read what comes back: training/README.md.
 set -euo pipefail
 if [ $# -lt 3 ]; then

@@ -57,7 +57,12 @@ def test_the_prepared_run_trains_exports_and_leaves_what_comes_back(tmp_path):
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=env)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     names = {p.name for p in out.iterdir()}
-    assert {"denoiser.onnx", "denoiser.json", "denoiser-train.log", "denoiser-small.pt"} <= names, names
+    assert {"denoiser.onnx", "denoiser.json", "denoiser-train.log"} <= names, names
+    # The resumable checkpoint of the shipped model's size, whole or (over 15 MiB) in parts.
+    size = json.loads((HERE.parent / "assets/models/denoiser.json").read_text())["size"]
+    parts = sorted(n for n in names if n.startswith(f"denoiser-{size}.pt"))
+    assert parts in ([f"denoiser-{size}.pt"], [f"denoiser-{size}.pt.part{i:02}" for i in range(len(parts))]), names
+    assert b"".join((out / n).read_bytes() for n in parts) == (tmp_path / "work" / "ck" / f"denoiser-{size}.pt").read_bytes()
     meta = json.loads((out / "denoiser.json").read_text())
     original = json.loads((tmp_path / "data" / "meta.json").read_text())
     assert meta["dataset_hash"] == original["hash"], "the model names the data set it was packed from"

@@ -357,8 +357,11 @@ fn abuse_is_a_message_in_the_window_never_a_crash() {
         "the report goes with its file"
     );
 
-    // The denoiser replaced by an ONNX of another shape (61 features for the metadata's 62).
+    // The denoiser replaced by an ONNX of another shape (61 features for the metadata's).
     let copy = common::assets_with_a_61_feature_denoiser(&dir);
+    let dim = physdiff::model::ModelInfo::load(&copy.join("models/denoiser.json"))
+        .unwrap()
+        .feature_dim;
     // ONNX Runtime is looked for beside the assets folder.
     let ort = common::repo().join(".ort");
     if ort.exists() {
@@ -368,11 +371,11 @@ fn abuse_is_a_message_in_the_window_never_a_crash() {
         ViewerApp::with(cc, physdiff::assets::Assets::load_from(copy.clone()), None)
     });
     h.run_steps(3);
-    let needle = "axis 2 (features) of input \"x\" is 61, the metadata says 62";
+    let needle = format!("axis 2 (features) of input \"x\" is 61, the metadata says {dim}");
     let error = h.state().run.error.clone().unwrap_or_default();
-    assert!(error.contains(needle), "{error}");
+    assert!(error.contains(&needle), "{error}");
     assert!(
-        h.query_by_label_contains(needle).is_some(),
+        h.query_by_label_contains(&needle).is_some(),
         "not in the window"
     );
     // Clips still show (their projection needs no model).
