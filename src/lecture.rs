@@ -45,14 +45,14 @@ pub const EXAMPLES: [Example; 6] = [
         point: "the kinematic jump floats above the ground where it should land; projected, gravity brings it down",
         action: "jump",
         style: None,
-        seed: 4,
+        seed: 3,
     },
     Example {
         title: "a kick with a foot in the floor",
         point: "the kinematic kick's standing foot sinks into the ground and slides; projected, it stands on it",
         action: "kick",
         style: None,
-        seed: 11,
+        seed: 9,
     },
     Example {
         title: "a slash that sinks",
