@@ -80,6 +80,6 @@ pub const EXAMPLES: [Example; 6] = [
         point: "a small artifact: the kinematic feet hover a few millimetres above the floor; projected, they stand",
         action: "wave-both-hands",
         style: None,
-        seed: 8,
+        seed: 1,
     },
 ];
