@@ -76,10 +76,10 @@ pub const EXAMPLES: [Example; 6] = [
         seed: 6,
     },
     Example {
-        title: "waving with the feet off the floor",
+        title: "showing the way with the feet off the floor",
         point: "a small artifact: the kinematic feet hover a few millimetres above the floor; projected, they stand",
-        action: "wave-both-hands",
+        action: "guide",
         style: None,
-        seed: 1,
+        seed: 3,
     },
 ];
