@@ -76,10 +76,10 @@ pub const EXAMPLES: [Example; 6] = [
         seed: 6,
     },
     Example {
-        title: "showing the way with the feet off the floor",
-        point: "a small artifact: the kinematic feet hover a few millimetres above the floor; projected, they stand",
+        title: "showing the way with the feet in the floor",
+        point: "a quiet gesture: the kinematic feet stand a centimetre and more in the floor; projected, they stand on it",
         action: "guide",
         style: None,
-        seed: 3,
+        seed: 10,
     },
 ];
