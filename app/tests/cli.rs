@@ -614,7 +614,7 @@ fn inputs_beyond_the_limits_are_refused_in_one_line() {
     // Found while stating the limits: --loop-seconds 1e9 allocated past the memory and aborted
     // with a backtrace (a looped clip of 3e10 frames).
     let ds = dir.join("ds").display().to_string();
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 6] = [
         (
             &["project-clips", "--only", "walk", "--loop-seconds", "1e9"],
             "--loop-seconds must be 0 (one pass) to 1200",
@@ -626,6 +626,10 @@ fn inputs_beyond_the_limits_are_refused_in_one_line() {
         (
             &["project-clips", "--only", "walk", "--up-fraction", "5"],
             "residual fractions 0 to 1",
+        ),
+        (
+            &["project-clips", "--only", "walk", "--trunk-moment", "NaN"],
+            "the trunk's moment must be 0 to 10 m g m",
         ),
         (
             &["dataset", "--out", &ds, "--loop-seconds", "1e9"],

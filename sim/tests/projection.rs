@@ -743,3 +743,51 @@ fn a_run_in_flight_lands_with_its_reference() {
     println!("raised: before {before:?}\n flight feet {on:?}\n in pelvis {off:?}");
     assert!(on.float_mm < off.float_mm, "float {on:?} vs {off:?}");
 }
+
+/// The walk family balances on its legs (issue 34): the upper body lends the pelvis the pitch and
+/// roll that one sole cannot give ([`sim::physics::stance::StanceSettings::trunk_moment`]), so the
+/// residual's moment falls to 0.05-0.08 m g m per clip (`physdiff project-clips --only walk`;
+/// 0.09-0.12 without, docs/decisions.md, "Every body on the ground carries"). Here the six walks,
+/// looped to 4 s and planted as `project-clips` does: each clip's moment within 0.085 m g m and
+/// its force within 0.105 mg (the floors, 0.08 and 0.1, with room for another machine's
+/// rounding), the six's moment at most 0.8 times what it is without the trunk, and no reset.
+#[test]
+fn the_walks_balance_with_the_upper_body_not_the_residual() {
+    let h = common::humanoid();
+    let weight = sim::physics::projection::weight(&h);
+    let walks = [
+        "walk",
+        "walker_0walk_forward",
+        "walker_turn_left0",
+        "walker_turn_left1",
+        "walker_turn_right0",
+        "walker_turn_right1",
+    ];
+    let run = |trunk_moment: f32| {
+        let mut cfg = ProjectionConfig::default();
+        cfg.stance.trunk_moment = trunk_moment;
+        walks
+            .iter()
+            .map(|&c| {
+                let mut policy = TrackingPolicy::with_planting(Some(PlantSettings::given()));
+                let (_, r) = project(&h, &looped(c, 4.0), &mut policy, &cfg).unwrap();
+                assert_eq!(r.resets, 0, "{c}: {r:?}");
+                (c, r.residual_torque_mean / weight, r.residual_force_mean)
+            })
+            .collect::<Vec<_>>()
+    };
+    let lent = run(sim::physics::stance::StanceSettings::default().trunk_moment);
+    let alone = run(0.0);
+    println!("walks, with the trunk: {lent:?}\n without: {alone:?}");
+    for &(c, moment, force) in &lent {
+        assert!(moment <= 0.085, "{c}: residual moment {moment} m g m");
+        assert!(force <= 0.105, "{c}: residual force {force} mg");
+    }
+    let sum = |v: &[(&str, f32, f32)]| v.iter().map(|x| x.1).sum::<f32>();
+    assert!(
+        sum(&lent) <= 0.8 * sum(&alone),
+        "{} vs {} m g m",
+        sum(&lent),
+        sum(&alone)
+    );
+}

@@ -51,6 +51,14 @@ pub struct Args {
     /// (`sim::physics::stance`).
     #[arg(long)]
     no_stance_legs: bool,
+    /// Only the feet carry the root's wrench, not a hand, a knee or the back on the ground
+    /// (`sim::physics::stance::StanceSettings::other_bodies`).
+    #[arg(long)]
+    feet_only: bool,
+    /// The most pitch and roll moment the upper body lends the pelvis, in m g m (0: none;
+    /// `sim::physics::stance::lend_moment`).
+    #[arg(long, default_value_t = sim::physics::stance::StanceSettings::default().trunk_moment)]
+    trunk_moment: f32,
     /// Solve with rapier's semi-implicit gyroscopic and Coriolis terms and its energy guard (by
     /// default the plain mass matrix: `SimSettings::implicit_coriolis`).
     #[arg(long)]
@@ -78,6 +86,8 @@ pub fn run(a: Args) -> Result<()> {
     cfg.sim.friction = a.friction;
     cfg.sim.implicit_coriolis = a.implicit_coriolis;
     cfg.stance.enabled = !a.no_stance_legs;
+    cfg.stance.other_bodies = !a.feet_only;
+    cfg.stance.trunk_moment = a.trunk_moment;
     cfg.residual_floor = a.residual_floor;
     cfg.target_lead = a.target_lead;
     cfg.validate()?;

@@ -10,7 +10,9 @@
 //! friction about the normal (a twist). With the foot held by its contacts, the pelvis then
 //! receives the force `f_i` and the moment `(p_i - c) x f_i + m_i` about its centre of mass `c`:
 //! what a ground reaction `f_i` at `p_i` would give it (the leg's own inertia ignored, as in a
-//! static Jacobian transpose).
+//! static Jacobian transpose). Any other body on the ground (a hand through the elbow, shoulder
+//! and spine; a knee; the back) carries the same way through its chain ([`Limb`]), as a point:
+//! a force, `m_i = 0`.
 //!
 //! The feet's forces and moments are chosen together, so that the wanted wrench `(F, T)` is met
 //! as a whole (the force's moment included) in the least-squares sense,
@@ -22,15 +24,18 @@
 //! foot's normal force of the last step (a loaded foot carries more), `a` the sole's mean half
 //! extent. Then only the ground pushes: each foot's force is kept inside a cone narrower than
 //! friction's, `|f_h| <= mu_s (N_i + f_y)`, it never unloads a foot by more than a fraction of
-//! `N_i`, its centre of pressure stays inside the sole and its twist within friction. What the
-//! legs cannot carry is left to the residual
+//! `N_i`, its centre of pressure stays inside the sole and its twist within friction.
+//!
+//! What the ground cannot give of the moment's pitch and roll, the upper body lends the pelvis
+//! up to a cap ([`lend_moment`], the hip strategy of balance: an internal torque between the
+//! pelvis and the trunk). What is left goes to the residual
 //! ([`crate::physics::character::SimCharacter::apply_residual`]): `(F - sum f_i, T - sum ((p_i -
-//! c) x f_i + m_i))`, exactly.
+//! c) x f_i + m_i) - tau_trunk)`, exactly.
 
 use glam::Vec3;
 
 use super::character::{GroundForce, SimCharacter, clip_norm};
-use crate::humanoid::Iso3;
+use crate::humanoid::{Humanoid, Iso3};
 use crate::legs::{Leg, Sole};
 
 /// How much of the wanted wrench the stance legs may carry.
@@ -57,6 +62,12 @@ pub struct StanceSettings {
     pub lever: f32,
     /// A foot is in stance when its normal force is at least this fraction of the body weight.
     pub min_load: f32,
+    /// Whether a body other than a foot that touches the ground (a hand, a knee, the back)
+    /// carries too, through its chain of joints to the pelvis, as a point: a force, no moment.
+    pub other_bodies: bool,
+    /// The most of the pitch and roll moment the ground cannot give that the upper body lends
+    /// the pelvis ([`lend_moment`]), as a multiple of `m g` times a metre (0: none).
+    pub trunk_moment: f32,
 }
 
 impl Default for StanceSettings {
@@ -69,8 +80,10 @@ impl Default for StanceSettings {
             sole_use: 0.9,
             sole_half: 0.03,
             twist_arm: 0.05,
-            lever: 0.65,
+            lever: 1.3,
             min_load: 0.05,
+            other_bodies: true,
+            trunk_moment: 0.2,
         }
     }
 }
@@ -91,19 +104,106 @@ pub(crate) struct StanceShare {
     pub feet: Vec<(usize, Vec3)>,
 }
 
-/// The legs whose foot is in stance: its ground force in `contacts` (the last step's) carries at
-/// least [`StanceSettings::min_load`] of the body's `weight` (N), with that force.
-pub(crate) fn stance_feet<'a>(
-    legs: &'a [Leg],
+/// A body that may touch the ground and the joints through which a force on it reaches the
+/// pelvis: a leg's foot (its ankle, knee and hip, its sole) or any other body (a hand through
+/// the elbow, shoulder and spine; a knee; the back), which touches as a point.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Limb {
+    /// The joint whose body touches the ground.
+    pub contact: usize,
+    /// The joints from that body up to the pelvis, its own first (the pelvis's child last).
+    pub chain: Vec<usize>,
+    /// Whether it is a leg's foot: it passes a moment to the ground (its centre of pressure
+    /// moving inside `sole`, its twist within friction); any other body passes none.
+    pub foot: bool,
+    /// The foot's sole, where its body has a box.
+    pub sole: Option<Sole>,
+}
+
+/// Every body but the pelvis as a [`Limb`]: the legs' feet with their soles, and every other
+/// joint (a fixed joint in a chain passes nothing: [`SimCharacter::add_joint_torque`]).
+pub(crate) fn limbs(h: &Humanoid, legs: &[Leg]) -> Vec<Limb> {
+    let joints = h.joints();
+    let chain = |j: usize| {
+        let mut out = vec![j];
+        let mut at = joints[j].parent;
+        while let Some(p) = at.filter(|&p| p != 0) {
+            out.push(p);
+            at = joints[p].parent;
+        }
+        out
+    };
+    (1..joints.len())
+        .map(|j| {
+            let leg = legs.iter().find(|l| l.ankle == j);
+            Limb {
+                contact: j,
+                chain: chain(j),
+                foot: leg.is_some(),
+                sole: leg.and_then(|l| l.sole),
+            }
+        })
+        .collect()
+}
+
+/// The limbs that carry now: a foot or (with [`StanceSettings::other_bodies`]) another body
+/// whose ground force in `contacts` (the last step's) carries at least
+/// [`StanceSettings::min_load`] of the body's `weight` (N), with that force.
+pub(crate) fn carrying<'a>(
+    limbs: &'a [Limb],
     contacts: &'a [GroundForce],
     weight: f32,
     s: &StanceSettings,
-) -> impl Iterator<Item = (&'a Leg, &'a GroundForce)> {
+) -> impl Iterator<Item = (&'a Limb, &'a GroundForce)> {
     let min = s.min_load * weight;
-    legs.iter().filter_map(move |leg| {
-        let g = contacts.iter().find(|g| g.joint == leg.ankle)?;
-        (g.force.y >= min).then_some((leg, g))
+    let others = s.other_bodies;
+    limbs.iter().filter_map(move |limb| {
+        if !(limb.foot || others) {
+            return None;
+        }
+        let g = contacts.iter().find(|g| g.joint == limb.contact)?;
+        (g.force.y >= min).then_some((limb, g))
     })
+}
+
+/// The joints between the pelvis and its upper body: the pelvis's children that are no leg's hip.
+pub(crate) fn trunk(h: &Humanoid, legs: &[Leg]) -> Vec<usize> {
+    (1..h.joints().len())
+        .filter(|&j| h.joints()[j].parent == Some(0) && !legs.iter().any(|l| l.hip == j))
+        .collect()
+}
+
+/// The upper body lends the pelvis the pitch and roll part of the moment `left` that the ground
+/// could not give, up to [`StanceSettings::trunk_moment`] `m g` m: the torque `tau`, split
+/// among the `trunk` joints, on the pelvis and `-tau` on the trunk (the hip strategy of
+/// balance). An internal torque changes no whole-body momentum: the pelvis borrows angular
+/// momentum from the upper body, whose joint drives pay it back as they pull it to its target.
+/// Yaw is left to the feet's friction. Returns `tau`, which the residual need not give.
+pub(crate) fn lend_moment(
+    sim: &mut SimCharacter,
+    trunk: &[usize],
+    left: Vec3,
+    s: &StanceSettings,
+) -> Vec3 {
+    let cap = s.trunk_moment.max(0.0) * sim.mass() * super::gravity::GRAVITY;
+    if trunk.is_empty() || cap <= 0.0 || !s.enabled || !left.is_finite() {
+        return Vec3::ZERO;
+    }
+    let tau = clip_norm(Vec3::new(left.x, 0.0, left.z), cap);
+    for &j in trunk {
+        sim.add_joint_torque(j, tau / trunk.len() as f32);
+    }
+    tau
+}
+
+/// Whether a foot is in stance: a foot among the limbs that carry now ([`carrying`]).
+pub(crate) fn a_foot_stands(
+    limbs: &[Limb],
+    contacts: &[GroundForce],
+    weight: f32,
+    s: &StanceSettings,
+) -> bool {
+    carrying(limbs, contacts, weight, s).any(|(limb, _)| limb.foot)
 }
 
 /// Realises the wanted `force` and `torque` (about the pelvis' centre of mass `com`) through
@@ -112,7 +212,7 @@ pub(crate) fn stance_feet<'a>(
 /// Returns what the legs deliver.
 pub(crate) fn carry(
     sim: &mut SimCharacter,
-    legs: &[Leg],
+    limbs: &[Limb],
     contacts: &[GroundForce],
     com: Vec3,
     force: Vec3,
@@ -124,27 +224,31 @@ pub(crate) fn carry(
         return share;
     }
     let weight = sim.mass() * super::gravity::GRAVITY;
-    let stance: Vec<(&Leg, &GroundForce)> = stance_feet(legs, contacts, weight, s).collect();
+    let stance: Vec<(&Limb, &GroundForce)> = carrying(limbs, contacts, weight, s).collect();
     if stance.is_empty() {
         return share;
     }
     let world_from_body = sim.world_from_body();
     let wanted = solve_wrench(&stance, com, (force, torque), weight, s);
-    for ((leg, g), (f, m)) in stance.into_iter().zip(wanted) {
+    for ((limb, g), (f, m)) in stance.into_iter().zip(wanted) {
         let n = g.force.y;
         let f = limit_force(f, n, weight, s);
         let load = (n + f.y).max(0.0);
-        let foot = &world_from_body[leg.ankle];
-        let tilt = tilt_within_sole(m, load, g.cop, foot, leg.sole.as_ref(), s);
-        let twist = s.friction_use * load * s.twist_arm;
-        let m = Vec3::new(tilt.x, m.y.clamp(-twist, twist), tilt.z);
-        for j in [leg.ankle, leg.knee, leg.hip] {
+        let m = if limb.foot {
+            let foot = &world_from_body[limb.contact];
+            let tilt = tilt_within_sole(m, load, g.cop, foot, limb.sole.as_ref(), s);
+            let twist = s.friction_use * load * s.twist_arm;
+            Vec3::new(tilt.x, m.y.clamp(-twist, twist), tilt.z)
+        } else {
+            Vec3::ZERO
+        };
+        for &j in &limb.chain {
             let tau = (g.cop - world_from_body[j].translation).cross(f) + m;
             sim.add_joint_torque(j, tau);
         }
         share.force += f;
         share.torque += (g.cop - com).cross(f) + m;
-        share.feet.push((leg.ankle, f));
+        share.feet.push((limb.contact, f));
     }
     share
 }
@@ -209,7 +313,7 @@ fn tilt_within_sole(
 /// `|sum A_i x_i - b|^2 + sum |D_i x_i|^2` is `x_i = D_i^-2 A_i^T (sum_j A_j D_j^-2 A_j^T + I)^-1 b`:
 /// one 6 x 6 solve whatever the number of feet, on the stack.
 fn solve_wrench(
-    stance: &[(&Leg, &GroundForce)],
+    stance: &[(&Limb, &GroundForce)],
     com: Vec3,
     (force, torque): (Vec3, Vec3),
     weight: f32,
@@ -263,15 +367,20 @@ fn foot_map(r: Vec3, fu: f32, tu: f32) -> rapier3d::na::Matrix6<f32> {
 }
 
 /// `D^-2` of one foot (module docs): `(N / eps)^2` on its force, `(N a / eps)^2` on its moment,
-/// `N` its normal force (at least 1 N) and `a` its sole's mean half extent.
-fn inverse_weights(leg: &Leg, g: &GroundForce, s: &StanceSettings) -> rapier3d::na::Vector6<f32> {
+/// `N` its normal force (at least 1 N) and `a` its sole's mean half extent; 0 on the moment of
+/// a body that touches as a point (it passes none).
+fn inverse_weights(limb: &Limb, g: &GroundForce, s: &StanceSettings) -> rapier3d::na::Vector6<f32> {
     let load = g.force.y.max(1.0);
-    let extent = leg
+    let extent = limb
         .sole
         .map_or(s.sole_half, |o| 0.5 * (o.half_length + o.half_width))
         .max(1e-3);
     let f = (load / REGULARISATION).powi(2);
-    let m = (load * extent / REGULARISATION).powi(2);
+    let m = if limb.foot {
+        (load * extent / REGULARISATION).powi(2)
+    } else {
+        0.0
+    };
     rapier3d::na::Vector6::new(f, f, f, m, m, m)
 }
 
@@ -310,7 +419,8 @@ mod tests {
         let com = sim.root_com();
         // Far more than friction allows: every foot's share is clipped to its cone.
         let push = Vec3::new(2.0 * weight, -2.0 * weight, 0.0);
-        let share = carry(&mut sim, &legs, &ground, com, push, Vec3::ZERO, &s);
+        let limbs = limbs(&crate::physics::test_support::humanoid(), &legs);
+        let share = carry(&mut sim, &limbs, &ground, com, push, Vec3::ZERO, &s);
         assert!(!share.feet.is_empty());
         for (ankle, f) in &share.feet {
             let n = ground
@@ -332,14 +442,131 @@ mod tests {
             enabled: false,
             ..s
         };
-        let none = carry(&mut sim, &legs, &ground, com, push, Vec3::ZERO, &off);
+        let none = carry(&mut sim, &limbs, &ground, com, push, Vec3::ZERO, &off);
         assert_eq!(none, StanceShare::default());
         // No contact, no share.
         assert!(
-            carry(&mut sim, &legs, &[], com, push, Vec3::ZERO, &s)
+            carry(&mut sim, &limbs, &[], com, push, Vec3::ZERO, &s)
                 .feet
                 .is_empty()
         );
+    }
+
+    #[test]
+    fn every_body_reaches_the_pelvis_through_its_joints() {
+        let h = crate::physics::test_support::humanoid();
+        let legs = legs(&h);
+        let limbs = limbs(&h, &legs);
+        assert_eq!(
+            limbs.len(),
+            h.joints().len() - 1,
+            "every body but the pelvis"
+        );
+        for limb in &limbs {
+            assert_eq!(limb.chain[0], limb.contact);
+            let top = *limb.chain.last().expect("a chain");
+            assert_eq!(
+                h.joints()[top].parent,
+                Some(0),
+                "{} ends at the pelvis",
+                limb.contact
+            );
+            for w in limb.chain.windows(2) {
+                assert_eq!(h.joints()[w[0]].parent, Some(w[1]), "a chain of parents");
+            }
+        }
+        for leg in &legs {
+            let foot = limbs
+                .iter()
+                .find(|l| l.contact == leg.ankle)
+                .expect("a foot");
+            assert!(foot.foot && foot.sole == leg.sole);
+            assert_eq!(foot.chain, vec![leg.ankle, leg.knee, leg.hip]);
+        }
+        assert_eq!(limbs.iter().filter(|l| l.foot).count(), legs.len());
+        // The trunk: the pelvis's other children (the humanoid's chest).
+        let trunk = trunk(&h, &legs);
+        assert!(!trunk.is_empty());
+        assert!(trunk.iter().all(|&j| legs.iter().all(|l| l.hip != j)));
+    }
+
+    #[test]
+    fn a_hand_on_the_ground_carries_a_force_and_no_moment() {
+        let (mut sim, legs) = standing();
+        let h = crate::physics::test_support::humanoid();
+        let limbs = limbs(&h, &legs);
+        let weight = sim.mass() * crate::physics::gravity::GRAVITY;
+        let hand = limbs
+            .iter()
+            .filter(|l| !l.foot)
+            .max_by_key(|l| l.chain.len())
+            .expect("a limb that is no foot");
+        let at = sim.world_from_body()[hand.contact].translation;
+        let contact = [GroundForce {
+            joint: hand.contact,
+            force: Vec3::new(0.0, 0.3 * weight, 0.0),
+            cop: at,
+        }];
+        let com = sim.root_com();
+        let force = Vec3::new(0.05 * weight, 0.05 * weight, 0.0);
+        let s = StanceSettings::default();
+        let share = carry(&mut sim, &limbs, &contact, com, force, Vec3::ZERO, &s);
+        assert_eq!(share.feet.len(), 1);
+        let f = share.feet[0].1;
+        assert!(f.x > 0.0, "{f}");
+        // A point passes no moment: what the pelvis gets is the force's own moment.
+        assert!(
+            (share.torque - (at - com).cross(f)).length() < 1e-3,
+            "{}",
+            share.torque
+        );
+        // Feet only: the hand carries nothing.
+        let feet_only = StanceSettings {
+            other_bodies: false,
+            ..s
+        };
+        let none = carry(
+            &mut sim,
+            &limbs,
+            &contact,
+            com,
+            force,
+            Vec3::ZERO,
+            &feet_only,
+        );
+        assert!(none.feet.is_empty());
+    }
+
+    #[test]
+    fn the_trunk_lends_pitch_and_roll_up_to_its_cap() {
+        let (mut sim, legs) = standing();
+        let h = crate::physics::test_support::humanoid();
+        let trunk = trunk(&h, &legs);
+        let mgm = sim.mass() * crate::physics::gravity::GRAVITY;
+        let s = StanceSettings::default();
+        let small = Vec3::new(0.02 * mgm, 0.3 * mgm, -0.03 * mgm);
+        let lent = lend_moment(&mut sim, &trunk, small, &s);
+        assert!(
+            (lent - Vec3::new(small.x, 0.0, small.z)).length() < 1e-3,
+            "{lent}"
+        );
+        let big = Vec3::new(2.0 * mgm, 0.0, 0.0);
+        let lent = lend_moment(&mut sim, &trunk, big, &s);
+        assert!(
+            (lent.length() - s.trunk_moment * mgm).abs() < 1e-2,
+            "{lent}"
+        );
+        // An internal torque: it is not the residual's.
+        sim.clear_forces();
+        lend_moment(&mut sim, &trunk, big, &s);
+        let (_, residual) = sim.applied_root_residual();
+        assert!(residual.length() < 1e-3, "{residual}");
+        let off = StanceSettings {
+            trunk_moment: 0.0,
+            ..s
+        };
+        assert_eq!(lend_moment(&mut sim, &trunk, big, &off), Vec3::ZERO);
+        assert_eq!(lend_moment(&mut sim, &[], big, &s), Vec3::ZERO);
     }
 
     fn sole() -> Sole {
@@ -406,7 +633,9 @@ mod tests {
         let weight = sim.mass() * crate::physics::gravity::GRAVITY;
         // A tenth of the weight pushed up through the feet, with exactly the moment that the
         // ground's forces at the feet's centres of pressure give it in proportion to their load.
-        let feet: Vec<&GroundForce> = stance_feet(&legs, &ground, weight, &s)
+        let limbs = limbs(&crate::physics::test_support::humanoid(), &legs);
+        let feet: Vec<&GroundForce> = carrying(&limbs, &ground, weight, &s)
+            .filter(|(l, _)| l.foot)
             .map(|(_, g)| g)
             .collect();
         assert!(!feet.is_empty());
@@ -416,7 +645,7 @@ mod tests {
             .iter()
             .map(|g| (g.cop - com).cross(force * (g.force.y / total)))
             .sum();
-        let share = carry(&mut sim, &legs, &ground, com, force, torque, &s);
+        let share = carry(&mut sim, &limbs, &ground, com, force, torque, &s);
         assert!(
             (share.force - force).length() < 0.02 * weight,
             "{} of {force}",
@@ -429,7 +658,7 @@ mod tests {
         );
         // A moment the soles cannot give: the legs carry what the soles allow, the rest is left.
         let twist = Vec3::new(5.0 * weight, 0.0, 0.0);
-        let share = carry(&mut sim, &legs, &ground, com, Vec3::ZERO, twist, &s);
+        let share = carry(&mut sim, &limbs, &ground, com, Vec3::ZERO, twist, &s);
         assert!(
             share.torque.x > 0.0 && share.torque.x < 0.5 * twist.x,
             "{}",
@@ -444,8 +673,11 @@ mod tests {
         let ground = sim.ground_forces(1.0 / 180.0);
         let s = StanceSettings::default();
         let weight = sim.mass() * crate::physics::gravity::GRAVITY;
-        let mut stance: Vec<(&Leg, &GroundForce)> =
-            stance_feet(&legs, &ground, weight, &s).collect();
+        let limbs = limbs(&crate::physics::test_support::humanoid(), &legs);
+        let foot = |leg: &Leg| limbs.iter().find(|l| l.contact == leg.ankle).expect("foot");
+        let mut stance: Vec<(&Limb, &GroundForce)> = carrying(&limbs, &ground, weight, &s)
+            .filter(|(l, _)| l.foot)
+            .collect();
         assert!(!stance.is_empty(), "a foot stands");
         // A second foot, made up, so that the shares of two feet are checked too.
         let other = GroundForce {
@@ -454,12 +686,12 @@ mod tests {
             cop: stance[0].1.cop + Vec3::new(0.3, 0.0, 0.2),
         };
         if stance.len() == 1 {
-            let leg = if stance[0].0 == &legs[0] {
+            let leg = if stance[0].0.contact == legs[0].ankle {
                 &legs[1]
             } else {
                 &legs[0]
             };
-            stance.push((leg, &other));
+            stance.push((foot(leg), &other));
         }
         let n = 6 * stance.len();
         let com = sim.root_com();

@@ -203,6 +203,12 @@ impl ProjectionConfig {
                 self.target_lead
             )));
         }
+        if !(0.0..=10.0).contains(&self.stance.trunk_moment) {
+            return Err(SimError::Invalid(format!(
+                "the trunk's moment must be 0 to 10 m g m, got {}",
+                self.stance.trunk_moment
+            )));
+        }
         if self.segments == 0 {
             return Err(SimError::Invalid(
                 "segments must be at least 1 (1: one simulation of the whole motion)".into(),

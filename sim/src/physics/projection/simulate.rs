@@ -98,6 +98,10 @@ struct Tracker<'a> {
     stance_horizontal: f32,
     dt: f32,
     legs: Vec<Leg>,
+    /// Every body that may carry the root's wrench when it touches the ground.
+    limbs: Vec<stance::Limb>,
+    /// The joints between the pelvis and its upper body, which lend it a moment.
+    trunk: Vec<usize>,
     /// The head's height above the body's lowest point standing (m).
     standing: f32,
     /// The ground's forces of the last physics step.
@@ -149,6 +153,8 @@ impl<'a> Tracker<'a> {
             stance_horizontal,
             dt: 1.0 / (seg.fps * cfg.sim.substeps as f32),
             legs: crate::legs::legs(h),
+            limbs: stance::limbs(h, &crate::legs::legs(h)),
+            trunk: stance::trunk(h, &crate::legs::legs(h)),
             standing: standing_head_height(h),
             ground: Vec::new(),
             airborne: 0,
@@ -338,7 +344,7 @@ impl<'a> Tracker<'a> {
         let com = self.sim.root_com();
         let share = stance::carry(
             &mut self.sim,
-            &self.legs,
+            &self.limbs,
             &self.ground,
             com,
             want_force,
@@ -350,18 +356,23 @@ impl<'a> Tracker<'a> {
             rotation_error(action.root.rot, self.sim.pose_root_rot()).length(),
         );
         let mut step_limits = self.limits.scaled(scale);
-        if stance::stance_feet(&self.legs, &self.ground, self.mass * GRAVITY, &cfg.stance)
-            .next()
-            .is_some()
-        {
+        if stance::a_foot_stands(&self.limbs, &self.ground, self.mass * GRAVITY, &cfg.stance) {
             step_limits.horizontal = step_limits.horizontal.min(self.stance_horizontal);
         }
         if in_flight {
             step_limits = step_limits.with_force_cap(cfg.flight_fraction * self.mass * GRAVITY);
         }
+        // The upper body lends a moment in stance only: in the air it would only turn the
+        // landing posture away from the reference's.
+        let lent = if in_flight {
+            Vec3::ZERO
+        } else {
+            let left = want_torque - share.torque;
+            stance::lend_moment(&mut self.sim, &self.trunk, left, &cfg.stance)
+        };
         self.sim.apply_residual(
             want_force - share.force,
-            want_torque - share.torque,
+            want_torque - share.torque - lent,
             &step_limits,
         );
     }
