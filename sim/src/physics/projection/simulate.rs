@@ -142,6 +142,7 @@ impl<'a> Tracker<'a> {
             .min(cfg.stance_horizontal_fraction)
             * mass
             * GRAVITY;
+        let legs = crate::legs::legs(h);
         let mut tracker = Tracker {
             h,
             seg,
@@ -152,9 +153,9 @@ impl<'a> Tracker<'a> {
             limits,
             stance_horizontal,
             dt: 1.0 / (seg.fps * cfg.sim.substeps as f32),
-            legs: crate::legs::legs(h),
-            limbs: stance::limbs(h, &crate::legs::legs(h)),
-            trunk: stance::trunk(h, &crate::legs::legs(h)),
+            limbs: stance::limbs(h, &legs),
+            trunk: stance::trunk(h, &legs),
+            legs,
             standing: standing_head_height(h),
             ground: Vec::new(),
             airborne: 0,
