@@ -7,7 +7,7 @@ use glam::Vec3;
 
 use super::character::{PoseVelocity, RootTarget};
 use super::gravity::GRAVITY;
-use super::planting::{FootPlanter, PlantSettings, capture_error};
+use super::planting::{FootPlanter, PlantSettings, capture_error, frames_to_landing};
 use crate::humanoid::Humanoid;
 use crate::motion::{JointValue, Pose};
 
@@ -38,6 +38,10 @@ pub struct Observation<'a> {
     /// generated motion's contact labels, [`crate::contact::FootContacts::frame`]; `None`: read
     /// them off its kinematics).
     pub contacts: Option<&'a [bool]>,
+    /// The contact flags of the frames after this one, to the motion's end, where the motion has
+    /// them (`contacts.len()` a frame; empty without): a policy may look ahead, since the
+    /// projection tracks a whole motion known in advance.
+    pub contacts_ahead: &'a [bool],
 
     /// Total mass (kg).
     pub mass: f32,
@@ -197,8 +201,15 @@ impl TrackingPolicy {
                 let error =
                     capture_error(obs.root_linear, target_velocity, obs.root_com.y, GRAVITY);
                 let told = obs.contacts.map(leg_stance);
+                let landing = landing_ahead(obs, told.as_ref().map_or(0, Vec::len), &settings);
                 let joints = planter
-                    .plant_balanced(obs.humanoid, obs.reference, error, told.as_deref())
+                    .plant_balanced(
+                        obs.humanoid,
+                        obs.reference,
+                        error,
+                        told.as_deref(),
+                        &landing,
+                    )
                     .joints;
                 let (shift, shift_rate) = planter.root_shift();
                 let planted = Planted {
@@ -211,6 +222,20 @@ impl TrackingPolicy {
             }
         }
     }
+}
+
+/// In how many frames each of `legs` legs lands, as the motion's contact labels ahead say
+/// ([`frames_to_landing`]; none without labels).
+fn landing_ahead(obs: &Observation, legs: usize, settings: &PlantSettings) -> Vec<Option<usize>> {
+    let points = obs.contacts.map_or(0, <[bool]>::len);
+    if points == 0 || legs == 0 {
+        return Vec::new();
+    }
+    frames_to_landing(
+        legs,
+        obs.contacts_ahead.chunks(points).map(leg_stance),
+        settings,
+    )
 }
 
 /// Each leg's stance from its sole points' contact flags (heel, toe): standing on either.
@@ -255,7 +280,7 @@ impl Policy for TrackingPolicy {
             let planter = Self::planter(&mut self.planter, settings, h, fps);
             for (i, f) in frames.iter().enumerate() {
                 let told = contacts.get(i).copied().flatten().map(leg_stance);
-                planter.plant_balanced(h, f, Vec3::ZERO, told.as_deref());
+                planter.plant_balanced(h, f, Vec3::ZERO, told.as_deref(), &[]);
             }
         }
         self.cached = None;

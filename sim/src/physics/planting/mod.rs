@@ -19,7 +19,10 @@
 //!   whose feet slide a lot, too far from the data (docs/decisions.md, "Foot planting");
 //! - a swing foot skimming the ground faster than [`PlantSettings::contact_speed`] is lifted to
 //!   [`PlantSettings::clearance`], so that it does not land while still swinging, and a planted
-//!   foot the leg cannot reach any more is lifted and brought back through the air;
+//!   foot the leg cannot reach any more is lifted and brought back through the air; the
+//!   skimming foot's lift fades out over the [`PlantSettings::landing_frames`] before the foot
+//!   lands where a generated motion's contact labels say when (`landing::frames_to_landing`), so
+//!   that the leg stretches for the ground as the reference's does;
 //! - out of stance `delta` decays by [`PlantSettings::release_decay`] per frame, so that the
 //!   swing leg returns smoothly to the reference;
 //! - the leg is solved for the ankle at `ankle_ref + delta` and the reference foot's world
@@ -48,6 +51,7 @@
 
 mod balance;
 mod ik;
+mod landing;
 mod planter;
 mod settings;
 #[cfg(test)]
@@ -55,5 +59,6 @@ mod tests;
 
 pub use balance::capture_error;
 pub(crate) use ik::solve_leg;
+pub(crate) use landing::frames_to_landing;
 pub use planter::FootPlanter;
 pub use settings::{FOLLOWED_CORRECTION, PlantSettings};

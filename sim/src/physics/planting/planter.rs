@@ -4,6 +4,7 @@
 use glam::Vec3;
 
 use super::ik::solve_leg;
+use super::landing::lift_kept;
 use super::settings::PlantSettings;
 use crate::contact::CONTACT_HEIGHT;
 use crate::fk::{body_lowest_points, forward_kinematics};
@@ -82,7 +83,7 @@ impl FootPlanter {
     /// after the feet and the legs re-solved (see the module docs). The same as
     /// [`FootPlanter::plant_balanced`] with no capture-point error.
     pub fn plant(&mut self, h: &Humanoid, reference: &Pose) -> Pose {
-        self.plant_balanced(h, reference, Vec3::ZERO, None)
+        self.plant_balanced(h, reference, Vec3::ZERO, None, &[])
     }
 
     /// [`FootPlanter::plant`] with the stance of each leg told (in [`crate::legs`] order) rather
@@ -90,7 +91,7 @@ impl FootPlanter {
     /// while its lowest point is below [`crate::contact::CONTACT_HEIGHT`] (the labels' own
     /// threshold; a foot the model lifts is not held); one it says swings is not.
     pub fn plant_told(&mut self, h: &Humanoid, reference: &Pose, told: &[bool]) -> Pose {
-        self.plant_balanced(h, reference, Vec3::ZERO, Some(told))
+        self.plant_balanced(h, reference, Vec3::ZERO, Some(told), &[])
     }
 
     /// [`FootPlanter::plant`], with the swing feet placed to catch the body (balance recovery by
@@ -112,13 +113,16 @@ impl FootPlanter {
     /// once the foot is in the air again. Off by default (see [`PlantSettings::balance_gain`]).
     ///
     /// `told`: each leg's stance as the motion says it ([`FootPlanter::plant_told`]); `None`
-    /// reads it off the reference.
+    /// reads it off the reference. `landing`: in how many frames each swing leg lands, as the
+    /// motion's labels say ([`super::landing::frames_to_landing`]; empty, as without labels: its
+    /// lift does not fade, [`PlantSettings::landing_frames`]).
     pub(crate) fn plant_balanced(
         &mut self,
         h: &Humanoid,
         reference: &Pose,
         capture_error: Vec3,
         told: Option<&[bool]>,
+        landing: &[Option<usize>],
     ) -> Pose {
         let world_from_body = forward_kinematics(h, reference);
         let lows = body_lowest_points(h, &world_from_body);
@@ -133,7 +137,17 @@ impl FootPlanter {
         // Pass 2: each leg's correction, relative to the shifted body.
         for (i, (foot, want)) in feet.into_iter().zip(&follow.wants).enumerate() {
             if let Some(foot) = foot {
-                self.correct(h, i, foot, *want, &follow, &world_from_pelvis, &mut out);
+                let kept = lift_kept(landing.get(i).copied().flatten(), &self.settings);
+                self.correct(
+                    h,
+                    i,
+                    foot,
+                    *want,
+                    &follow,
+                    kept,
+                    &world_from_pelvis,
+                    &mut out,
+                );
             }
         }
         out
@@ -289,7 +303,8 @@ impl FootPlanter {
 
     /// Leg `i`'s correction: a held foot keeps what the body's follow did not take (capped), a
     /// foot out of reach steps, a swing foot decays back to the reference and moves to its
-    /// balance place, a fast or stepping swing foot is lifted; the leg re-solved in `out`.
+    /// balance place, a fast or stepping swing foot is lifted (a fast one by `lift_kept` of its
+    /// lift, [`lift_kept`]); the leg re-solved in `out`.
     #[allow(clippy::too_many_arguments)]
     fn correct(
         &mut self,
@@ -298,6 +313,7 @@ impl FootPlanter {
         foot: Foot,
         want: Option<Vec3>,
         follow: &Follow,
+        lift_kept: f32,
         world_from_pelvis: &Iso3,
         out: &mut Pose,
     ) {
@@ -342,8 +358,10 @@ impl FootPlanter {
             state.balance = Vec3::ZERO;
         }
         // A swing foot skimming the ground fast, or stepping, is lifted to the clearance height.
-        let lift = if state.stepping || (!state.stance && speed >= s.contact_speed) {
+        let lift = if state.stepping {
             (s.clearance - low.y).max(0.0)
+        } else if !state.stance && speed >= s.contact_speed {
+            (s.clearance - low.y).max(0.0) * lift_kept
         } else {
             0.0
         };

@@ -23,6 +23,13 @@ pub struct PlantSettings {
     /// its reference do not brush the ground; 5 cm for given motions ([`PlantSettings::given`];
     /// docs/decisions.md, "Swing clearance").
     pub clearance: f32,
+    /// The swing lift fades out over this many frames before the foot lands, where a generated
+    /// motion's contact labels say when (`landing::frames_to_landing`): `k` frames before the
+    /// landing the share `min(1, (k - 1) / K)` of it is kept, so that the leg stretches for the
+    /// ground as the reference's does instead of staying bent and slamming the foot down in the
+    /// landing frame (0: no fade; motions without labels keep the whole lift). 4 by measurement
+    /// (docs/decisions.md, "Landing fade").
+    pub landing_frames: usize,
     /// Weight of the past in the smoothed slip speed that decides stance.
     pub smoothing: f32,
     /// The largest stance correction (m): beyond it the foot slides with the reference.
@@ -102,6 +109,7 @@ impl Default for PlantSettings {
             max_correction: 0.05,
             smoothing: 0.5,
             clearance: 0.065,
+            landing_frames: 4,
             root_follow: 0.0,
             max_root_shift: 10.0,
             root_return: 0.1,

@@ -225,11 +225,11 @@ fn swing_feet_land_along_the_capture_point_error() {
     for f in &m.frames {
         let p = plain.plant(&h, f);
         assert_eq!(
-            off.plant_balanced(&h, f, error, None),
+            off.plant_balanced(&h, f, error, None, &[]),
             p,
             "gain 0 changes nothing"
         );
-        let b = on.plant_balanced(&h, f, error, None);
+        let b = on.plant_balanced(&h, f, error, None, &[]);
         let (wp, wb) = (forward_kinematics(&h, &p), forward_kinematics(&h, &b));
         for (i, leg) in legs.iter().enumerate() {
             // Both in stance and the offset settled (not the first stances, when the foot
@@ -277,4 +277,64 @@ fn reset_forgets_the_stance() {
     }
     planter.reset();
     assert_eq!(planter.plant(&h, &m.frames[0]), first);
+}
+
+/// Told when each foot lands (the labels ahead), a skimming swing foot's lift fades out before
+/// it: the leg stretches for the ground with the reference's. Without the labels ahead the lift
+/// holds to the landing, the knee bent until the foot drops.
+#[test]
+fn a_swing_leg_reaches_for_the_ground_before_its_labelled_landing() {
+    let h = humanoid();
+    let m = grounded(&h, &walk(&h));
+    let labels = crate::contact::contact_labels(&h, &m);
+    let per = crate::contact::sole_points(&h).len();
+    let stance = |t: usize| -> Vec<bool> {
+        labels
+            .get(t * per..(t + 1) * per)
+            .unwrap_or(&[])
+            .chunks(crate::foot_contacts::POINTS_PER_FOOT)
+            .map(|foot| foot.iter().any(|&c| c > 0.5))
+            .collect()
+    };
+    let settings = PlantSettings::default();
+    let knees: Vec<usize> = legs(&h).iter().map(|l| l.slots[1]).collect();
+    let angle = |p: &crate::motion::Pose, k: usize| match p.joints[k] {
+        JointValue::Angle(a) => a,
+        JointValue::Rot(_) => f32::NAN,
+    };
+    // Mean knee difference to the reference over the frames just before a landing.
+    let bend = |fade: bool| {
+        let mut planter = FootPlanter::new(&h, settings, m.fps);
+        let (mut sum, mut n) = (0.0, 0);
+        for (t, f) in m.frames.iter().enumerate() {
+            let ahead = (t + 1..m.frames.len()).map(&stance);
+            let landing = if fade {
+                landing::frames_to_landing(knees.len(), ahead, &settings)
+            } else {
+                Vec::new()
+            };
+            let p = planter.plant_balanced(&h, f, Vec3::ZERO, Some(&stance(t)), &landing);
+            let soon = landing::frames_to_landing(
+                knees.len(),
+                (t + 1..m.frames.len()).map(&stance),
+                &settings,
+            );
+            for (i, &k) in knees.iter().enumerate() {
+                if soon[i].is_some_and(|s| s <= 2) && !stance(t)[i] {
+                    sum += (angle(&p, k) - angle(f, k)).abs();
+                    n += 1;
+                }
+            }
+        }
+        sum / n.max(1) as f32
+    };
+    let (faded, held) = (bend(true), bend(false));
+    assert!(
+        held > 0.2,
+        "without the fade the knee stays bent: {held} rad"
+    );
+    assert!(
+        faded < 0.3 * held,
+        "{faded} rad with the fade, {held} without"
+    );
 }

@@ -318,6 +318,11 @@ impl<'a> Tracker<'a> {
             reference_velocity: &seg.velocities[t],
             reference_com,
             contacts: seg.contacts.map(|c| c.frame(seg.offset + t)),
+            contacts_ahead: seg.contacts.map_or(&[], |c| {
+                c.flags
+                    .get((seg.offset + t + 1) * c.points..)
+                    .unwrap_or(&[])
+            }),
             mass: self.mass,
             fps: seg.fps,
         };
