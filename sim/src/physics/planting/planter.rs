@@ -358,10 +358,11 @@ impl FootPlanter {
             state.balance = Vec3::ZERO;
         }
         // A swing foot skimming the ground fast, or stepping, is lifted to the clearance height.
+        let clear = (s.clearance - low.y).max(0.0);
         let lift = if state.stepping {
-            (s.clearance - low.y).max(0.0)
+            clear
         } else if !state.stance && speed >= s.contact_speed {
-            (s.clearance - low.y).max(0.0) * lift_kept
+            clear * lift_kept
         } else {
             0.0
         };

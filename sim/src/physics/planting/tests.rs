@@ -101,6 +101,22 @@ fn planted(h: &Humanoid, m: &Motion) -> Motion {
     out
 }
 
+/// Each leg's stance per frame (in [`legs`] order) as `m`'s own contact labels give it (a leg
+/// stands on either sole point): what a model's labels tell the planter.
+fn labelled_stance(h: &Humanoid, m: &Motion) -> Vec<Vec<bool>> {
+    let labels = crate::contact::contact_labels(h, m);
+    let per = crate::contact::sole_points(h).len();
+    labels
+        .chunks(per)
+        .map(|frame| {
+            frame
+                .chunks(crate::foot_contacts::POINTS_PER_FOOT)
+                .map(|foot| foot.iter().any(|&c| c > 0.5))
+                .collect()
+        })
+        .collect()
+}
+
 /// `m` with its root swaying 3 cm forward and back at 1.5 Hz: its stance feet slide.
 fn swaying(m: &Motion) -> Motion {
     let mut out = m.clone();
@@ -131,8 +147,7 @@ fn told_stance_is_what_is_planted() {
     let h = humanoid();
     let m = grounded(&h, &walk(&h));
     let swaying = swaying(&m);
-    let labels = crate::contact::contact_labels(&h, &m);
-    let per = crate::contact::sole_points(&h).len();
+    let stance = labelled_stance(&h, &m);
     let plant = |told: &dyn Fn(usize) -> Vec<bool>| {
         let mut planter = FootPlanter::new(&h, PlantSettings::default(), m.fps);
         let mut out = swaying.clone();
@@ -143,14 +158,8 @@ fn told_stance_is_what_is_planted() {
         }
         (physics_metrics(&h, &out).skate_mm, held)
     };
-    let stance = |t: usize| {
-        labels[t * per..(t + 1) * per]
-            .chunks(crate::foot_contacts::POINTS_PER_FOOT)
-            .map(|foot| foot.iter().any(|&c| c > 0.5))
-            .collect()
-    };
     let before = physics_metrics(&h, &swaying).skate_mm;
-    let (labelled, held) = plant(&stance);
+    let (labelled, held) = plant(&|t| stance[t].clone());
     assert!(labelled < 0.2 * before, "skate {before} -> {labelled}");
     assert!(held > m.frames.len(), "{held} foot-frames held");
     let (_, held) = plant(&|_| vec![false; 2]);
@@ -286,16 +295,7 @@ fn reset_forgets_the_stance() {
 fn a_swing_leg_reaches_for_the_ground_before_its_labelled_landing() {
     let h = humanoid();
     let m = grounded(&h, &walk(&h));
-    let labels = crate::contact::contact_labels(&h, &m);
-    let per = crate::contact::sole_points(&h).len();
-    let stance = |t: usize| -> Vec<bool> {
-        labels
-            .get(t * per..(t + 1) * per)
-            .unwrap_or(&[])
-            .chunks(crate::foot_contacts::POINTS_PER_FOOT)
-            .map(|foot| foot.iter().any(|&c| c > 0.5))
-            .collect()
-    };
+    let stance = labelled_stance(&h, &m);
     let settings = PlantSettings::default();
     let knees: Vec<usize> = legs(&h).iter().map(|l| l.slots[1]).collect();
     let angle = |p: &crate::motion::Pose, k: usize| match p.joints[k] {
@@ -307,20 +307,12 @@ fn a_swing_leg_reaches_for_the_ground_before_its_labelled_landing() {
         let mut planter = FootPlanter::new(&h, settings, m.fps);
         let (mut sum, mut n) = (0.0, 0);
         for (t, f) in m.frames.iter().enumerate() {
-            let ahead = (t + 1..m.frames.len()).map(&stance);
-            let landing = if fade {
-                landing::frames_to_landing(knees.len(), ahead, &settings)
-            } else {
-                Vec::new()
-            };
-            let p = planter.plant_balanced(&h, f, Vec3::ZERO, Some(&stance(t)), &landing);
-            let soon = landing::frames_to_landing(
-                knees.len(),
-                (t + 1..m.frames.len()).map(&stance),
-                &settings,
-            );
+            let ahead = stance[t + 1..].iter().cloned();
+            let soon = landing::frames_to_landing(knees.len(), ahead, &settings);
+            let landing = if fade { &soon[..] } else { &[] };
+            let p = planter.plant_balanced(&h, f, Vec3::ZERO, Some(&stance[t]), landing);
             for (i, &k) in knees.iter().enumerate() {
-                if soon[i].is_some_and(|s| s <= 2) && !stance(t)[i] {
+                if soon[i].is_some_and(|s| s <= 2) && !stance[t][i] {
                     sum += (angle(&p, k) - angle(f, k)).abs();
                     n += 1;
                 }
