@@ -55,6 +55,10 @@ pub struct Args {
     /// (`sim::physics::stance::StanceSettings::other_bodies`).
     #[arg(long)]
     feet_only: bool,
+    /// No joint holds the weight of what is off the ground below it: the PD springs alone do
+    /// (`sim::physics::stance::StanceSettings::hold_weight`).
+    #[arg(long)]
+    no_weight_hold: bool,
     /// The most pitch and roll moment the upper body lends the pelvis, in m g m (0: none;
     /// `sim::physics::stance::lend_moment`).
     #[arg(long, default_value_t = sim::physics::stance::StanceSettings::default().trunk_moment)]
@@ -87,6 +91,7 @@ pub fn run(a: Args) -> Result<()> {
     cfg.sim.implicit_coriolis = a.implicit_coriolis;
     cfg.stance.enabled = !a.no_stance_legs;
     cfg.stance.other_bodies = !a.feet_only;
+    cfg.stance.hold_weight = !a.no_weight_hold;
     cfg.stance.trunk_moment = a.trunk_moment;
     cfg.residual_floor = a.residual_floor;
     cfg.target_lead = a.target_lead;

@@ -68,6 +68,10 @@ pub struct StanceSettings {
     /// The most of the pitch and roll moment the ground cannot give that the upper body lends
     /// the pelvis ([`lend_moment`]), as a multiple of `m g` times a metre (0: none).
     pub trunk_moment: f32,
+    /// Whether every joint whose subtree touches nothing holds that subtree's weight
+    /// (gravity compensation, [`crate::physics::SimCharacter`]'s `hold_weight_off_ground`), so
+    /// that a swing leg's PD spring does not sag below its target.
+    pub hold_weight: bool,
 }
 
 impl Default for StanceSettings {
@@ -84,6 +88,7 @@ impl Default for StanceSettings {
             min_load: 0.05,
             other_bodies: true,
             trunk_moment: 0.2,
+            hold_weight: true,
         }
     }
 }

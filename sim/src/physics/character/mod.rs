@@ -23,6 +23,7 @@
 mod build;
 mod drive;
 mod ground;
+mod hold;
 mod root;
 mod settings;
 mod state;

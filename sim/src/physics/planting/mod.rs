@@ -22,7 +22,8 @@
 //!   foot the leg cannot reach any more is lifted and brought back through the air; the
 //!   skimming foot's lift fades out over the [`PlantSettings::landing_frames`] before the foot
 //!   lands where a generated motion's contact labels say when (`landing::frames_to_landing`), so
-//!   that the leg stretches for the ground as the reference's does;
+//!   that the leg stretches for the ground as the reference's does; a foot that has just left
+//!   stance is lifted too, for [`PlantSettings::takeoff_frames`], so that its toe does not drag;
 //! - out of stance `delta` decays by [`PlantSettings::release_decay`] per frame, so that the
 //!   swing leg returns smoothly to the reference;
 //! - the leg is solved for the ankle at `ankle_ref + delta` and the reference foot's world

@@ -20,6 +20,8 @@ struct LegState {
     smoothed: Vec3,
     /// Released from stance because the leg could not reach: lifted until `delta` is small.
     stepping: bool,
+    /// Frames of take-off lift left: set when the foot leaves stance.
+    takeoff: usize,
     /// Horizontal correction added to the reference ankle (m).
     delta: Vec3,
     /// Horizontal balance offset added to the ankle: set in swing from the capture-point error,
@@ -192,6 +194,9 @@ impl FootPlanter {
             } else {
                 low.y < settings.contact_height && speed < settings.contact_speed
             };
+        if was && !state.stance {
+            state.takeoff = settings.takeoff_frames;
+        }
         state.previous = Some((foot, low));
         Some(Foot {
             world_from_foot: foot,
@@ -303,8 +308,8 @@ impl FootPlanter {
 
     /// Leg `i`'s correction: a held foot keeps what the body's follow did not take (capped), a
     /// foot out of reach steps, a swing foot decays back to the reference and moves to its
-    /// balance place, a fast or stepping swing foot is lifted (a fast one by `lift_kept` of its
-    /// lift, [`lift_kept`]); the leg re-solved in `out`.
+    /// balance place, a fast, stepping or just released swing foot is lifted (a fast one by
+    /// `lift_kept` of its lift, [`lift_kept`]); the leg re-solved in `out`.
     #[allow(clippy::too_many_arguments)]
     fn correct(
         &mut self,
@@ -357,14 +362,22 @@ impl FootPlanter {
         if state.balance.length_squared() < 1e-8 {
             state.balance = Vec3::ZERO;
         }
-        // A swing foot skimming the ground fast, or stepping, is lifted to the clearance height.
+        // A swing foot skimming the ground fast, or stepping, is lifted to the clearance height;
+        // one taking off, to the take-off clearance.
         let clear = (s.clearance - low.y).max(0.0);
+        let taking_off = !state.stance && state.takeoff > 0;
+        state.takeoff = state.takeoff.saturating_sub(1);
         let lift = if state.stepping {
             clear
         } else if !state.stance && speed >= s.contact_speed {
             clear * lift_kept
         } else {
             0.0
+        };
+        let lift = if taking_off {
+            lift.max(s.takeoff_clearance - low.y)
+        } else {
+            lift
         };
         let correction = state.delta + state.balance + Vec3::Y * lift;
         if correction != Vec3::ZERO {

@@ -30,6 +30,15 @@ pub struct PlantSettings {
     /// landing frame (0: no fade; motions without labels keep the whole lift). 4 by measurement
     /// (docs/decisions.md, "Landing fade").
     pub landing_frames: usize,
+    /// A foot that leaves stance (and is not skimming fast, which the clearance lifts) is lifted
+    /// so that its lowest point is at least [`PlantSettings::takeoff_clearance`] high for this
+    /// many frames, the frame it leaves included: its toe does not drag along the ground as the
+    /// leg swings forward, as the simulated foot, a little lower and later than its target,
+    /// would (0: off). 1 by measurement (docs/decisions.md, "Take-off lift").
+    pub takeoff_frames: usize,
+    /// The take-off lift's height (m): 9 cm, for one frame (the simulated foot rises a fraction
+    /// of it).
+    pub takeoff_clearance: f32,
     /// Weight of the past in the smoothed slip speed that decides stance.
     pub smoothing: f32,
     /// The largest stance correction (m): beyond it the foot slides with the reference.
@@ -110,6 +119,8 @@ impl Default for PlantSettings {
             smoothing: 0.5,
             clearance: 0.065,
             landing_frames: 4,
+            takeoff_frames: 1,
+            takeoff_clearance: 0.09,
             root_follow: 0.0,
             max_root_shift: 10.0,
             root_return: 0.1,

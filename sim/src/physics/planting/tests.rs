@@ -296,7 +296,12 @@ fn a_swing_leg_reaches_for_the_ground_before_its_labelled_landing() {
     let h = humanoid();
     let m = grounded(&h, &walk(&h));
     let stance = labelled_stance(&h, &m);
-    let settings = PlantSettings::default();
+    // The fade alone: a foot whose labels flicker out of stance for a frame or two just before
+    // it lands again would also take the take-off lift.
+    let settings = PlantSettings {
+        takeoff_frames: 0,
+        ..PlantSettings::default()
+    };
     let knees: Vec<usize> = legs(&h).iter().map(|l| l.slots[1]).collect();
     let angle = |p: &crate::motion::Pose, k: usize| match p.joints[k] {
         JointValue::Angle(a) => a,
@@ -328,5 +333,44 @@ fn a_swing_leg_reaches_for_the_ground_before_its_labelled_landing() {
     assert!(
         faded < 0.3 * held,
         "{faded} rad with the fade, {held} without"
+    );
+}
+
+/// The frame a labelled stance ends, the foot is lifted to the take-off clearance (its toe does
+/// not drag as the leg swings forward); with no take-off frames it is lifted no higher than a
+/// skimming swing foot.
+#[test]
+fn a_foot_leaving_stance_is_lifted_clear() {
+    let h = humanoid();
+    let m = grounded(&h, &walk(&h));
+    let stance = labelled_stance(&h, &m);
+    let ankles: Vec<usize> = legs(&h).iter().map(|l| l.ankle).collect();
+    // Mean lowest point of the feet in the frames their stance ends.
+    let height = |settings: PlantSettings| {
+        let mut planter = FootPlanter::new(&h, settings, m.fps);
+        let (mut sum, mut n) = (0.0, 0);
+        for (t, f) in m.frames.iter().enumerate() {
+            let p = planter.plant_told(&h, f, &stance[t]);
+            let lows = crate::fk::body_lowest_points(&h, &forward_kinematics(&h, &p));
+            for (i, &a) in ankles.iter().enumerate() {
+                if t > 0 && stance[t - 1][i] && !stance[t][i] {
+                    sum += lows[a].map_or(f32::NAN, |l| l.y);
+                    n += 1;
+                }
+            }
+        }
+        assert!(n >= 4, "{n} take-offs");
+        sum / n as f32
+    };
+    let settings = PlantSettings::default();
+    let lifted = height(settings);
+    let not = height(PlantSettings {
+        takeoff_frames: 0,
+        ..settings
+    });
+    // Without it the foot is at most lifted as a skimming foot is, to the clearance.
+    assert!(
+        lifted > settings.takeoff_clearance - 0.005 && not < settings.clearance + 0.005,
+        "take-off lowest point {lifted} m, without the lift {not} m"
     );
 }

@@ -339,11 +339,16 @@ impl<'a> Tracker<'a> {
 
     /// The action's forces on the body: PD targets on the joints, the root's wanted wrench
     /// through the stance legs, the rest as the residual within this step's limits (the flight
-    /// budget too when `in_flight`).
+    /// budget too when `in_flight`), the weight of what is off the ground held by its joints.
     fn push(&mut self, action: &Action, in_flight: bool) {
         let cfg = self.cfg;
         self.sim.clear_forces();
         self.sim.drive_joints(&action.targets, &action.target_rates);
+        // In flight the whole body falls together and nothing needs holding.
+        if cfg.stance.hold_weight && !in_flight {
+            let touching: Vec<usize> = self.ground.iter().map(|g| g.joint).collect();
+            self.sim.hold_weight_off_ground(&touching);
+        }
         let (want_force, want_torque) =
             self.sim
                 .root_wrench_wanted(&action.root, &self.gains, self.dt);
