@@ -30,9 +30,9 @@ pub struct PlantSettings {
     /// landing frame (0: no fade; motions without labels keep the whole lift). 4 by measurement
     /// (docs/decisions.md, "Landing fade").
     pub landing_frames: usize,
-    /// A foot that leaves stance (and is not skimming fast, which the clearance lifts) is lifted
-    /// so that its lowest point is at least [`PlantSettings::takeoff_clearance`] high for this
-    /// many frames, the frame it leaves included: its toe does not drag along the ground as the
+    /// A foot that leaves stance is lifted so that its lowest point is at least
+    /// [`PlantSettings::takeoff_clearance`] high (higher where the skimming lift asks more) for
+    /// this many frames, the frame it leaves included: its toe does not drag along the ground as the
     /// leg swings forward, as the simulated foot, a little lower and later than its target,
     /// would (0: off). 1 by measurement (docs/decisions.md, "Take-off lift").
     pub takeoff_frames: usize,
