@@ -18,6 +18,7 @@
 
 pub mod assets;
 pub mod evaluation;
+pub mod guide;
 pub mod lecture;
 pub mod model;
 pub mod pipeline;

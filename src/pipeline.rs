@@ -5,8 +5,10 @@
 //! humanoid imitate it ([`sim::physics::project`]), and encodes and normalises what it did.
 
 use sampler::{Projection, Sample, SampleError};
+
+use crate::guide::{GuideFeedback, in_own_terms, root_velocity_change};
 use sim::carry::{CarryReport, CarrySettings, carry_root};
-use sim::codec::{Features, Placement, decode, encode};
+use sim::codec::{Features, Placement, contact_count, decode, encode, feature_dim};
 use sim::physics::planting::PlantSettings;
 use sim::physics::{ProjectionConfig, ProjectionReport, TrackingPolicy, project};
 use sim::{Humanoid, Motion};
@@ -101,6 +103,13 @@ pub struct SimProjection {
     pub carry: Option<CarrySettings>,
     /// What the last correction did (the result's, once a run is over).
     pub carried: Option<CarryReport>,
+    /// How a guiding projection's planting and what it gives back differ from the result's
+    /// ([`crate::guide`]).
+    pub guide: GuideFeedback,
+    /// The last corrected motion and the planar root velocity its correction took off (`x~ -
+    /// carried(x~)`, features 1 and 2 a frame), for its guide to give back
+    /// ([`crate::guide::in_own_terms`]).
+    glide: Option<(Sample, Vec<[f32; 2]>)>,
 }
 
 impl SimProjection {
@@ -123,6 +132,8 @@ impl SimProjection {
             planting,
             carry: None,
             carried: None,
+            guide: GuideFeedback::default(),
+            glide: None,
         }
     }
 
@@ -133,6 +144,12 @@ impl SimProjection {
         self
     }
 
+    /// The same projection with the guides' planting and feedback `guide` ([`crate::guide`]).
+    pub fn with_guide(mut self, guide: GuideFeedback) -> Self {
+        self.guide = guide;
+        self
+    }
+
     /// The same projection with `substeps` physics steps per frame in the guiding projections
     /// ([`Projection::project_guide`]).
     pub fn with_guide_substeps(mut self, substeps: usize) -> Self {
@@ -140,11 +157,13 @@ impl SimProjection {
         self
     }
 
-    /// Decodes `x`, projects it with `config`, keeps the report and encodes the result.
+    /// Decodes `x`, projects it with `config` and `planting`, keeps the report and encodes the
+    /// result.
     fn project_with(
         &mut self,
         x: &Sample,
         config: &ProjectionConfig,
+        planting: Option<PlantSettings>,
     ) -> Result<Sample, SampleError> {
         let motion = self
             .space
@@ -153,7 +172,7 @@ impl SimProjection {
         let (projected, report) = project(
             &self.humanoid,
             &motion,
-            &mut TrackingPolicy::with_planting(self.planting),
+            &mut TrackingPolicy::with_planting(planting),
             config,
         )
         .map_err(|e| SampleError::Projection(e.to_string()))?;
@@ -169,22 +188,40 @@ impl Projection for SimProjection {
         let Some(c) = &self.carry else {
             return Ok(x);
         };
-        let (x, report) = self
+        let (carried, report) = self
             .space
             .carried(&self.humanoid, &x, c)
             .map_err(|e| SampleError::Projection(e.to_string()))?;
         self.carried = Some(report);
-        Ok(x)
+        self.glide = Some((carried.clone(), root_velocity_change(&x, &carried)));
+        Ok(carried)
     }
 
     fn project(&mut self, x: &Sample) -> Result<Sample, SampleError> {
         let config = self.config.clone();
-        self.project_with(x, &config)
+        self.project_with(x, &config, self.planting)
     }
 
     fn project_guide(&mut self, x: &Sample) -> Result<Sample, SampleError> {
         let mut config = self.config.clone();
         config.sim.substeps = self.guide_substeps;
-        self.project_with(x, &config)
+        let planting = self.planting.map(|p| PlantSettings {
+            clearance: self.guide.clearance,
+            takeoff_frames: 0,
+            ..p
+        });
+        let mut projected = self.project_with(x, &config, planting)?;
+        if self.guide.own_terms {
+            let contacts = if x.dim == feature_dim(&self.humanoid) {
+                contact_count(&self.humanoid)
+            } else {
+                0
+            };
+            // The glide of this very motion's correction, if it had one.
+            let glide = self.glide.as_ref().filter(|(c, _)| c == x);
+            let glide = glide.map(|(_, g)| g.as_slice());
+            in_own_terms(&mut projected, x, glide, contacts);
+        }
+        Ok(projected)
     }
 }

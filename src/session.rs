@@ -18,6 +18,7 @@ use sim::physics::planting::PlantSettings;
 use sim::physics::{ProjectionConfig, SimSettings, TrackingPolicy};
 use sim::{Humanoid, Motion};
 
+use crate::guide::GuideFeedback;
 use crate::model::ModelInfo;
 use crate::pipeline::{FeatureSpace, SimProjection};
 
@@ -38,6 +39,8 @@ pub const MAX_SUBSTEPS: usize = sim::physics::MAX_SUBSTEPS;
 /// denoising steps, so they may be coarser than the result's; 3 halve their cost and measured
 /// as 6 do (docs/decisions.md, "Guide substeps").
 pub const DEFAULT_GUIDE_SUBSTEPS: usize = 3;
+/// Largest swing clearance of the guides' planting (m).
+pub const MAX_GUIDE_CLEARANCE: f32 = 0.3;
 /// Most projection segments.
 pub const MAX_SEGMENTS: usize = 64;
 /// Largest `--balance-gain`.
@@ -240,6 +243,12 @@ pub struct ProjectionSettings {
     /// Physics steps per frame of the sampler's projections before its last step, whose results
     /// only guide the later denoising steps ([`sampler::Projection::project_guide`]).
     pub guide_substeps: usize,
+    /// The swing clearance (m) of the guides' foot planting, without a take-off lift
+    /// ([`GuideFeedback::clearance`]; the result's is `PlantSettings`').
+    pub guide_clearance: f32,
+    /// Whether a guide is given back in the denoiser's own terms: the glide the carry took off
+    /// and the model's contact labels ([`GuideFeedback::own_terms`], [`crate::guide`]).
+    pub guide_own_terms: bool,
     /// Segments simulated in parallel ([`ProjectionConfig::segments`]).
     pub segments: usize,
     /// Whether the tracking policy plants the reference's stance feet (`sim::physics::planting`).
@@ -265,6 +274,8 @@ impl Default for ProjectionSettings {
             residual_budget: config.residual_budget,
             substeps: config.sim.substeps,
             guide_substeps: DEFAULT_GUIDE_SUBSTEPS,
+            guide_clearance: GuideFeedback::default().clearance,
+            guide_own_terms: GuideFeedback::default().own_terms,
             segments: config.segments,
             foot_planting: true,
             root_follow: RootFollow::Generated,
@@ -277,7 +288,8 @@ impl Default for ProjectionSettings {
 
 impl ProjectionSettings {
     /// An error unless the budget is 0 to [`MAX_RESIDUAL_BUDGET`], substeps 1 to
-    /// [`MAX_SUBSTEPS`] and segments 1 to [`MAX_SEGMENTS`] (and [`ProjectionConfig::validate`]).
+    /// [`MAX_SUBSTEPS`], the guides' clearance 0 to [`MAX_GUIDE_CLEARANCE`] and segments 1 to
+    /// [`MAX_SEGMENTS`] (and [`ProjectionConfig::validate`]).
     pub fn validate(&self) -> Result<(), SessionError> {
         if !(0.0..=MAX_RESIDUAL_BUDGET).contains(&self.residual_budget) {
             return Err(SessionError::Limit(format!(
@@ -295,6 +307,12 @@ impl ProjectionSettings {
             return Err(SessionError::Limit(format!(
                 "--guide-substeps must be 1 to {MAX_SUBSTEPS}, got {}",
                 self.guide_substeps
+            )));
+        }
+        if !(0.0..=MAX_GUIDE_CLEARANCE).contains(&self.guide_clearance) {
+            return Err(SessionError::Limit(format!(
+                "--guide-clearance must be 0 to {MAX_GUIDE_CLEARANCE} m, got {}",
+                self.guide_clearance
             )));
         }
         if !(1..=MAX_SEGMENTS).contains(&self.segments) {
@@ -370,6 +388,10 @@ impl ProjectionSettings {
             self.planting(true),
             self.guide_substeps,
         )
+        .with_guide(GuideFeedback {
+            clearance: self.guide_clearance,
+            own_terms: self.guide_own_terms,
+        })
     }
 }
 

@@ -5,8 +5,10 @@
 #[path = "../sim/tests/common/mod.rs"]
 mod common;
 
+use physdiff::guide::GuideFeedback;
 use physdiff::pipeline::{FeatureSpace, SimProjection};
 use sampler::Projection;
+use sim::carry::CarrySettings;
 use sim::codec::{Placement, decode, encode};
 use sim::physics::planting::PlantSettings;
 use sim::physics::{ProjectionConfig, physics_metrics};
@@ -100,24 +102,95 @@ fn foot_planting_can_be_switched_off() {
 }
 
 #[test]
-fn a_guiding_projection_is_the_projection_at_the_guide_substeps() {
+fn a_guiding_projection_is_the_projection_at_the_guide_substeps_and_planting() {
     let (h, space, x) = walk_in_unit_features();
     let base = projection(&h, &space, Default::default(), true);
-    // With the result's substeps the guide is the full projection.
     let full = base.clone().project(&x).unwrap();
-    assert_eq!(base.clone().project_guide(&x).unwrap().data, full.data);
-    // With 3 substeps: exactly the projection simulated at 3.
-    let guide = base
+    let guide = GuideFeedback {
+        own_terms: false,
+        ..Default::default()
+    };
+    // At 3 substeps: exactly the projection simulated at 3 with the guides' planting (their
+    // clearance, no take-off lift).
+    let got = base
         .clone()
         .with_guide_substeps(3)
+        .with_guide(guide)
         .project_guide(&x)
         .unwrap();
     let mut coarse = base.config.clone();
     coarse.sim.substeps = 3;
-    let expected = projection(&h, &space, coarse, true).project(&x).unwrap();
-    assert_eq!(guide.data, expected.data);
-    assert_ne!(guide.data, full.data, "the substeps change the simulation");
-    // The result's projection keeps its own substeps.
-    let result = base.with_guide_substeps(3).project(&x).unwrap();
+    let mut expected = projection(&h, &space, coarse, true);
+    expected.planting = base.planting.map(|p| PlantSettings {
+        clearance: guide.clearance,
+        takeoff_frames: 0,
+        ..p
+    });
+    assert_eq!(got.data, expected.project(&x).unwrap().data);
+    assert_ne!(got.data, full.data, "the substeps change the simulation");
+    // The result's projection keeps its own substeps and planting.
+    let result = base
+        .with_guide_substeps(3)
+        .with_guide(guide)
+        .project(&x)
+        .unwrap();
     assert_eq!(result.data, full.data);
+}
+
+#[test]
+fn a_guide_is_given_back_with_the_glide_its_correction_took_off_and_the_models_labels() {
+    let (h, space, x) = walk_in_unit_features();
+    // The walk's root sped up by 0.3 m/s (in unit features): a glide the legs do not step.
+    let mut gliding = x.clone();
+    gliding.data.chunks_mut(x.dim).for_each(|r| r[1] += 0.3);
+    let mut own =
+        projection(&h, &space, Default::default(), true).with_carry(Some(CarrySettings::default()));
+    let mut plain = own.clone().with_guide(GuideFeedback {
+        own_terms: false,
+        ..Default::default()
+    });
+    let corrected = own.correct(gliding.clone()).unwrap();
+    assert_eq!(plain.correct(gliding.clone()).unwrap(), corrected);
+    let taken: Vec<[f32; 2]> = gliding
+        .data
+        .chunks(x.dim)
+        .zip(corrected.data.chunks(x.dim))
+        .map(|(g, c)| [g[1] - c[1], g[2] - c[2]])
+        .collect();
+    assert!(
+        taken.iter().map(|t| t[0]).sum::<f32>() / taken.len() as f32 > 0.2,
+        "the carry takes the glide off"
+    );
+    let simulated = plain.project_guide(&corrected).unwrap();
+    let given = own.project_guide(&corrected).unwrap();
+    let labels = sim::codec::contact_count(&h);
+    for (t, ((g, s), c)) in given
+        .data
+        .chunks(x.dim)
+        .zip(simulated.data.chunks(x.dim))
+        .zip(corrected.data.chunks(x.dim))
+        .enumerate()
+    {
+        assert!(
+            (g[1] - (s[1] + taken[t][0])).abs() < 1e-5
+                && (g[2] - (s[2] + taken[t][1])).abs() < 1e-5,
+            "frame {t}: the glide given back"
+        );
+        assert_eq!(
+            g[3..x.dim - labels],
+            s[3..x.dim - labels],
+            "frame {t}: the simulation's pose"
+        );
+        assert_eq!(
+            g[x.dim - labels..],
+            c[x.dim - labels..],
+            "frame {t}: the model's labels"
+        );
+        assert_eq!(g[0], s[0]);
+    }
+    // A motion other than the corrected one gets no glide back.
+    let other = own.project_guide(&x).unwrap();
+    let other_plain = plain.project_guide(&x).unwrap();
+    let rows = other.data.chunks(x.dim).zip(other_plain.data.chunks(x.dim));
+    assert!(rows.clone().all(|(a, b)| a[1] == b[1] && a[2] == b[2]));
 }

@@ -57,6 +57,17 @@ pub struct ProjectionArgs {
     /// `--substeps`).
     #[arg(long, default_value_t = ProjectionSettings::default().guide_substeps)]
     pub guide_substeps: usize,
+    /// The swing clearance (m) of the foot planting in the sampler's projections before its last
+    /// step, which have no take-off lift either (the result's lifts the swing feet higher;
+    /// `physdiff::guide`).
+    #[arg(long, value_name = "M", default_value_t = ProjectionSettings::default().guide_clearance)]
+    pub guide_clearance: f32,
+    /// Give the sampler's projections before its last step back to the denoiser as simulated:
+    /// their root velocity without the glide that the legs' carry took off, their contact labels
+    /// read off the simulated feet (by default the denoiser gets both back in its own terms;
+    /// `physdiff::guide`).
+    #[arg(long)]
+    pub guides_as_simulated: bool,
     /// Segments the projection simulates in parallel, one thread each (1: one simulation of the
     /// whole motion; see `sim::physics::project`).
     #[arg(long, default_value_t = ProjectionSettings::default().segments)]
@@ -97,6 +108,8 @@ impl ProjectionArgs {
             residual_budget: self.residual_budget,
             substeps: self.substeps,
             guide_substeps: self.guide_substeps,
+            guide_clearance: self.guide_clearance,
+            guide_own_terms: !self.guides_as_simulated,
             segments: self.segments,
             foot_planting: !self.no_foot_planting,
             root_follow: self.root_follow,

@@ -105,7 +105,7 @@ fn intro_md(s: &EvalSettings, outcomes: &[Outcome], heldout: f64, held_windows: 
     let mut md = String::new();
     md.push_str("# physdiff eval\n\n");
     md.push_str(&format!(
-        "{} seeds per content x {} contents (each seed asks for the next of the content's styles, each content starting where the one before left off), {} frames, {} steps, guidance {}, eta {}, residual budget {}, {} physics steps per frame ({} in the projections before the last sampling step, which only guide){}, {}.\n",
+        "{} seeds per content x {} contents (each seed asks for the next of the content's styles, each content starting where the one before left off), {} frames, {} steps, guidance {}, eta {}, residual budget {}, {} physics steps per frame ({} in the projections before the last sampling step, which only guide, with a swing clearance of {} m{}){}, {}.\n",
         s.seeds,
         outcomes
             .iter()
@@ -119,6 +119,12 @@ fn intro_md(s: &EvalSettings, outcomes: &[Outcome], heldout: f64, held_windows: 
         s.projection.residual_budget,
         s.projection.substeps,
         s.projection.guide_substeps,
+        s.projection.guide_clearance,
+        if s.projection.guide_own_terms {
+            ", given back in the denoiser's terms"
+        } else {
+            ", given back as simulated"
+        },
         match (s.projection.foot_planting, s.projection.root_follow.follows(true)) {
             (false, _) => ", no foot planting",
             (true, true) => ", the root following the planted feet",

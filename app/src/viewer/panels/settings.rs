@@ -185,7 +185,9 @@ fn sampling_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings, range: [usize; 2
 /// the rest into the limits the CLI and the validation share (`physdiff::session`'s `MAX_*`; a
 /// slider's range is only how far it drags). One message per value changed.
 pub fn clamp_typed(s: &mut SessionSettings, [shortest, longest]: [usize; 2]) -> Vec<String> {
-    use physdiff::session::{MAX_GUIDANCE, MAX_RESIDUAL_BUDGET, MAX_STEPS, MAX_SUBSTEPS};
+    use physdiff::session::{
+        MAX_GUIDANCE, MAX_GUIDE_CLEARANCE, MAX_RESIDUAL_BUDGET, MAX_STEPS, MAX_SUBSTEPS,
+    };
     let p = &mut s.sampling;
     let r = &mut s.projection;
     let frames = clamped(&mut p.frames, shortest, longest.max(shortest)).map(|(typed, kept)| {
@@ -204,6 +206,12 @@ pub fn clamp_typed(s: &mut SessionSettings, [shortest, longest]: [usize; 2]) -> 
         ),
         said("physics substeps", &mut r.substeps, 1, MAX_SUBSTEPS),
         said("guide substeps", &mut r.guide_substeps, 1, MAX_SUBSTEPS),
+        said(
+            "guide clearance",
+            &mut r.guide_clearance,
+            0.0,
+            MAX_GUIDE_CLEARANCE,
+        ),
     ]
     .into_iter()
     .flatten()
@@ -263,6 +271,22 @@ fn physics_rows_ui(ui: &mut egui::Ui, s: &mut SessionSettings) -> bool {
          their motion only guides the later denoising steps, so they may be coarser and \
          cheaper than the last step's, which is the result",
         egui::Slider::new(&mut r.guide_substeps, 1..=32).clamping(egui::SliderClamping::Never),
+    );
+    rerun |= slider_row_ui(
+        ui,
+        "guide clearance",
+        "how high (m) those earlier projections lift a swing foot above the ground: lower \
+         than the result's, so that the lift does not bend the model's knees a little more \
+         at every projection",
+        egui::Slider::new(&mut r.guide_clearance, 0.0..=0.15).clamping(egui::SliderClamping::Never),
+    );
+    rerun |= checkbox_row_ui(
+        ui,
+        "guides in model's terms",
+        "when on, those earlier projections come back to the denoiser with the root speed \
+         that the legs' carry took off given back, and with the model's own foot-contact \
+         labels, so that each projection does not slow the walk; off, exactly as simulated",
+        &mut r.guide_own_terms,
     );
     rerun |= checkbox_row_ui(
         ui,
