@@ -588,6 +588,10 @@ fn inputs_beyond_the_limits_are_refused_in_one_line() {
     sample(&["--substeps", "1000"], "--substeps must be 1 to 64");
     sample(&["--segments", "65"], "--segments must be 1 to 64");
     sample(
+        &["--guide-clearance", "NaN"],
+        "--guide-clearance must be 0 to 0.3 m, got NaN",
+    );
+    sample(
         &["--residual-budget", "1e39"],
         "--residual-budget must be 0 to 100, got inf",
     );
