@@ -1,4 +1,4 @@
-//! What a guiding projection gives the denoiser back ([`sampler::Projection::project_guide`]).
+//! What a guiding projection gives the denoiser back ([`sampler::Projection::given_back`]).
 //!
 //! A projection before the last sampling step only guides the later denoising steps (Algorithm 2:
 //! `x_s` is drawn around `x^`). Two parts of the motion it gives back are the wiring's, not the
@@ -11,8 +11,9 @@
 //!
 //! `x^_v <- x^_v + (x~_v - carried(x~)_v)` on the planar root velocity (features 1 and 2) and
 //! `x^_c <- x~_c` on the contact labels; every other number is the simulation's. The result (the
-//! last step's projection) is the simulated motion as it is. docs/decisions.md, "Guides in the
-//! denoiser's terms".
+//! last step's projection) is the simulated motion as it is, and so is every step's record (the
+//! viewer and the film show what was simulated). docs/decisions.md, "Guides in the denoiser's
+//! terms".
 
 use sampler::Sample;
 

@@ -210,7 +210,11 @@ impl Projection for SimProjection {
             takeoff_frames: 0,
             ..p
         });
-        let mut projected = self.project_with(x, &config, planting)?;
+        self.project_with(x, &config, planting)
+    }
+
+    fn given_back(&mut self, x: &Sample, projected: &Sample) -> Result<Sample, SampleError> {
+        let mut back = projected.clone();
         if self.guide.own_terms {
             let contacts = if x.dim == feature_dim(&self.humanoid) {
                 contact_count(&self.humanoid)
@@ -220,8 +224,8 @@ impl Projection for SimProjection {
             // The glide of this very motion's correction, if it had one.
             let glide = self.glide.as_ref().filter(|(c, _)| c == x);
             let glide = glide.map(|(_, g)| g.as_slice());
-            in_own_terms(&mut projected, x, glide, contacts);
+            in_own_terms(&mut back, x, glide, contacts);
         }
-        Ok(projected)
+        Ok(back)
     }
 }

@@ -129,6 +129,14 @@ pub trait Projection {
         self.project(x)
     }
 
+    /// What the denoiser is given back of a guiding projection `x^ = P(x~)` (Algorithm 2's `x_s`
+    /// is drawn around it): by default `x^` itself. The step's record keeps `x^`, the simulated
+    /// motion; only the update to `x_s` reads this (the wiring may give back what it, not the
+    /// simulation, put into `x^`).
+    fn given_back(&mut self, _x: &Sample, projected: &Sample) -> Result<Sample, SampleError> {
+        Ok(projected.clone())
+    }
+
     /// `x~` corrected before it is used as a motion: projected (where the schedule says) or
     /// taken as the result (the last step's). A cheap kinematic correction, such as the root
     /// carried by the legs; by default none. The steps between keep the denoiser's own `x~`.
@@ -348,7 +356,16 @@ impl Sampler {
             } else {
                 None
             };
-            let xh = projected.as_ref().unwrap_or(&denoised);
+            let given = match &projected {
+                Some(p) if guides(step, n) => {
+                    let g = projection.given_back(&denoised, p)?;
+                    check_shape(&g, frames, dim, "the guide given back")?;
+                    finite(&g, step, "the guide given back")?;
+                    Some(g)
+                }
+                _ => None,
+            };
+            let xh = given.as_ref().or(projected.as_ref()).unwrap_or(&denoised);
             let v = self.variance(sigma, sigma_next);
             let coef = ((sigma_next * sigma_next - v).max(0.0).sqrt() / sigma) as f32;
             let noise = (v > 0.0).then(|| Rng::new(self.seed, step as u64).normals(frames * dim));
@@ -660,6 +677,39 @@ pub(crate) mod tests {
         assert_eq!(calls(steps), [true, true]);
         // Post-processing projections are results.
         assert_eq!(calls(ProjectionSchedule::Post(2)), [false, false]);
+    }
+
+    /// Projects as the identity and gives a guide back shifted by `self.0`.
+    struct GivesBack(f32);
+    impl Projection for GivesBack {
+        fn project(&mut self, x: &Sample) -> Result<Sample, SampleError> {
+            Ok(x.clone())
+        }
+        fn given_back(&mut self, _x: &Sample, p: &Sample) -> Result<Sample, SampleError> {
+            let shift = self.0;
+            Ok(p.map(|v| v + shift))
+        }
+    }
+
+    #[test]
+    fn a_guide_is_recorded_as_simulated_and_given_back_as_the_projection_says() {
+        let s = sampler(0.5, 5);
+        let schedule = ProjectionSchedule::paper_default();
+        let plain = gauss_run(&s, &mut GivesBack(0.0), 6, 4, &schedule);
+        let shifted = gauss_run(&s, &mut GivesBack(100.0), 6, 4, &schedule);
+        let n = plain.steps.len();
+        let first = n - 4;
+        // Up to the first guide the runs are the same, its record too (the simulated x^).
+        assert_eq!(plain.steps[first].projected, shifted.steps[first].projected);
+        // The next step is drawn around what was given back.
+        let (a, b) = (&plain.steps[first + 1].x_t, &shifted.steps[first + 1].x_t);
+        assert!(a.data.iter().zip(&b.data).all(|(a, b)| b - a > 1.0));
+        // The result's projection is not a guide: a run whose only projection is the last
+        // step's gives nothing back.
+        let last = ProjectionSchedule::Steps([0].into_iter().collect());
+        let plain = gauss_run(&s, &mut GivesBack(0.0), 6, 4, &last);
+        let shifted = gauss_run(&s, &mut GivesBack(100.0), 6, 4, &last);
+        assert_eq!(plain.result, shifted.result);
     }
 
     #[test]
