@@ -5,13 +5,13 @@
 //! humanoid imitate it ([`sim::physics::project`]), and encodes and normalises what it did.
 
 use sampler::{Projection, Sample, SampleError};
-
-use crate::guide::{GuideFeedback, in_own_terms, root_velocity_change};
 use sim::carry::{CarryReport, CarrySettings, carry_root};
 use sim::codec::{Features, Placement, contact_count, decode, encode, feature_dim};
 use sim::physics::planting::PlantSettings;
 use sim::physics::{ProjectionConfig, ProjectionReport, TrackingPolicy, project};
 use sim::{Humanoid, Motion};
+
+use crate::guide::{GuideFeedback, in_own_terms, root_velocity_change};
 
 /// The normalisation of the denoiser's feature space.
 #[derive(Debug, Clone, PartialEq)]
