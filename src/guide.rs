@@ -42,33 +42,19 @@ impl Default for GuideFeedback {
 /// The guides' swing clearance by default (m).
 pub const DEFAULT_GUIDE_CLEARANCE: f32 = 0.04;
 
-/// `before - after` on the planar root velocity (features 1 and 2) of every frame: what a
-/// correction took off.
-pub(crate) fn root_velocity_change(before: &Sample, after: &Sample) -> Vec<[f32; 2]> {
-    before
-        .data
-        .chunks(before.dim)
-        .zip(after.data.chunks(after.dim))
-        .map(|(b, a)| [b[1] - a[1], b[2] - a[2]])
-        .collect()
-}
-
-/// `projected` in the denoiser's terms of `x` (the module docs): `glide` added to its planar root
-/// velocity, and its last `contacts` numbers a frame (the contact labels; 0 for a model without
-/// them) `x`'s.
-pub(crate) fn in_own_terms(
-    projected: &mut Sample,
-    x: &Sample,
-    glide: Option<&[[f32; 2]]>,
-    contacts: usize,
-) {
+/// `projected` in the denoiser's terms (the module docs), with `raw` the denoiser's `x~` and `x`
+/// the corrected one that was projected: what the correction took off the planar root velocity
+/// (`raw - x`, features 1 and 2; nothing where it changed nothing) added back, and its last
+/// `contacts` numbers a frame (the contact labels; 0 for a model without them) `x`'s.
+pub(crate) fn in_own_terms(projected: &mut Sample, raw: &Sample, x: &Sample, contacts: usize) {
     let dim = projected.dim;
-    let rows = projected.data.chunks_mut(dim).zip(x.data.chunks(x.dim));
-    for (t, (row, own)) in rows.enumerate() {
-        if let Some(g) = glide.and_then(|g| g.get(t)) {
-            row[1] += g[0];
-            row[2] += g[1];
-        }
+    let rows = projected
+        .data
+        .chunks_mut(dim)
+        .zip(raw.data.chunks(raw.dim).zip(x.data.chunks(x.dim)));
+    for (row, (raw, own)) in rows {
+        row[1] += raw[1] - own[1];
+        row[2] += raw[2] - own[2];
         if contacts > 0 && contacts <= dim && own.len() == dim {
             row[dim - contacts..].copy_from_slice(&own[dim - contacts..]);
         }
@@ -91,11 +77,8 @@ mod tests {
     fn the_guide_gets_back_the_glide_and_the_labels_and_keeps_the_rest() {
         let model = sample(&[[0.9, 1.5, 0.2, 0.3, 1.0], [0.9, 1.4, 0.1, 0.3, 0.0]]);
         let carried = sample(&[[0.9, 1.2, 0.1, 0.3, 1.0], [0.9, 1.0, 0.1, 0.3, 0.0]]);
-        let glide = root_velocity_change(&model, &carried);
-        assert_eq!(glide.len(), 2);
-        assert!((glide[0][0] - 0.3).abs() < 1e-6 && (glide[1][0] - 0.4).abs() < 1e-6);
         let mut projected = sample(&[[0.8, 1.1, 0.0, 0.2, 0.0], [0.7, 1.0, 0.1, 0.2, 1.0]]);
-        in_own_terms(&mut projected, &model, Some(&glide), 1);
+        in_own_terms(&mut projected, &model, &carried, 1);
         let want = [[0.8, 1.4, 0.1, 0.2, 1.0], [0.7, 1.4, 0.1, 0.2, 0.0]];
         for (got, want) in projected.data.iter().zip(want.iter().flatten()) {
             assert!((got - want).abs() < 1e-6, "{:?}", projected.data);
@@ -107,7 +90,7 @@ mod tests {
         let model = sample(&[[0.9, 1.5, 0.2, 0.3, 1.0]]);
         let mut projected = sample(&[[0.8, 1.1, 0.0, 0.2, 0.0]]);
         let before = projected.clone();
-        in_own_terms(&mut projected, &model, None, 0);
+        in_own_terms(&mut projected, &model, &model, 0);
         assert_eq!(projected, before);
     }
 }

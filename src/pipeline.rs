@@ -11,7 +11,7 @@ use sim::physics::planting::PlantSettings;
 use sim::physics::{ProjectionConfig, ProjectionReport, TrackingPolicy, project};
 use sim::{Humanoid, Motion};
 
-use crate::guide::{GuideFeedback, in_own_terms, root_velocity_change};
+use crate::guide::{GuideFeedback, in_own_terms};
 
 /// The normalisation of the denoiser's feature space.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,10 +106,6 @@ pub struct SimProjection {
     /// How a guiding projection's planting and what it gives back differ from the result's
     /// ([`crate::guide`]).
     pub guide: GuideFeedback,
-    /// The last corrected motion and the planar root velocity its correction took off (`x~ -
-    /// carried(x~)`, features 1 and 2 a frame), for its guide to give back
-    /// ([`crate::guide::in_own_terms`]).
-    glide: Option<(Sample, Vec<[f32; 2]>)>,
 }
 
 impl SimProjection {
@@ -133,7 +129,6 @@ impl SimProjection {
             carry: None,
             carried: None,
             guide: GuideFeedback::default(),
-            glide: None,
         }
     }
 
@@ -188,13 +183,12 @@ impl Projection for SimProjection {
         let Some(c) = &self.carry else {
             return Ok(x);
         };
-        let (carried, report) = self
+        let (x, report) = self
             .space
             .carried(&self.humanoid, &x, c)
             .map_err(|e| SampleError::Projection(e.to_string()))?;
         self.carried = Some(report);
-        self.glide = Some((carried.clone(), root_velocity_change(&x, &carried)));
-        Ok(carried)
+        Ok(x)
     }
 
     fn project(&mut self, x: &Sample) -> Result<Sample, SampleError> {
@@ -213,7 +207,12 @@ impl Projection for SimProjection {
         self.project_with(x, &config, planting)
     }
 
-    fn given_back(&mut self, x: &Sample, projected: &Sample) -> Result<Sample, SampleError> {
+    fn given_back(
+        &mut self,
+        raw: &Sample,
+        x: &Sample,
+        projected: &Sample,
+    ) -> Result<Sample, SampleError> {
         let mut back = projected.clone();
         if self.guide.own_terms {
             let contacts = if x.dim == feature_dim(&self.humanoid) {
@@ -221,10 +220,7 @@ impl Projection for SimProjection {
             } else {
                 0
             };
-            // The glide of this very motion's correction, if it had one.
-            let glide = self.glide.as_ref().filter(|(c, _)| c == x);
-            let glide = glide.map(|(_, g)| g.as_slice());
-            in_own_terms(&mut back, x, glide, contacts);
+            in_own_terms(&mut back, raw, x, contacts);
         }
         Ok(back)
     }

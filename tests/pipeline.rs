@@ -163,8 +163,11 @@ fn a_guide_is_given_back_with_the_glide_its_correction_took_off_and_the_models_l
     );
     let simulated = own.project_guide(&corrected).unwrap();
     assert_eq!(simulated, plain.project_guide(&corrected).unwrap());
-    let given = own.given_back(&corrected, &simulated).unwrap();
-    assert_eq!(plain.given_back(&corrected, &simulated).unwrap(), simulated);
+    let given = own.given_back(&gliding, &corrected, &simulated).unwrap();
+    assert_eq!(
+        plain.given_back(&gliding, &corrected, &simulated).unwrap(),
+        simulated
+    );
     let labels = sim::codec::contact_count(&h);
     for (t, ((g, s), c)) in given
         .data
@@ -190,9 +193,9 @@ fn a_guide_is_given_back_with_the_glide_its_correction_took_off_and_the_models_l
         );
         assert_eq!(g[0], s[0]);
     }
-    // A motion other than the corrected one gets no glide back.
+    // A motion its correction did not change gets no glide back.
     let other_plain = plain.project_guide(&x).unwrap();
-    let other = own.given_back(&x, &other_plain).unwrap();
+    let other = own.given_back(&x, &x, &other_plain).unwrap();
     let rows = other.data.chunks(x.dim).zip(other_plain.data.chunks(x.dim));
     assert!(rows.clone().all(|(a, b)| a[1] == b[1] && a[2] == b[2]));
 }

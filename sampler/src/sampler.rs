@@ -130,10 +130,16 @@ pub trait Projection {
     }
 
     /// What the denoiser is given back of a guiding projection `x^ = P(x~)` (Algorithm 2's `x_s`
-    /// is drawn around it): by default `x^` itself. The step's record keeps `x^`, the simulated
-    /// motion; only the update to `x_s` reads this (the wiring may give back what it, not the
-    /// simulation, put into `x^`).
-    fn given_back(&mut self, _x: &Sample, projected: &Sample) -> Result<Sample, SampleError> {
+    /// is drawn around it), with `raw` the denoiser's `x~` before [`Projection::correct`] and `x`
+    /// the corrected one that was projected: by default `x^` itself. The step's record keeps
+    /// `x^`, the simulated motion; only the update to `x_s` reads this (the wiring may give back
+    /// what it, not the simulation, put into `x^`).
+    fn given_back(
+        &mut self,
+        _raw: &Sample,
+        _x: &Sample,
+        projected: &Sample,
+    ) -> Result<Sample, SampleError> {
         Ok(projected.clone())
     }
 
@@ -336,6 +342,8 @@ impl Sampler {
             let denoised = denoiser.denoise(&x, t, sigma, cond, self.guidance)?;
             check_shape(&denoised, frames, dim, "the denoiser")?;
             finite(&denoised, step, "the denoised motion")?;
+            // A guide's x~ before its correction, for what it is given back.
+            let raw = (mask[step] && guides(step, n)).then(|| denoised.clone());
             let denoised = if mask[step] || step + 1 == n {
                 let c = projection.correct(denoised)?;
                 check_shape(&c, frames, dim, "the correction")?;
@@ -356,9 +364,9 @@ impl Sampler {
             } else {
                 None
             };
-            let given = match &projected {
-                Some(p) if guides(step, n) => {
-                    let g = projection.given_back(&denoised, p)?;
+            let given = match (&projected, &raw) {
+                (Some(p), Some(raw)) => {
+                    let g = projection.given_back(raw, &denoised, p)?;
                     check_shape(&g, frames, dim, "the guide given back")?;
                     finite(&g, step, "the guide given back")?;
                     Some(g)
@@ -685,7 +693,12 @@ pub(crate) mod tests {
         fn project(&mut self, x: &Sample) -> Result<Sample, SampleError> {
             Ok(x.clone())
         }
-        fn given_back(&mut self, _x: &Sample, p: &Sample) -> Result<Sample, SampleError> {
+        fn given_back(
+            &mut self,
+            _raw: &Sample,
+            _x: &Sample,
+            p: &Sample,
+        ) -> Result<Sample, SampleError> {
             let shift = self.0;
             Ok(p.map(|v| v + shift))
         }
