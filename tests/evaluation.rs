@@ -11,8 +11,9 @@ use physdiff::model::{ModelInfo, library_dirs};
 use physdiff::session::{ProjectionSettings, SamplingSettings};
 use sampler::ProjectionSchedule;
 
-#[test]
-fn outcomes_do_not_depend_on_workers_or_the_cache() {
+/// The bundled model's evaluation context, and settings small enough for a test: 30 frames,
+/// 10 steps, 2 seeds, one segment.
+fn small<T>(run: impl FnOnce(&EvalContext, EvalSettings) -> T) -> T {
     let assets = common::repo().join("assets");
     let models = assets.join("models");
     let info = ModelInfo::load(&models.join("denoiser.json")).unwrap();
@@ -41,7 +42,17 @@ fn outcomes_do_not_depend_on_workers_or_the_cache() {
             ..Default::default()
         },
         reference_per_class: 4,
+        attribute: false,
     };
+    run(&ctx, settings)
+}
+
+#[test]
+fn outcomes_do_not_depend_on_workers_or_the_cache() {
+    small(|ctx, settings| workers_and_cache(ctx, &settings));
+}
+
+fn workers_and_cache(ctx: &EvalContext, settings: &EvalSettings) {
     let methods = vec![
         Method::of(ProjectionSchedule::None),
         Method::of(ProjectionSchedule::EndSpace(2, 1)),
@@ -50,9 +61,9 @@ fn outcomes_do_not_depend_on_workers_or_the_cache() {
     let dir = common::temp_dir("evaluation");
     let run = |cache: &str, workers: usize| {
         run_eval(
-            &ctx,
+            ctx,
             &[(0, vec![]), (1, vec![])],
-            &settings,
+            settings,
             &methods,
             &dir.join(cache),
             workers,
@@ -115,4 +126,62 @@ fn outcomes_do_not_depend_on_workers_or_the_cache() {
             .collect::<Vec<_>>()
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--attribute`: a projected outcome also holds its embedding with each feature group restored
+/// from what its last projection was given, one per group; the rest of every outcome is what it
+/// is without it, and an unprojected one holds none. Off, the settings' JSON (the cache key) is
+/// what it was before the option existed.
+#[test]
+fn the_attribution_restores_each_group_and_changes_nothing_else() {
+    small(|ctx, settings| {
+        let json = serde_json::to_string(&settings).unwrap();
+        assert!(!json.contains("attribute"), "{json}");
+        let methods = vec![
+            Method::of(ProjectionSchedule::None),
+            Method::of(ProjectionSchedule::EndSpace(1, 1)),
+        ];
+        let dir = common::temp_dir("attribution");
+        let run = |s: &EvalSettings, cache: &str| {
+            run_eval(
+                ctx,
+                &[(0, vec![])],
+                s,
+                &methods,
+                &dir.join(cache),
+                1,
+                &|_, _| {},
+            )
+            .unwrap()
+            .outcomes
+        };
+        let plain = run(&settings, "plain");
+        let on = EvalSettings {
+            attribute: true,
+            ..settings.clone()
+        };
+        let attributed = run(&on, "attributed");
+        let groups = physdiff::evaluation::feature_groups(ctx.humanoid, ctx.evaluator_dim);
+        assert_eq!(plain.len(), attributed.len());
+        for (p, a) in plain.iter().zip(&attributed) {
+            assert!(p.restored.is_empty());
+            let stripped = physdiff::evaluation::Outcome {
+                restored: Vec::new(),
+                ..a.clone()
+            };
+            assert_eq!(*p, stripped, "the attribution changes nothing else");
+            if a.projections == 0 {
+                assert!(a.restored.is_empty(), "{}", a.method);
+                continue;
+            }
+            let names: Vec<&str> = a.restored.iter().map(|r| r.group.as_str()).collect();
+            let want: Vec<&str> = groups.iter().map(|g| g.name.as_str()).collect();
+            assert_eq!(names, want);
+            assert!(
+                a.restored.iter().any(|r| r.embed != a.embed),
+                "restoring some group moves the embedding"
+            );
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    });
 }

@@ -106,7 +106,7 @@ pub fn feature_dim_v1(h: &Humanoid) -> usize {
 }
 
 /// A name for every feature (`root_height`, `vel_fwd`, `chest.6d3`, `right_knee.angle`, ...).
-pub(crate) fn feature_names(h: &Humanoid) -> Vec<String> {
+pub fn feature_names(h: &Humanoid) -> Vec<String> {
     let mut names: Vec<String> = ["root_height", "vel_forward", "vel_right", "heading_rate"]
         .iter()
         .map(|s| s.to_string())

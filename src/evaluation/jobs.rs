@@ -7,6 +7,7 @@ use sampler::ProjectionSchedule;
 use sampler::evaluator::OnnxEvaluator;
 use sampler::onnx::OnnxDenoiser;
 
+use super::attribution::{feature_groups, restored_embeds};
 use super::cache::{cache_path, read_cached, write_cached};
 use super::job::Job;
 use super::methods::Method;
@@ -103,6 +104,12 @@ pub(super) fn run_job(
             .next()
             .ok_or_else(|| EvalError::Settings("the evaluator returned nothing".into()))?;
         let reports = &session.projection.reports;
+        let restored = if settings.attribute && !reports.is_empty() {
+            let groups = feature_groups(ctx.humanoid, ctx.evaluator_dim.min(history.result.dim));
+            restored_embeds(evaluator, &groups, &history)?
+        } else {
+            Vec::new()
+        };
         let tracking = if reports.is_empty() {
             0.0
         } else {
@@ -145,6 +152,7 @@ pub(super) fn run_job(
                     .sum(),
                 reports.iter().map(|r| f64::from(r.ground_impulse)).sum(),
             ),
+            restored,
         };
         write_cached(&cache_path(cache, &m.name, job), &o)?;
         out[i] = Some(o);

@@ -9,6 +9,7 @@
 //! prefix and are compared on the same noise. Jobs spread over worker threads, each with its own
 //! ONNX sessions; every outcome is cached as one JSON file, so an interrupted run resumes.
 
+mod attribution;
 mod cache;
 mod job;
 mod jobs;
@@ -33,6 +34,9 @@ pub use crate::model::Split;
 use crate::pipeline::FeatureSpace;
 use crate::session::{ProjectionSettings, SamplingSettings};
 
+pub use attribution::{
+    AttributionRow, FeatureGroup, Restored, attribution_rows, feature_groups, restored, unprojected,
+};
 pub use cache::{CacheError, MAX_CACHE_ENTRY_BYTES, read_cache_entry};
 pub use job::{Job, jobs};
 use jobs::{Sessions, run_job};
@@ -74,6 +78,11 @@ pub struct EvalSettings {
     pub projection: ProjectionSettings,
     /// Real windows per class in the FID reference set.
     pub reference_per_class: usize,
+    /// Whether every projected result is also judged with each group of its features restored
+    /// from what its last projection was given ([`attribution`], `eval --attribute`). Left out
+    /// of the JSON when off, so that the cache key of an evaluation without it is unchanged.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub attribute: bool,
 }
 
 /// What one sample of one method came to.
@@ -114,6 +123,10 @@ pub struct Outcome {
     /// without.
     #[serde(default)]
     pub residual_share: f32,
+    /// With [`EvalSettings::attribute`], for a projected result: its embedding with each group of
+    /// features restored ([`attribution`]); empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub restored: Vec<Restored>,
 }
 
 /// What the evaluation needs: the character, the model files, the feature space, the data.

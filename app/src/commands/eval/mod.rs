@@ -1,7 +1,9 @@
 //! `physdiff eval`: the paper's experiments on this project's model and data: the run (real
 //! windows, every method's samples, through `physdiff::evaluation` and its cache) here, the
-//! report (tables, findings, per-class table, figures) in [`report`].
+//! report (tables, findings, per-class table, figures) in [`report`], its attribution table in
+//! [`attribution`].
 
+mod attribution;
 mod report;
 
 use std::io::Write;
@@ -10,8 +12,9 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use physdiff::assets::Assets;
 use physdiff::evaluation::{
-    EvalContext, EvalSettings, Item, Method, Outcome, all_methods, class_windows, content_styles,
-    heldout_windows, method_rows, regions, row, run_eval, sample_metrics, window_sample,
+    EvalContext, EvalSettings, Item, Method, Outcome, all_methods, attribution_rows, class_windows,
+    content_styles, heldout_windows, method_rows, regions, row, run_eval, sample_metrics,
+    window_sample,
 };
 use physdiff::model::{EvaluatorInfo, ModelInfo, library_dirs};
 use physdiff::pipeline::SimProjection;
@@ -63,6 +66,11 @@ pub struct Args {
     /// evaluated too, against its takes (without it, only the DeepMimic contents are).
     #[arg(long = "bandai-namco", value_name = "DIR")]
     bandai_namco: Vec<PathBuf>,
+    /// Also judge every projected result with each group of its features (root height, root
+    /// velocity, root tilt, each joint, the contact labels) restored from what its last projection
+    /// was given, and report the FID of each: where the projection moves the evaluator.
+    #[arg(long)]
+    attribute: bool,
 }
 
 /// Whether the evaluator's normalisation is the denoiser's, or the prefix of it that an evaluator
@@ -152,6 +160,7 @@ pub fn run(a: Args) -> Result<()> {
 
     let outcomes = run_methods(&ctx, &plan, &settings, &methods, &cache, a.workers)?;
     let rows = method_rows(&methods, &outcomes, &reference);
+    let attributed = attribution_rows(&methods, &outcomes, &reference);
     report::write_report(
         &a.out,
         &settings,
@@ -162,6 +171,7 @@ pub fn run(a: Args) -> Result<()> {
         &real_row,
         real_projected_row.as_ref(),
         &rows,
+        &attributed,
         &outcomes,
         &real
             .iter()
@@ -184,6 +194,7 @@ fn eval_settings(a: &Args, model: &ModelInfo) -> Result<EvalSettings> {
         base_seed: 0,
         projection: a.projection.settings()?,
         reference_per_class: 24,
+        attribute: a.attribute,
     };
     settings.sampling.check(model)?;
     if !(1..=MAX_SEEDS).contains(&settings.seeds) {

@@ -5,7 +5,8 @@ use std::path::Path;
 
 use anyhow::Result;
 use physdiff::evaluation::{
-    EvalSettings, FIGURE5_COUNTS, FIGURE6_COUNTS, Method, Outcome, Row, end_method, table4_methods,
+    AttributionRow, EvalSettings, FIGURE5_COUNTS, FIGURE6_COUNTS, Method, Outcome, Row, end_method,
+    table4_methods,
 };
 
 fn pct(x: f64) -> String {
@@ -63,12 +64,24 @@ pub(super) fn write_report(
     real: &Row,
     real_projected: Option<&Row>,
     rows: &[Row],
+    attributed: &[AttributionRow],
     outcomes: &[Outcome],
     real_by_class: &[RealWindow],
 ) -> Result<()> {
     let mut md = intro_md(s, outcomes, heldout, held_windows);
     md.push_str(&tables_md(real, real_projected, rows));
     md.push_str(&stability_md(rows));
+    md.push_str(&super::attribution::attribution_md(attributed));
+    // The restored embeddings stay in the cache: results.json keeps their FIDs (`attribution`),
+    // not eleven more embeddings per outcome.
+    let outcomes: Vec<Outcome> = outcomes
+        .iter()
+        .map(|o| Outcome {
+            restored: Vec::new(),
+            ..o.clone()
+        })
+        .collect();
+    let outcomes = outcomes.as_slice();
     let results = serde_json::json!({
         "settings": s,
         "classes": classes,
@@ -77,6 +90,7 @@ pub(super) fn write_report(
         "real": real,
         "real_projected": real_projected,
         "rows": rows,
+        "attribution": attributed,
         "outcomes": outcomes,
     });
     md.push_str(&findings(rows, real, real_projected));
@@ -579,6 +593,7 @@ mod tests {
             residual_mg: 0.0,
             residual_mgm: 0.0,
             residual_share: 0.0,
+            restored: Vec::new(),
         }
     }
 
