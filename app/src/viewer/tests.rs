@@ -410,7 +410,7 @@ fn rss_and_threads() -> Option<(u64, u64)> {
 
 /// Soak: the last step's projection toggled on and off through the window, each time waiting
 /// for the recompute (and letting the per-step metrics and the preview finish): memory stays
-/// flat (RSS growth under 10 % after a warm-up) and no thread is left behind.
+/// flat (RSS growth under 5 % after a warm-up) and no thread is left behind.
 /// `PHYSDIFF_SOAK_TOGGLES` sets the count (default 100; docs/viewer.md's figure is 1,000).
 #[test]
 fn a_thousand_toggles_leak_neither_memory_nor_threads() {
@@ -422,6 +422,9 @@ fn a_thousand_toggles_leak_neither_memory_nor_threads() {
         let out = std::process::Command::new(exe)
             .args(["--exact", NAME, "--nocapture", "--test-threads=1"])
             .env("PHYSDIFF_SOAK_CHILD", "1")
+            // One malloc arena for every thread, so that RSS measures what is kept, not which
+            // thread's arena a buffer happened to be freed into.
+            .env("MALLOC_ARENA_MAX", "1")
             .output()
             .expect("the soak runs");
         let text = String::from_utf8_lossy(&out.stderr);
@@ -448,9 +451,10 @@ fn a_thousand_toggles_leak_neither_memory_nor_threads() {
             h.step();
         }
     };
-    // Memory rises over the first ~100 toggles (allocator pools, caches) and then swings by about
-    // 10 % from toggle to toggle: the medians of the first and the last 50 measured toggles are
-    // compared (a leak raises every sample; a swing, the means of two windows by up to 10 %).
+    // Memory rises over the first ~100 toggles (allocator pools, caches), then stays flat to the
+    // KiB in a child with one malloc arena (with glibc's arena per thread it swung by 5-10 MB as
+    // the background threads' arenas filled and were trimmed, and a 10 % bar failed now and then
+    // without a leak): the medians of the first and the last 50 measured toggles are compared.
     let warm_up = 100;
     let mut rss = Vec::new();
     let mut threads = Vec::new();
@@ -489,7 +493,7 @@ fn a_thousand_toggles_leak_neither_memory_nor_threads() {
         (rss1 / rss0 - 1.0) * 100.0
     );
     assert!(
-        rss1 < rss0 * 1.10,
+        rss1 < rss0 * 1.05,
         "RSS grew from {rss0:.0} to {rss1:.0} KiB over {toggles} toggles"
     );
     assert!(
