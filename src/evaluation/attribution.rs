@@ -124,7 +124,7 @@ pub fn feature_groups(h: &Humanoid, dim: usize) -> Vec<FeatureGroup> {
 /// What the last projection of `history` was given: the sampler's result before its
 /// post-processing projections, or the last step's denoised motion when that step projected,
 /// else the result itself.
-pub fn unprojected(history: &History) -> &Sample {
+pub(super) fn unprojected(history: &History) -> &Sample {
     if history.schedule.post() > 0 {
         return &history.kinematic_result;
     }
@@ -135,7 +135,7 @@ pub fn unprojected(history: &History) -> &Sample {
 }
 
 /// `result` with `group`'s features taken from `before` (the same shape).
-pub fn restored(result: &Sample, before: &Sample, group: &FeatureGroup) -> Sample {
+pub(super) fn restored(result: &Sample, before: &Sample, group: &FeatureGroup) -> Sample {
     let mut out = result.clone();
     let dim = out.dim;
     if before.dim != dim || before.frames != out.frames {

@@ -87,6 +87,8 @@ pub(super) fn run_job(
     let Job { class, style, seed } = job;
     let mut session = job_session(ctx, settings, job)?;
     let base = session.run(denoiser, &mut |_| true)?;
+    // The attribution's feature groups, made once a job where a method needs them.
+    let mut groups = None;
     for (i, m) in methods.iter().enumerate() {
         if out[i].is_some() {
             continue;
@@ -105,8 +107,10 @@ pub(super) fn run_job(
             .ok_or_else(|| EvalError::Settings("the evaluator returned nothing".into()))?;
         let reports = &session.projection.reports;
         let restored = if settings.attribute && !reports.is_empty() {
-            let groups = feature_groups(ctx.humanoid, ctx.evaluator_dim.min(history.result.dim));
-            restored_embeds(evaluator, &groups, &history)?
+            let groups = groups.get_or_insert_with(|| {
+                feature_groups(ctx.humanoid, ctx.evaluator_dim.min(history.result.dim))
+            });
+            restored_embeds(evaluator, groups, &history)?
         } else {
             Vec::new()
         };

@@ -34,9 +34,7 @@ pub use crate::model::Split;
 use crate::pipeline::FeatureSpace;
 use crate::session::{ProjectionSettings, SamplingSettings};
 
-pub use attribution::{
-    AttributionRow, FeatureGroup, Restored, attribution_rows, feature_groups, restored, unprojected,
-};
+pub use attribution::{AttributionRow, FeatureGroup, Restored, attribution_rows, feature_groups};
 pub use cache::{CacheError, MAX_CACHE_ENTRY_BYTES, read_cache_entry};
 pub use job::{Job, jobs};
 use jobs::{Sessions, run_job};
