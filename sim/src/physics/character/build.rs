@@ -2,6 +2,7 @@
 //! merged), colliders, multibody joints, gains.
 
 use glam::{Quat, Vec3};
+use rapier3d::geometry::{BroadPhaseBvh, BvhOptimizationStrategy};
 use rapier3d::prelude::*;
 
 use crate::error::{Result, SimError};
@@ -84,13 +85,18 @@ impl SimCharacter {
 }
 
 /// An empty world (gravity, solver iterations, contacts that may sink 0.5 mm) with the ground's
-/// half-space `y <= 0`, and the ground's collider.
+/// half-space `y <= 0`, and the ground's collider. No continuous collision detection: the only
+/// thing a body can hit is the half-space, and a body below it is in contact whatever its speed,
+/// so nothing tunnels. The broad phase's tree is not re-optimised: it holds a dozen colliders
+/// that never change, so its shape costs nothing (docs/decisions.md, "Simulator settings").
 fn world_with_ground(settings: &SimSettings) -> (PhysicsWorld, ColliderHandle) {
     let mut world = PhysicsWorld::new();
     world.gravity = Vec3::new(0.0, -crate::physics::gravity::GRAVITY, 0.0);
     world.integration_parameters.num_solver_iterations = settings.solver_iterations;
     // rapier lets contacts sink by 5 mm by default; the metrics' tolerance band is 5 mm.
     world.integration_parameters.normalized_allowed_linear_error = 0.0005;
+    world.integration_parameters.max_ccd_substeps = 0;
+    world.broad_phase = BroadPhaseBvh::with_optimization_strategy(BvhOptimizationStrategy::None);
     let ground_group =
         InteractionGroups::new(Group::GROUP_2, Group::GROUP_1, InteractionTestMode::And);
     let ground_body = world.bodies.insert(RigidBodyBuilder::fixed());
@@ -265,4 +271,35 @@ fn links(world: &PhysicsWorld, bodies: &[RigidBodyHandle]) -> Result<Vec<usize>>
                 .ok_or_else(|| SimError::Invalid("body not in the multibody".into()))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use crate::physics::character::{PoseVelocity, SimCharacter, SimSettings};
+    use crate::physics::test_support::{humanoid, walk};
+
+    /// Without continuous collision detection nothing tunnels through the ground: a body thrown
+    /// down at 30 m/s (17 cm a physics step, more than any limb is thick) from 5 cm above it
+    /// ends on it, every body's origin above the ground.
+    #[test]
+    fn a_body_thrown_at_the_ground_stays_on_it() {
+        let h = humanoid();
+        let mut pose = crate::physics::projection::grounded(&h, &walk(&h).frames[0]);
+        pose.root_pos.y += 0.05;
+        let mut vel = PoseVelocity::zero(pose.joints.len());
+        vel.root_linear = Vec3::new(0.0, -30.0, 0.0);
+        let mut sim = SimCharacter::new(&h, SimSettings::default()).expect("sim");
+        sim.set_state(&pose, &vel).expect("state");
+        for _ in 0..30 {
+            sim.step(1.0 / 180.0);
+        }
+        let lowest = sim
+            .world_from_body()
+            .iter()
+            .map(|b| b.translation.y)
+            .fold(f32::INFINITY, f32::min);
+        assert!(lowest.is_finite() && lowest > -0.02, "lowest body at {lowest} m");
+    }
 }
