@@ -300,6 +300,9 @@ mod tests {
             .iter()
             .map(|b| b.translation.y)
             .fold(f32::INFINITY, f32::min);
-        assert!(lowest.is_finite() && lowest > -0.02, "lowest body at {lowest} m");
+        assert!(
+            lowest.is_finite() && lowest > -0.02,
+            "lowest body at {lowest} m"
+        );
     }
 }
