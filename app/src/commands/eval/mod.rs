@@ -28,7 +28,7 @@ use crate::args::{ProjectionArgs, SamplingArgs};
 
 /// Bumped when what a cached outcome means changes (docs/eval.md, "Cache versions", says what
 /// each version changed).
-const EVAL_VERSION: u32 = 21;
+const EVAL_VERSION: u32 = 22;
 
 /// The report's row of the held-out real windows after one projection each.
 const REAL_PROJECTED: &str = "real, projected";
