@@ -88,7 +88,8 @@ impl SimCharacter {
 /// half-space `y <= 0`, and the ground's collider. No continuous collision detection: the only
 /// thing a body can hit is the half-space, and a body below it is in contact whatever its speed,
 /// so nothing tunnels. The broad phase's tree is not re-optimised: it holds a dozen colliders
-/// that never change, so its shape costs nothing (docs/decisions.md, "The simulator's bookkeeping cut").
+/// that never change, so its shape costs nothing (docs/decisions.md, "The simulator's
+/// bookkeeping cut").
 fn world_with_ground(settings: &SimSettings) -> (PhysicsWorld, ColliderHandle) {
     let mut world = PhysicsWorld::new();
     world.gravity = Vec3::new(0.0, -crate::physics::gravity::GRAVITY, 0.0);
